@@ -1,0 +1,79 @@
+cmake_minimum_required(VERSION 3.20)
+project(strata VERSION 0.1.0 LANGUAGES C CXX)
+
+# Release by default: tests and benchmarks are meaningless at -O0 on big grids.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# -ffp-contract=off: no fused multiply-add contraction, so results do not
+# change with the compiler's choice of instructions (byte-identical outputs).
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -ffp-contract=off)
+
+option(STRATA_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+if(STRATA_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LUA REQUIRED IMPORTED_TARGET lua5.4)
+# Debian ships FindOpenVDB.cmake in a multiarch folder, not on the default path.
+list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB")
+find_package(OpenVDB REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(PNG REQUIRED)
+find_package(Threads REQUIRED)
+find_package(TBB REQUIRED)
+# Debian's OpenSubdivConfig.cmake names a static library the package lacks.
+find_library(OSD_CPU osdCPU REQUIRED)
+find_path(OSD_INCLUDE opensubdiv/far/topologyRefiner.h REQUIRED)
+find_package(OpenMesh REQUIRED)
+
+# ---- embedded Lua standard library (lua/strata/*.lua -> package.preload) ----
+file(GLOB STRATA_LUA_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/lua/strata/*.lua)
+set(STRATA_EMBED_C ${CMAKE_BINARY_DIR}/generated/lua_embedded.c)
+add_custom_command(
+  OUTPUT ${STRATA_EMBED_C}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${STRATA_EMBED_C} -DSRC_DIR=${CMAKE_SOURCE_DIR}/lua
+          -P ${CMAKE_SOURCE_DIR}/cmake/embed_lua.cmake
+  DEPENDS ${STRATA_LUA_FILES} ${CMAKE_SOURCE_DIR}/cmake/embed_lua.cmake
+  COMMENT "Embedding Lua modules")
+
+# ---- the runtime: C11 everywhere, C++17 only in runtime/bridge ----
+file(GLOB STRATA_C_SOURCES CONFIGURE_DEPENDS
+  runtime/core/*.c runtime/geo/*.c runtime/io/*.c runtime/ray/*.c)
+file(GLOB STRATA_BRIDGE_SOURCES CONFIGURE_DEPENDS runtime/bridge/*.cpp)
+add_library(strata_runtime STATIC ${STRATA_C_SOURCES} ${STRATA_BRIDGE_SOURCES})
+target_include_directories(strata_runtime PUBLIC runtime)
+target_include_directories(strata_runtime PRIVATE ${OSD_INCLUDE})
+target_link_libraries(strata_runtime PUBLIC
+  OpenVDB::openvdb embree PNG::PNG TBB::tbb ${OSD_CPU} OpenMeshCore OpenMeshTools
+  Threads::Threads m)
+
+file(GLOB STRATA_LUA_SOURCES CONFIGURE_DEPENDS runtime/lua/*.c)
+add_library(strata_lua STATIC ${STRATA_LUA_SOURCES} ${STRATA_EMBED_C})
+target_include_directories(strata_lua PUBLIC runtime)
+target_link_libraries(strata_lua PUBLIC strata_runtime PkgConfig::LUA)
+
+add_executable(strata runtime/cli/main.c)
+target_link_libraries(strata PRIVATE strata_lua)
+set_target_properties(strata PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# ---- benchmarks ----
+file(GLOB STRATA_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.c)
+foreach(src ${STRATA_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE strata_runtime)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+endforeach()
+
+# ---- tests ----
+enable_testing()
+include(tests/tests.cmake)

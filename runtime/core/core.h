@@ -1,0 +1,148 @@
+/*
+ * strata core: status codes, the context (errors, threads, progress, limits),
+ * reference-counted buffers, content hashing, counter-based RNG streams and a
+ * deterministic parallel loop.
+ *
+ * Conventions (see docs/internals.md): every public name starts with strata_;
+ * fallible calls return strata_status and write results through out-parameters;
+ * the context keeps the last error message; releasing NULL is a no-op.
+ */
+#ifndef STRATA_CORE_H
+#define STRATA_CORE_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdarg.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define STRATA_VERSION "0.1.0"
+
+typedef enum strata_status {
+    STRATA_OK = 0,
+    STRATA_ERR_INVALID,     /* bad argument or parameter */
+    STRATA_ERR_IO,          /* file could not be opened / written / renamed */
+    STRATA_ERR_PARSE,       /* malformed input file */
+    STRATA_ERR_NOMEM,       /* an allocation failed */
+    STRATA_ERR_LIMIT,       /* an estimate exceeded a configured cap */
+    STRATA_ERR_INTERRUPTED, /* the progress callback asked to stop */
+    STRATA_ERR_INTERNAL     /* a dependency failed unexpectedly (exception caught) */
+} strata_status;
+
+const char *strata_status_name(strata_status s);
+
+/* Progress callback: fraction in [0,1]; return non-zero to interrupt. */
+typedef int (*strata_progress_fn)(void *user, const char *what, double fraction);
+
+typedef struct strata_context strata_context;
+
+/* A new context: threads = number of online cores, memory cap = 3/4 of RAM.
+ * Returns NULL only when out of memory. */
+strata_context *strata_context_new(void);
+void strata_context_release(strata_context *ctx);
+
+/* Thread count used by every parallel loop, TBB (OpenVDB) and Embree. n < 1 = all cores. */
+void strata_context_set_threads(strata_context *ctx, int n);
+int strata_context_threads(const strata_context *ctx);
+
+/* Cap in bytes for any single large allocation estimate (volumes, outputs). */
+void strata_context_set_memory_cap(strata_context *ctx, uint64_t bytes);
+uint64_t strata_context_memory_cap(const strata_context *ctx);
+
+void strata_context_set_progress(strata_context *ctx, strata_progress_fn fn, void *user);
+/* Reports progress; returns STRATA_ERR_INTERRUPTED (and sets the error) when asked to stop. */
+strata_status strata_progress(strata_context *ctx, const char *what, double fraction);
+
+/* Records a printf-style message as the last error and returns status.
+ * Typical use: return strata_fail(ctx, STRATA_ERR_PARSE, "%s:%d: bad face", path, line); */
+strata_status strata_fail(strata_context *ctx, strata_status status, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+strata_status strata_failv(strata_context *ctx, strata_status status, const char *fmt, va_list ap);
+const char *strata_last_error(const strata_context *ctx);
+strata_status strata_last_status(const strata_context *ctx);
+void strata_clear_error(strata_context *ctx);
+
+/* Warnings are collected (not fatal); the host prints them. */
+void strata_warn(strata_context *ctx, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+typedef void (*strata_warn_fn)(void *user, const char *message);
+void strata_context_set_warn(strata_context *ctx, strata_warn_fn fn, void *user);
+
+/* ---- allocation: all runtime allocations go through these so tests can
+ * inject failures (strata_alloc_fail_after). ---- */
+void *strata_malloc(size_t bytes);
+void *strata_calloc(size_t n, size_t size);
+void *strata_realloc(void *p, size_t bytes);
+void strata_free(void *p);
+/* Testing: the n-th allocation from now fails (n >= 1); 0 disables. */
+void strata_alloc_fail_after(long n);
+/* n * size with overflow check; returns 0 and sets *out on success, -1 on overflow. */
+int strata_mul_overflow(size_t a, size_t b, size_t *out);
+
+/* ---- reference-counted byte buffers (copy-on-write storage for attributes) ---- */
+typedef struct strata_buffer {
+    long refcount;
+    size_t bytes;
+    void *data;
+} strata_buffer;
+
+strata_buffer *strata_buffer_new(size_t bytes);          /* zero-filled; NULL on OOM */
+strata_buffer *strata_buffer_retain(strata_buffer *b);
+void strata_buffer_release(strata_buffer *b);
+/* Makes *b exclusively owned (copies if shared). Returns 0, or -1 on OOM. */
+int strata_buffer_make_unique(strata_buffer **b);
+int strata_buffer_resize(strata_buffer **b, size_t bytes); /* unique + realloc */
+
+/* ---- hashing: XXH64 (Yann Collet's xxHash, 64-bit variant, reimplemented) ---- */
+typedef struct strata_hasher {
+    uint64_t v[4];
+    uint64_t total;
+    unsigned char tail[32];
+    unsigned tail_len;
+    uint64_t seed;
+} strata_hasher;
+
+void strata_hash_init(strata_hasher *h, uint64_t seed);
+void strata_hash_update(strata_hasher *h, const void *data, size_t len);
+void strata_hash_u64(strata_hasher *h, uint64_t v);
+void strata_hash_str(strata_hasher *h, const char *s); /* includes length */
+uint64_t strata_hash_final(const strata_hasher *h);
+uint64_t strata_hash_bytes(const void *data, size_t len, uint64_t seed);
+
+/* ---- counter-based RNG: Philox4x32-10 (Salmon, Moraes, Dror, Shaw:
+ * "Parallel random numbers: as easy as 1, 2, 3", SC'11).
+ * The same (seed, stream, index) always gives the same numbers, whatever the
+ * call order or thread count. ---- */
+typedef struct strata_rng_out { uint32_t v[4]; } strata_rng_out;
+
+strata_rng_out strata_philox(uint64_t seed, uint64_t stream, uint64_t index);
+/* Uniform in [0,1) with 24 bits (float) / 53 bits (double). */
+float strata_rng_float(uint64_t seed, uint64_t stream, uint64_t index);
+double strata_rng_double(uint64_t seed, uint64_t stream, uint64_t index);
+uint32_t strata_rng_u32(uint64_t seed, uint64_t stream, uint64_t index);
+/* A stream id from a name (e.g. a stage or rule name): hash of the string. */
+uint64_t strata_rng_stream(const char *name);
+
+/* ---- parallel loop: [0, n) cut into fixed chunks of `grain` (independent of the
+ * thread count), run on up to ctx threads. fn must only write to its own range.
+ * Returns the first non-OK status any chunk returned (lowest chunk index wins,
+ * so the reported error is deterministic). ---- */
+typedef strata_status (*strata_range_fn)(void *user, size_t begin, size_t end);
+strata_status strata_parallel_for(strata_context *ctx, size_t n, size_t grain,
+                                  strata_range_fn fn, void *user);
+
+/* Monotonic seconds, for benchmarks and timing reports. */
+double strata_now(void);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
