@@ -1,0 +1,197 @@
+-- strata: the Lua standard library over the raw C module strata.core.
+-- Recipes do `local S = require "strata"`. See docs/lua-api.md.
+local core = require "strata.core"
+
+local S = {}
+S.version = core.version
+
+local run = core.run()
+local quiet = run.quiet
+
+-- ---------------------------------------------------------------------------
+-- messages
+-- ---------------------------------------------------------------------------
+function S.log(fmt, ...)
+  if not quiet then io.stderr:write("[", run.name or "recipe", "] ", string.format(fmt, ...), "\n") end
+end
+S.warn = core.warn
+S.error = core.error
+
+-- ---------------------------------------------------------------------------
+-- parameters: S.params{...} declares them with defaults; -p key.path=value and
+-- --params files override them, checked against the default's type.
+-- ---------------------------------------------------------------------------
+local declared = nil
+
+local function sorted_keys(t)
+  local keys = {}
+  for k in pairs(t) do keys[#keys + 1] = k end
+  table.sort(keys, function(a, b) return tostring(a) < tostring(b) end)
+  return keys
+end
+
+local function leaves(t, prefix, out)
+  for _, k in ipairs(sorted_keys(t)) do
+    local v, name = t[k], prefix .. tostring(k)
+    if type(v) == "table" then leaves(v, name .. ".", out) else out[#out + 1] = name end
+  end
+  return out
+end
+
+local function copy(t)
+  local r = {}
+  for k, v in pairs(t) do r[k] = type(v) == "table" and copy(v) or v end
+  return r
+end
+
+local function parse_value(default, text, key, origin)
+  local kind = type(default)
+  if kind == "number" then
+    local v = tonumber(text)
+    if v == nil or v ~= v or v == math.huge or v == -math.huge then
+      core.error(string.format("parameter '%s' (%s): expected a number, got '%s'", key, origin, text))
+    end
+    if math.type(default) == "integer" then
+      local i = math.tointeger(v)
+      if i == nil then
+        core.error(string.format("parameter '%s' (%s): expected a whole number, got '%s'", key, origin, text))
+      end
+      return i
+    end
+    return v + 0.0
+  elseif kind == "boolean" then
+    if text == "true" or text == "1" or text == "yes" then return true end
+    if text == "false" or text == "0" or text == "no" then return false end
+    core.error(string.format("parameter '%s' (%s): expected true or false, got '%s'", key, origin, text))
+  elseif kind == "string" then
+    return text
+  end
+  core.error(string.format("parameter '%s' cannot be set from the command line (its default is a %s)", key, kind))
+end
+
+-- A read-only view that names unknown keys instead of returning nil.
+local function freeze(t, prefix)
+  local view = {}
+  for k, v in pairs(t) do
+    if type(v) == "table" then t[k] = freeze(v, prefix .. k .. ".") end
+  end
+  return setmetatable(view, {
+    __index = function(_, k)
+      local v = t[k]
+      if v == nil then
+        core.error(string.format("unknown parameter '%s%s' (known: %s)", prefix, tostring(k),
+          table.concat(leaves(t, prefix, {}), ", ")))
+      end
+      return v
+    end,
+    __newindex = function(_, k)
+      core.error(string.format("parameter '%s%s' is read-only: change it with -p", prefix, tostring(k)))
+    end,
+    __pairs = function() return next, t, nil end,
+    __len = function() return #t end,
+  })
+end
+
+function S.params(defaults)
+  if type(defaults) ~= "table" then core.error("S.params expects a table of defaults") end
+  if declared then core.error("S.params was already called; declare every parameter in one table") end
+  local values = copy(defaults)
+  local overrides = run.overrides or {}
+  for _, key in ipairs(sorted_keys(overrides)) do
+    local ov = overrides[key]
+    local node, parts = values, {}
+    for part in string.gmatch(key, "[^.]+") do parts[#parts + 1] = part end
+    for i = 1, #parts - 1 do
+      node = type(node) == "table" and node[parts[i]] or nil
+    end
+    local leaf = type(node) == "table" and node[parts[#parts]] or nil
+    if leaf == nil or type(leaf) == "table" then
+      core.error(string.format("unknown parameter '%s' (from %s); known parameters: %s", key, ov.origin,
+        table.concat(leaves(values, "", {}), ", ")))
+    end
+    node[parts[#parts]] = parse_value(leaf, ov.value, key, ov.origin)
+  end
+  declared = values
+  return freeze(values, "")
+end
+
+-- ---------------------------------------------------------------------------
+-- stages: a named step of the recipe. For now a stage runs when declared and
+-- reports its time; caching by content key comes with the stage cache.
+-- ---------------------------------------------------------------------------
+local stage_names = {}
+function S.stage(name, inputs, fn)
+  if type(name) ~= "string" or name == "" then core.error("S.stage: the first argument is the stage name") end
+  if fn == nil then fn, inputs = inputs, {} end
+  if type(fn) ~= "function" then core.error("S.stage '" .. name .. "': the last argument must be a function") end
+  if stage_names[name] then core.error("S.stage: a stage named '" .. name .. "' already exists") end
+  stage_names[name] = true
+  local t0 = core.now()
+  local result = fn(table.unpack(inputs))
+  S.log("stage %-10s %.3f s", name, core.now() - t0)
+  return result
+end
+
+-- ---------------------------------------------------------------------------
+-- outputs: S.out(name) is a path in this run's output folder. Files go to a
+-- staging folder first and are moved into place when the whole recipe has
+-- succeeded, so a failing run leaves the previous outputs untouched.
+-- ---------------------------------------------------------------------------
+function S.out(name)
+  if type(name) ~= "string" or name == "" or name:sub(1, 1) == "/" or name:find("%.%.") then
+    core.error("S.out: expected a relative file name inside the output folder, got " .. tostring(name))
+  end
+  local dir = name:match("^(.*)/[^/]*$")
+  if dir then core.mkdirs(run.staging .. "/" .. dir) end
+  return run.staging .. "/" .. name
+end
+S.output_dir = run.out
+
+local preview_meshes = {}
+local preview_opts = {}
+-- S.preview(mesh, ... [, {width=, height=, azimuth=, elevation=}]): what --preview renders.
+-- Without it, --preview renders every mesh the recipe saved.
+function S.preview(...)
+  for _, v in ipairs({...}) do
+    if type(v) == "table" then preview_opts = v else preview_meshes[#preview_meshes + 1] = v end
+  end
+end
+
+function S._finish()
+  local overrides = run.overrides or {}
+  if declared == nil and next(overrides) ~= nil then
+    local key = sorted_keys(overrides)[1]
+    error(string.format("%s: unknown parameter '%s': the recipe declares no parameters (S.params)",
+      run.recipe, key), 0)
+  end
+  if run.preview then
+    local meshes = #preview_meshes > 0 and preview_meshes or core.saved()
+    if #meshes == 0 then
+      core.warn("--preview: the recipe saved no mesh and called no S.preview; no preview.png")
+    else
+      local t0 = core.now()
+      core.preview(run.staging .. "/preview.png", meshes, preview_opts)
+      S.log("preview    %.3f s", core.now() - t0)
+    end
+  end
+end
+
+-- ---------------------------------------------------------------------------
+-- geometry and volumes
+-- ---------------------------------------------------------------------------
+S.grid = core.grid
+S.mesh = core.mesh
+S.points = core.points
+S.curve = core.curve
+S.load = core.load
+S.array = core.array
+S.hash = core.hash
+S.rng = core.rng
+S.threads = core.threads
+S.volume = {
+  from_mesh = core.volume_from_mesh,
+  load = core.volume_load,
+  estimate = core.volume_estimate,
+}
+
+return S

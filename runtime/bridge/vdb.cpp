@@ -1,0 +1,772 @@
+/*
+ * strata volumes: the C ABI of runtime/bridge/vdb.h on top of OpenVDB 10
+ * (Museth, "VDB: High-Resolution Sparse Volumes with Dynamic Topology",
+ * ACM TOG 32(3), 2013).
+ *
+ *  - mesh -> level set: openvdb::tools::meshToLevelSet (closest-primitive
+ *    voxelisation of the narrow band + sign by flood fill, MeshToVolume.h);
+ *  - level set -> mesh: openvdb::tools::volumeToMesh (dual contouring style,
+ *    one point per surface voxel, VolumeToMesh.h); quads split here;
+ *  - files: openvdb::io::File, written to a temporary name and renamed.
+ *
+ * This is the only C++ file that includes OpenVDB (its headers are heavy).
+ * Every entry point runs its body inside guarded(): every exception becomes a
+ * status + message in the context, none crosses the C ABI (STYLE.md, "LOVE").
+ * Every call that may run TBB work runs it inside a tbb::task_arena sized by
+ * strata_context_threads(ctx), so OpenVDB never uses more threads than the
+ * context allows, and concurrent calls from contexts with different thread
+ * counts do not fight over one process-wide setting.
+ */
+#include "bridge/vdb.h"
+
+#include <openvdb/openvdb.h>
+#include <openvdb/io/File.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/VolumeToMesh.h>
+#include <openvdb/util/NullInterrupter.h>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <new>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <unistd.h>
+
+/* The volume handle. Volumes are values: the grid is never modified after
+ * creation, so the cached numbers below stay valid and the handle can be
+ * shared between threads. */
+struct strata_volume {
+    std::atomic<long> refcount{1};
+    openvdb::FloatGrid::Ptr grid;
+    double voxel_size = 0;
+    double band = 0;              /* half-width in voxels */
+    uint64_t voxels = 0;          /* cached activeVoxelCount() */
+    openvdb::CoordBBox bbox;      /* cached active voxel bounds (index space) */
+    uint64_t memory = 0;          /* cached memUsage() */
+    std::once_flag hash_once;
+    uint64_t hash = 0;            /* computed on first request */
+};
+
+namespace {
+
+using openvdb::FloatGrid;
+using openvdb::Vec3I;
+using openvdb::Vec3s;
+using openvdb::Vec4I;
+
+constexpr double kDefaultBand = 3.0;
+constexpr double kGiB = 1024.0 * 1024.0 * 1024.0;
+/* Grid metadata holding the band half-width (voxels), so a loaded volume
+ * reports the same band as the one saved. */
+const char *const kBandMeta = "strata_band";
+const char *const kGridName = "surface";
+
+void ensure_initialized() {
+    static std::once_flag once;
+    std::call_once(once, [] { openvdb::initialize(); });
+}
+
+/* Runs f and converts every escaping exception into a status. The message
+ * names the operation so a user knows which call failed. */
+template <class F> strata_status guarded(strata_context *ctx, const char *what, F &&f) {
+    try {
+        ensure_initialized();
+        return f();
+    } catch (const std::bad_alloc &) {
+        return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", what);
+    } catch (const openvdb::IoError &e) {
+        return strata_fail(ctx, STRATA_ERR_IO, "%s: %s", what, e.what());
+    } catch (const std::exception &e) {
+        return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: %s", what, e.what());
+    } catch (...) {
+        return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: unknown C++ exception", what);
+    }
+}
+
+/* Runs f inside an arena of the context's thread count. task_arena::execute
+ * runs f on the calling thread and rethrows exceptions thrown inside it. */
+template <class F> auto in_arena(int threads, F &&f) -> decltype(f()) {
+    if (threads < 1) threads = 1;
+    tbb::task_arena arena(threads);
+    return arena.execute(std::forward<F>(f));
+}
+
+/* Process-wide cap set by strata_vdb_set_threads (on top of the per-call arenas). */
+std::mutex g_control_mutex;
+std::unique_ptr<tbb::global_control> g_control;
+
+/* ---- mesh checks and the memory estimate ---- */
+
+struct MeshInfo {
+    double bmin[3], bmax[3];
+    double max_extent;
+    double area;                 /* m^2, sum of (fan-triangulated) face areas */
+};
+
+struct VolumeParams {
+    double voxel;   /* m */
+    double band;    /* half-width, voxels */
+    double pad;     /* m, < 0 means "band * voxel" */
+};
+
+strata_status check_mesh(strata_context *ctx, const char *what, const strata_geo *mesh, MeshInfo *info) {
+    if (!mesh) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: mesh is NULL", what);
+    if (mesh->kind != STRATA_MESH)
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: geometry is not a mesh (kind %d)", what, (int)mesh->kind);
+    if (mesh->nfaces == 0 || !strata_geo_face_start(mesh) || !strata_geo_corners(mesh))
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: mesh has no faces", what);
+    const float *P = strata_geo_P(mesh);
+    if (!P || mesh->npoints == 0) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: mesh has no points", what);
+    if (strata_geo_has_nonfinite(mesh, 0))
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: mesh has NaN or infinite point positions", what);
+    float mn[3], mx[3];
+    strata_geo_bounds(mesh, mn, mx);
+    info->max_extent = 0;
+    for (int j = 0; j < 3; j++) {
+        info->bmin[j] = mn[j];
+        info->bmax[j] = mx[j];
+        info->max_extent = std::max(info->max_extent, (double)mx[j] - (double)mn[j]);
+    }
+    const uint32_t *fs = strata_geo_face_start(mesh), *cp = strata_geo_corners(mesh);
+    double area = 0;
+    for (size_t f = 0; f < mesh->nfaces; f++) {
+        const float *a = P + 3 * (size_t)cp[fs[f]];
+        for (uint32_t k = fs[f] + 1; k + 1 < fs[f + 1]; k++) {
+            const float *b = P + 3 * (size_t)cp[k], *c = P + 3 * (size_t)cp[k + 1];
+            double u[3], v[3];
+            for (int j = 0; j < 3; j++) { u[j] = (double)b[j] - a[j]; v[j] = (double)c[j] - a[j]; }
+            double n0 = u[1] * v[2] - u[2] * v[1], n1 = u[2] * v[0] - u[0] * v[2], n2 = u[0] * v[1] - u[1] * v[0];
+            area += 0.5 * std::sqrt(n0 * n0 + n1 * n1 + n2 * n2);
+        }
+    }
+    info->area = area;
+    return STRATA_OK;
+}
+
+strata_status check_opts(strata_context *ctx, const char *what, const strata_volume_opts *o,
+                         const MeshInfo &info, VolumeParams *p) {
+    if (!o) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: options are NULL (voxel size required)", what);
+    if (!std::isfinite(o->voxel_size))
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: voxel size must be a finite number of metres, got %g",
+                           what, o->voxel_size);
+    if (!(o->voxel_size > 0))
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: voxel size must be > 0 m, got %g", what, o->voxel_size);
+    if (o->voxel_size > info.max_extent)
+        return strata_fail(ctx, STRATA_ERR_INVALID,
+                           "%s: voxel size %g m is larger than the mesh's largest extent (%g m)", what,
+                           o->voxel_size, info.max_extent);
+    double band = o->band == 0 ? kDefaultBand : o->band;
+    if (!std::isfinite(band) || band < 1)
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: band must be a finite half-width >= 1 voxel, got %g", what,
+                           o->band);
+    if (band > 1000)
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: band %g voxels is absurd (at most 1000)", what, band);
+    if (!std::isfinite(o->pad) || o->pad < 0)
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: pad must be a finite number of metres >= 0, got %g", what,
+                           o->pad);
+    /* Index coordinates are int32 in OpenVDB; keep far away from overflow. */
+    double span = 0;
+    for (int j = 0; j < 3; j++)
+        span = std::max(span, std::max(std::fabs(info.bmin[j]), std::fabs(info.bmax[j])));
+    if (span / o->voxel_size + band + 2 > 1.0e9)
+        return strata_fail(ctx, STRATA_ERR_LIMIT,
+                           "%s: voxel size %g m is too small for coordinates up to %g m (index space overflow)",
+                           what, o->voxel_size, span);
+    p->voxel = o->voxel_size;
+    p->band = band;
+    p->pad = o->pad;
+    return STRATA_OK;
+}
+
+/*
+ * The estimate, made before anything is allocated.
+ *
+ * Voxels: the active voxels of a narrow-band level set are those within
+ * band*h of the surface on either side. By Steiner's formula, the volume of
+ * the shell |d| < r around a closed convex surface of area A is
+ * 2*A*r + (4/3)*pi*r^3 (the mean-curvature terms of the two sides cancel);
+ * polyhedral edges add about pi*r^2 per metre of edge, which we bound by the
+ * three bbox extents (exact for a box). In voxels, with r = (band + 1) * h (the
+ * +1 covers the voxels that straddle the band's edge):
+ *     A/h^2 * 2(band+1) + pi (band+1)^2 (ex+ey+ez)/h + (4/3) pi (band+1)^3
+ * capped by the voxel count of the bbox grown by the pad.
+ * Crumpled or self-intersecting meshes have more area than volume shell, so
+ * the area term over-counts them: the estimate errs high.
+ *
+ * Bytes: OpenVDB keeps active voxels in 8^3 leaves of 512 floats (2 KiB) plus
+ * a 64-byte mask and a small header; a band a few voxels thick crossing a leaf
+ * at an angle fills it only partly, so we count 1.5x the 4 bytes per voxel
+ * (6 B/voxel) for the distance grid. meshToLevelSet also builds, with the same
+ * topology, an Int32 closest-primitive index grid (6 B/voxel) and bool masks
+ * of the intersecting voxels (under 1 B/voxel), and per-thread partial grids
+ * of the surface layer while voxelising. Measured peak resident growth on a
+ * sphere and on the bench terrain was 9-11 B per active voxel; we charge 16.
+ */
+constexpr double kBytesPerVoxel = 16.0;
+
+double estimate_voxels(const MeshInfo &info, const VolumeParams &p, double h) {
+    const double r = p.band + 1;
+    const double pi = 3.14159265358979323846;
+    double ext_sum = 0, box = 1;
+    const double pad = p.pad > 0 ? p.pad : p.band * h;
+    for (int j = 0; j < 3; j++) {
+        double e = info.bmax[j] - info.bmin[j];
+        ext_sum += e;
+        box *= std::floor((e + 2 * pad) / h) + 2;
+    }
+    double shell = info.area / (h * h) * 2 * r + pi * r * r * ext_sum / h + 4.0 / 3.0 * pi * r * r * r;
+    return std::min(shell, box);
+}
+
+double estimate_bytes(double voxels) { return voxels * kBytesPerVoxel + 64.0 * 1024; }
+
+/* The smallest voxel size (m) whose estimate fits under cap: the estimate
+ * decreases with h, so bisect between the requested size and the extent. */
+double smallest_fitting_voxel(const MeshInfo &info, const VolumeParams &p, double cap) {
+    double lo = p.voxel, hi = info.max_extent;
+    if (estimate_bytes(estimate_voxels(info, p, hi)) > cap) return -1;
+    for (int i = 0; i < 100; i++) {
+        double mid = 0.5 * (lo + hi);
+        if (estimate_bytes(estimate_voxels(info, p, mid)) > cap) lo = mid;
+        else hi = mid;
+    }
+    return hi;
+}
+
+/* Interrupter: OpenVDB calls wasInterrupted() from every worker thread, often
+ * without a percentage. The user's progress callback is only ever called from
+ * the thread that made the strata call (callbacks are not required to be
+ * thread-safe); the others just read the stop flag. Calls without a
+ * percentage are throttled to one callback per 50 ms. */
+struct ProgressInterrupter final : openvdb::util::NullInterrupter {
+    ProgressInterrupter(strata_context *c, const char *w) : ctx(c), what(w), owner(std::this_thread::get_id()) {}
+    bool wasInterrupted(int percent = -1) override {
+        if (stop.load(std::memory_order_relaxed)) return true;
+        if (std::this_thread::get_id() != owner) return false;
+        if (percent >= 0) {
+            fraction = std::max(fraction, std::min(1.0, percent / 100.0));
+        } else {
+            if ((++calls & 255u) != 0) return false;
+            double t = strata_now();
+            if (t - last_report < 0.05) return false;
+            last_report = t;
+        }
+        if (strata_progress(ctx, what, fraction) != STRATA_OK) {
+            stop.store(true, std::memory_order_relaxed);
+            return true;
+        }
+        return false;
+    }
+    strata_context *ctx;
+    const char *what;
+    std::thread::id owner;
+    std::atomic<bool> stop{false};
+    double fraction = 0;
+    unsigned calls = 0;
+    double last_report = 0;
+};
+
+strata_volume *new_volume(FloatGrid::Ptr grid, double band) {
+    void *mem = strata_malloc(sizeof(strata_volume));
+    if (!mem) throw std::bad_alloc();
+    strata_volume *v = new (mem) strata_volume();
+    v->grid = std::move(grid);
+    v->voxel_size = v->grid->voxelSize()[0];
+    v->band = band;
+    /* activeVoxelCount / evalActiveVoxelBoundingBox / memUsage run TBB
+     * reductions; they are computed here, inside the caller's arena, so the
+     * context-free accessors never start threads of their own. */
+    v->voxels = v->grid->activeVoxelCount();
+    v->bbox = v->grid->evalActiveVoxelBoundingBox();
+    v->memory = v->grid->memUsage();
+    return v;
+}
+
+/* Content hash of a grid, independent of how it was built: voxel size,
+ * background, then every tile above the leaf level and every leaf, in the
+ * tree's own iteration order (root table sorted by coordinate, internal nodes
+ * by child offset: a pure function of the topology, not of the threads that
+ * built it). A leaf contributes its origin, its active mask and its 512
+ * values (inactive values too: they carry the inside/outside sign). */
+uint64_t grid_hash(const FloatGrid &grid) {
+    strata_hasher h;
+    strata_hash_init(&h, 0);
+    strata_hash_str(&h, "strata.volume.v1");
+    double vs = grid.voxelSize()[0];
+    strata_hash_update(&h, &vs, sizeof vs);
+    float bg = grid.background();
+    strata_hash_update(&h, &bg, sizeof bg);
+    const auto &tree = grid.tree();
+    auto tile = tree.cbeginValueAll();
+    tile.setMaxDepth(tile.getLeafDepth() - 1); /* tiles only, no leaf voxels */
+    for (; tile; ++tile) {
+        openvdb::Coord c = tile.getCoord();
+        int32_t rec[5] = {c.x(), c.y(), c.z(), (int32_t)tile.getDepth(), tile.isValueOn() ? 1 : 0};
+        strata_hash_update(&h, rec, sizeof rec);
+        float value = *tile;
+        strata_hash_update(&h, &value, sizeof value);
+    }
+    using Leaf = FloatGrid::TreeType::LeafNodeType;
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
+        openvdb::Coord o = leaf->origin();
+        int32_t origin[3] = {o.x(), o.y(), o.z()};
+        strata_hash_update(&h, origin, sizeof origin);
+        const auto &mask = leaf->getValueMask();
+        for (openvdb::Index w = 0; w < Leaf::NodeMaskType::WORD_COUNT; w++) {
+            uint64_t word = mask.template getWord<uint64_t>(w);
+            strata_hash_u64(&h, word);
+        }
+        strata_hash_update(&h, leaf->buffer().data(), sizeof(float) * Leaf::SIZE);
+    }
+    return strata_hash_final(&h);
+}
+
+/* Builds a unique temporary name beside path: "<dir>/.<name>.tmp.<pid>.<n>"
+ * (the same scheme as strata_outfile_open in runtime/io/file.c). */
+std::string temp_path_beside(const char *path) {
+    static std::atomic<long> counter{0};
+    std::string p(path);
+    size_t slash = p.rfind('/');
+    std::string dir = slash == std::string::npos ? std::string() : p.substr(0, slash + 1);
+    std::string name = slash == std::string::npos ? p : p.substr(slash + 1);
+    return dir + "." + name + ".tmp." + std::to_string((long)getpid()) + "." + std::to_string(++counter);
+}
+
+/* OpenVDB writes a random UUID into every file header (Archive::writeHeader),
+ * so two saves of one grid differ. Replace it with one derived from the
+ * content hash: the same volume then always gives the same bytes, and the
+ * UUID still tells different contents apart (it is only used to identify
+ * files for delayed loading). Header layout (io/Archive.cc, file version
+ * 222+): int64 magic, uint32 file version, uint32 library major, uint32
+ * library minor, uint8 "has grid offsets", 36 ASCII characters of UUID. */
+constexpr long kUuidOffset = 8 + 4 + 4 + 4 + 1;
+constexpr int kUuidLength = 36;
+
+bool set_header_uuid(FILE *fp, uint64_t hash) {
+    char old_uuid[kUuidLength];
+    if (fseek(fp, kUuidOffset, SEEK_SET) != 0 || fread(old_uuid, 1, kUuidLength, fp) != (size_t)kUuidLength)
+        return false;
+    /* Only overwrite what really looks like a UUID (8-4-4-4-12 hex digits). */
+    for (int i = 0; i < kUuidLength; i++) {
+        bool dash = i == 8 || i == 13 || i == 18 || i == 23;
+        if (dash ? old_uuid[i] != '-' : !std::isxdigit((unsigned char)old_uuid[i])) return true;
+    }
+    uint64_t second = strata_hash_bytes(&hash, sizeof hash, 0x5eedULL);
+    char hex[33];
+    snprintf(hex, sizeof hex, "%016llx%016llx", (unsigned long long)hash, (unsigned long long)second);
+    /* RFC 4122 layout, version 8 ("custom") and variant bits set. */
+    hex[12] = '8';
+    hex[16] = "89ab"[hex[16] % 4];
+    char uuid[kUuidLength + 1];
+    snprintf(uuid, sizeof uuid, "%.8s-%.4s-%.4s-%.4s-%.12s", hex, hex + 8, hex + 12, hex + 16, hex + 20);
+    return fseek(fp, kUuidOffset, SEEK_SET) == 0 && fwrite(uuid, 1, kUuidLength, fp) == (size_t)kUuidLength;
+}
+
+/* OpenVDB's file magic (io/Archive.h OPENVDB_MAGIC = 0x56444220, " BDV"). */
+constexpr int64_t kVdbMagic = 0x56444220;
+
+} // namespace
+
+extern "C" {
+
+void strata_vdb_set_threads(int n) {
+    try {
+        std::lock_guard<std::mutex> lock(g_control_mutex);
+        g_control.reset();
+        if (n >= 1)
+            g_control = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                              (size_t)n);
+    } catch (...) {
+        /* Only bad_alloc is possible; without the cap the per-call arenas still
+         * limit every strata call. */
+    }
+}
+
+strata_status strata_volume_estimate(strata_context *ctx, const strata_geo *mesh, const strata_volume_opts *o,
+                                     double *voxels, double *bytes) {
+    const char *what = "volume.estimate";
+    return guarded(ctx, what, [&]() -> strata_status {
+        MeshInfo info;
+        VolumeParams p;
+        strata_status s = check_mesh(ctx, what, mesh, &info);
+        if (s == STRATA_OK) s = check_opts(ctx, what, o, info, &p);
+        if (s != STRATA_OK) return s;
+        double n = estimate_voxels(info, p, p.voxel);
+        if (voxels) *voxels = n;
+        if (bytes) *bytes = estimate_bytes(n);
+        return STRATA_OK;
+    });
+}
+
+strata_status strata_volume_from_mesh(strata_context *ctx, const strata_geo *mesh, const strata_volume_opts *o,
+                                      strata_volume **out) {
+    const char *what = "volume.from_mesh";
+    if (out) *out = nullptr;
+    return guarded(ctx, what, [&]() -> strata_status {
+        if (!out) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: out is NULL", what);
+        MeshInfo info;
+        VolumeParams p;
+        strata_status s = check_mesh(ctx, what, mesh, &info);
+        if (s == STRATA_OK) s = check_opts(ctx, what, o, info, &p);
+        if (s != STRATA_OK) return s;
+
+        /* A signed distance needs an inside: refuse open meshes up front, naming
+         * an edge, instead of letting the flood fill leak into a wrong sign. */
+        strata_edge_report report;
+        s = strata_geo_edge_report(ctx, mesh, &report);
+        if (s != STRATA_OK) return s;
+        if (report.open_edges > 0)
+            return strata_fail(ctx, STRATA_ERR_INVALID,
+                               "%s: mesh is not closed: %zu open edges (e.g. between points %u and %u); close it "
+                               "or use an unsigned-distance option",
+                               what, report.open_edges, (unsigned)report.first_open[0],
+                               (unsigned)report.first_open[1]);
+
+        double est_voxels = estimate_voxels(info, p, p.voxel);
+        double est_bytes = estimate_bytes(est_voxels);
+        uint64_t cap = strata_context_memory_cap(ctx);
+        if (est_bytes > (double)cap) {
+            double fit = smallest_fitting_voxel(info, p, (double)cap);
+            if (fit > 0)
+                return strata_fail(ctx, STRATA_ERR_LIMIT,
+                                   "%s: voxel size %g m needs an estimated %.3g active voxels (%.2f GiB), over the "
+                                   "memory cap of %.2f GiB; the smallest voxel size that fits is %.4g m",
+                                   what, p.voxel, est_voxels, est_bytes / kGiB, (double)cap / kGiB, fit);
+            return strata_fail(ctx, STRATA_ERR_LIMIT,
+                               "%s: voxel size %g m needs an estimated %.3g active voxels (%.2f GiB), over the "
+                               "memory cap of %.2f GiB; no voxel size up to the mesh extent fits",
+                               what, p.voxel, est_voxels, est_bytes / kGiB, (double)cap / kGiB);
+        }
+
+        /* Points and faces for OpenVDB: triangles and quads as they are,
+         * longer polygons fan-triangulated first (strata_geo_triangulate). */
+        strata_geo *tri_mesh = nullptr;
+        const strata_geo *src = mesh;
+        bool needs_triangulation = false;
+        for (size_t f = 0; f < mesh->nfaces && !needs_triangulation; f++)
+            needs_triangulation = strata_geo_face_size(mesh, f) > 4;
+        if (needs_triangulation) {
+            s = strata_geo_triangulate(ctx, mesh, &tri_mesh);
+            if (s != STRATA_OK) return s;
+            src = tri_mesh;
+        }
+        std::unique_ptr<strata_geo, void (*)(strata_geo *)> tri_guard(tri_mesh, strata_geo_release);
+
+        const float *P = strata_geo_P(src);
+        std::vector<Vec3s> points(src->npoints);
+        for (size_t i = 0; i < src->npoints; i++) points[i] = Vec3s(P[3 * i], P[3 * i + 1], P[3 * i + 2]);
+        std::vector<Vec3I> triangles;
+        std::vector<Vec4I> quads;
+        const uint32_t *fs = strata_geo_face_start(src), *cp = strata_geo_corners(src);
+        for (size_t f = 0; f < src->nfaces; f++) {
+            const uint32_t *c = cp + fs[f];
+            if (fs[f + 1] - fs[f] == 3) triangles.emplace_back(c[0], c[1], c[2]);
+            else quads.emplace_back(c[0], c[1], c[2], c[3]);
+        }
+        tri_guard.reset();
+
+        s = strata_progress(ctx, what, 0.0);
+        if (s != STRATA_OK) return s;
+        ProgressInterrupter interrupter(ctx, what);
+        auto transform = openvdb::math::Transform::createLinearTransform(p.voxel);
+        FloatGrid::Ptr grid;
+        strata_volume *v = nullptr;
+        in_arena(strata_context_threads(ctx), [&] {
+            grid = openvdb::tools::meshToLevelSet<FloatGrid>(interrupter, *transform, points, triangles, quads,
+                                                             (float)p.band);
+            if (!interrupter.stop.load() && grid) {
+                grid->setGridClass(openvdb::GRID_LEVEL_SET);
+                grid->setName(kGridName);
+                v = new_volume(grid, p.band);
+            }
+        });
+        if (interrupter.stop.load() || !v) {
+            strata_volume_release(v);
+            /* strata_progress already recorded "volume.from_mesh: interrupted". */
+            if (interrupter.stop.load()) return STRATA_ERR_INTERRUPTED;
+            return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no grid", what);
+        }
+        s = strata_progress(ctx, what, 1.0);
+        if (s != STRATA_OK) {
+            strata_volume_release(v);
+            return s;
+        }
+        *out = v;
+        return STRATA_OK;
+    });
+}
+
+strata_volume *strata_volume_retain(strata_volume *v) {
+    if (v) v->refcount.fetch_add(1, std::memory_order_relaxed);
+    return v;
+}
+
+void strata_volume_release(strata_volume *v) {
+    if (!v) return;
+    if (v->refcount.fetch_sub(1, std::memory_order_acq_rel) != 1) return;
+    try {
+        v->~strata_volume();
+    } catch (...) {
+        /* destructors of shared_ptr and trees do not throw; nothing to report */
+    }
+    strata_free(v);
+}
+
+uint64_t strata_volume_voxel_count(const strata_volume *v) { return v ? v->voxels : 0; }
+
+double strata_volume_voxel_size(const strata_volume *v) { return v ? v->voxel_size : 0; }
+
+void strata_volume_bounds(const strata_volume *v, double mn[3], double mx[3]) {
+    if (!v || v->voxels == 0 || v->bbox.empty()) {
+        for (int j = 0; j < 3; j++) { mn[j] = INFINITY; mx[j] = -INFINITY; }
+        return;
+    }
+    /* Voxel i covers [i - 1/2, i + 1/2] in index space (OpenVDB puts voxel
+     * centres on integer coordinates); report the extent of the voxel cells. */
+    try {
+        const auto &xf = v->grid->transform();
+        openvdb::Vec3d lo = xf.indexToWorld(v->bbox.min().asVec3d() - openvdb::Vec3d(0.5));
+        openvdb::Vec3d hi = xf.indexToWorld(v->bbox.max().asVec3d() + openvdb::Vec3d(0.5));
+        for (int j = 0; j < 3; j++) { mn[j] = std::min(lo[j], hi[j]); mx[j] = std::max(lo[j], hi[j]); }
+    } catch (...) {
+        for (int j = 0; j < 3; j++) { mn[j] = INFINITY; mx[j] = -INFINITY; }
+    }
+}
+
+double strata_volume_band(const strata_volume *v) { return v ? v->band : 0; }
+
+uint64_t strata_volume_memory_bytes(const strata_volume *v) { return v ? v->memory : 0; }
+
+uint64_t strata_volume_hash(const strata_volume *v) {
+    if (!v) return 0;
+    strata_volume *mv = const_cast<strata_volume *>(v); /* the lazily computed cache only */
+    try {
+        std::call_once(mv->hash_once, [mv] { mv->hash = grid_hash(*mv->grid); });
+    } catch (...) {
+        return 0; /* grid_hash only reads memory; cannot happen in practice */
+    }
+    return mv->hash;
+}
+
+strata_status strata_volume_to_mesh(strata_context *ctx, const strata_volume *v, const strata_to_mesh_opts *o,
+                                    strata_geo **out) {
+    const char *what = "volume.to_mesh";
+    if (out) *out = nullptr;
+    return guarded(ctx, what, [&]() -> strata_status {
+        if (!v || !out) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: volume or out is NULL", what);
+        double iso = o ? o->isovalue : 0.0, adaptivity = o ? o->adaptivity : 0.0;
+        if (!std::isfinite(iso))
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: isovalue must be finite, got %g", what, iso);
+        double band_m = v->band * v->voxel_size;
+        if (std::fabs(iso) >= band_m)
+            return strata_fail(ctx, STRATA_ERR_INVALID,
+                               "%s: isovalue %g m is outside the narrow band (half-width %g m)", what, iso, band_m);
+        if (!std::isfinite(adaptivity) || adaptivity < 0 || adaptivity > 1)
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: adaptivity must be in [0, 1], got %g", what,
+                               adaptivity);
+        strata_status s = strata_progress(ctx, what, 0.0);
+        if (s != STRATA_OK) return s;
+
+        std::vector<Vec3s> points;
+        std::vector<Vec3I> triangles;
+        std::vector<Vec4I> quads;
+        /* Output order is a function of the grid alone: volumeToMesh numbers
+         * points by a serial prefix sum over the leaves of its sign-flag tree
+         * (tree order) and keeps one polygon pool per leaf, concatenated in
+         * leaf order, so 1 and N threads give the same arrays
+         * (VolumeToMesh.h, VolumeToMesh::operator()); test_volume checks it. */
+        in_arena(strata_context_threads(ctx), [&] {
+            openvdb::tools::volumeToMesh(*v->grid, points, triangles, quads, iso, adaptivity, true);
+        });
+
+        size_t ntris = triangles.size() + 2 * quads.size();
+        if (points.size() > (size_t)UINT32_MAX || ntris > (size_t)UINT32_MAX / 3)
+            return strata_fail(ctx, STRATA_ERR_LIMIT, "%s: %zu points / %zu triangles exceed 32-bit indices", what,
+                               points.size(), ntris);
+        std::vector<float> P(points.size() * 3);
+        for (size_t i = 0; i < points.size(); i++)
+            for (int j = 0; j < 3; j++) P[3 * i + j] = points[i][j];
+        points = std::vector<Vec3s>();
+
+        /* Winding: for a level set (negative inside) OpenVDB emits polygons
+         * whose right-hand normal points into the solid (checked in
+         * test_volume by the signed volume of a sphere), so every triangle is
+         * written with its last two corners swapped: normals point out. */
+        std::vector<uint32_t> T;
+        T.reserve(ntris * 3);
+        auto emit = [&T](uint32_t a, uint32_t b, uint32_t c) {
+            T.push_back(a);
+            T.push_back(c);
+            T.push_back(b);
+        };
+        for (const Vec3I &t : triangles) emit(t[0], t[1], t[2]);
+        for (const Vec4I &q : quads) {
+            /* Split along the shorter diagonal (better shaped triangles); on a
+             * tie, the 0-2 diagonal. Depends only on positions: deterministic. */
+            const float *p0 = &P[3 * (size_t)q[0]], *p1 = &P[3 * (size_t)q[1]];
+            const float *p2 = &P[3 * (size_t)q[2]], *p3 = &P[3 * (size_t)q[3]];
+            double d02 = 0, d13 = 0;
+            for (int j = 0; j < 3; j++) {
+                double a = (double)p2[j] - p0[j], b = (double)p3[j] - p1[j];
+                d02 += a * a;
+                d13 += b * b;
+            }
+            if (d02 <= d13) {
+                emit(q[0], q[1], q[2]);
+                emit(q[0], q[2], q[3]);
+            } else {
+                emit(q[0], q[1], q[3]);
+                emit(q[1], q[2], q[3]);
+            }
+        }
+        triangles = std::vector<Vec3I>();
+        quads = std::vector<Vec4I>();
+
+        strata_geo *g = nullptr;
+        if (ntris == 0) {
+            g = strata_geo_new(STRATA_MESH, 0);
+            if (!g) return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", what);
+        } else {
+            s = strata_mesh_from_triangles(ctx, P.data(), P.size() / 3, T.data(), ntris, &g);
+            if (s != STRATA_OK) return s;
+        }
+        s = strata_geo_compute_normals(ctx, g);
+        if (s == STRATA_OK) s = strata_progress(ctx, what, 1.0);
+        if (s != STRATA_OK) {
+            strata_geo_release(g);
+            return s;
+        }
+        *out = g;
+        return STRATA_OK;
+    });
+}
+
+strata_status strata_volume_save(strata_context *ctx, const strata_volume *v, const char *path) {
+    const char *what = "volume.save";
+    std::string tmp;
+    strata_status result = guarded(ctx, what, [&]() -> strata_status {
+        if (!v || !path || !*path) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: volume or path missing", what);
+        /* A shallow copy (shares the tree) so the metadata OpenVDB adds while
+         * writing (file_bbox_min, file_voxel_count, ...) never touches the
+         * shared, immutable grid of the volume. */
+        FloatGrid::Ptr copy = v->grid->copy();
+        copy->setName(kGridName);
+        copy->setGridClass(openvdb::GRID_LEVEL_SET);
+        copy->insertMeta(kBandMeta, openvdb::DoubleMetadata(v->band));
+        uint64_t hash = strata_volume_hash(v);
+        tmp = temp_path_beside(path);
+        in_arena(strata_context_threads(ctx), [&] {
+            openvdb::io::File file(tmp);
+            openvdb::GridCPtrVec grids{copy};
+            file.write(grids);
+            file.close();
+        });
+        FILE *fp = fopen(tmp.c_str(), "r+b");
+        if (!fp) return strata_fail(ctx, STRATA_ERR_IO, "%s: %s: cannot reopen temporary file: %s", what, path,
+                                    std::strerror(errno));
+        bool ok = set_header_uuid(fp, hash);
+        ok = fflush(fp) == 0 && ok;
+        ok = (fsync(fileno(fp)) == 0 || errno == EINVAL) && ok;
+        ok = fclose(fp) == 0 && ok;
+        if (!ok) return strata_fail(ctx, STRATA_ERR_IO, "%s: %s: write failed: %s", what, path, std::strerror(errno));
+        if (std::rename(tmp.c_str(), path) != 0)
+            return strata_fail(ctx, STRATA_ERR_IO, "%s: %s: cannot rename into place: %s", what, path,
+                               std::strerror(errno));
+        tmp.clear();
+        return STRATA_OK;
+    });
+    if (!tmp.empty()) std::remove(tmp.c_str()); /* failed part-way: leave no half file */
+    return result;
+}
+
+strata_status strata_volume_load(strata_context *ctx, const char *path, strata_volume **out) {
+    const char *what = "volume.load";
+    if (out) *out = nullptr;
+    return guarded(ctx, what, [&]() -> strata_status {
+        if (!path || !out) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: path or out is NULL", what);
+        /* Check the file ourselves first: OpenVDB's messages for a missing or
+         * foreign file are less direct. */
+        FILE *fp = fopen(path, "rb");
+        if (!fp) return strata_fail(ctx, STRATA_ERR_IO, "%s: cannot open '%s': %s", what, path, std::strerror(errno));
+        int64_t magic = 0;
+        size_t got = fread(&magic, 1, sizeof magic, fp);
+        fclose(fp);
+        if (got != sizeof magic || magic != kVdbMagic)
+            return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s' is not a VDB file (bad magic number)", what, path);
+
+        openvdb::io::File file(path);
+        try {
+            file.open(false); /* no delayed loading: read now, keep no mapping */
+        } catch (const std::exception &e) {
+            return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s' is not a readable VDB file: %s", what, path,
+                               e.what());
+        }
+        std::string name;
+        openvdb::GridBase::Ptr meta;
+        for (auto it = file.beginName(); it != file.endName(); ++it) {
+            openvdb::GridBase::Ptr m = file.readGridMetadata(it.gridName());
+            if (m && m->isType<FloatGrid>()) {
+                name = it.gridName();
+                meta = m;
+                break;
+            }
+        }
+        if (!meta) {
+            file.close();
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: '%s' holds no float grid", what, path);
+        }
+        /* The writer records the in-memory size; refuse before reading it. */
+        openvdb::Metadata::ConstPtr mem = meta->getMetadata<openvdb::Int64Metadata>("file_mem_bytes");
+        if (mem) {
+            double bytes = (double)static_cast<const openvdb::Int64Metadata &>(*mem).value();
+            uint64_t cap = strata_context_memory_cap(ctx);
+            if (bytes > (double)cap) {
+                file.close();
+                return strata_fail(ctx, STRATA_ERR_LIMIT,
+                                   "%s: '%s': grid '%s' needs %.2f GiB, over the memory cap of %.2f GiB", what, path,
+                                   name.c_str(), bytes / kGiB, (double)cap / kGiB);
+            }
+        }
+        if (!meta->hasUniformVoxels()) {
+            file.close();
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: '%s': grid '%s' has non-uniform voxels", what, path,
+                               name.c_str());
+        }
+        strata_volume *v = nullptr;
+        try {
+            in_arena(strata_context_threads(ctx), [&] {
+                FloatGrid::Ptr grid = openvdb::gridPtrCast<FloatGrid>(file.readGrid(name));
+                file.close();
+                if (!grid) return;
+                double band = 0;
+                openvdb::Metadata::Ptr b = grid->getMetadata<openvdb::DoubleMetadata>(kBandMeta);
+                if (b) band = static_cast<openvdb::DoubleMetadata &>(*b).value();
+                if (!std::isfinite(band) || band <= 0)
+                    band = std::fabs((double)grid->background()) / grid->voxelSize()[0];
+                /* The file-level statistics are not part of the volume. */
+                for (const char *k : {"file_bbox_min", "file_bbox_max", "file_mem_bytes", "file_voxel_count",
+                                      "file_compression", "file_delayed_load"})
+                    grid->removeMeta(k);
+                v = new_volume(grid, band);
+            });
+        } catch (const openvdb::Exception &e) {
+            return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s': %s", what, path, e.what());
+        }
+        if (!v) return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s': grid '%s' could not be read", what, path,
+                                   name.c_str());
+        *out = v;
+        return STRATA_OK;
+    });
+}
+
+} // extern "C"

@@ -1,0 +1,52 @@
+/* A regular grid in the XZ plane: the usual terrain source (report 2.1.1). */
+#include "geo/geo.h"
+#include <math.h>
+
+strata_status strata_grid(strata_context *ctx, const strata_grid_opts *o, strata_geo **out) {
+    int nx = o->cells[0], nz = o->cells[1];
+    if (!(o->size[0] > 0) || !(o->size[1] > 0) || !isfinite(o->size[0]) || !isfinite(o->size[1]))
+        return strata_fail(ctx, STRATA_ERR_INVALID, "grid: size must be positive and finite (got %g x %g)",
+                           (double)o->size[0], (double)o->size[1]);
+    if (nx < 1 || nz < 1 || nx > 65535 || nz > 65535)
+        return strata_fail(ctx, STRATA_ERR_INVALID, "grid: cells must be 1 to 65535 per side (got %d x %d)", nx, nz);
+    size_t np = (size_t)(nx + 1) * (size_t)(nz + 1), nt = (size_t)nx * (size_t)nz * 2;
+    if (np * 40 + nt * 12 > strata_context_memory_cap(ctx))
+        return strata_fail(ctx, STRATA_ERR_LIMIT, "grid: %d x %d cells need about %.1f GiB, over the memory cap",
+                           nx, nz, (double)(np * 40 + nt * 12) / (1 << 30));
+    strata_geo *g = strata_geo_new(STRATA_MESH, np);
+    if (!g) return strata_fail(ctx, STRATA_ERR_NOMEM, "grid: out of memory for %zu points", np);
+    float *P = strata_geo_P_write(g);
+    float *uv = strata_geo_add(ctx, g, STRATA_POINT, "uv", STRATA_FLOAT, 2);
+    float *N = strata_geo_add(ctx, g, STRATA_POINT, "N", STRATA_FLOAT, 3);
+    uint32_t *tri = strata_malloc(nt * 3 * sizeof *tri);
+    if (!uv || !N || !tri) {
+        strata_free(tri);
+        strata_geo_release(g);
+        return strata_fail(ctx, STRATA_ERR_NOMEM, "grid: out of memory");
+    }
+    for (int j = 0; j <= nz; j++)
+        for (int i = 0; i <= nx; i++) {
+            size_t k = (size_t)j * (nx + 1) + i;
+            float u = (float)i / nx, v = (float)j / nz;
+            P[3 * k + 0] = o->center[0] + (u - 0.5f) * o->size[0];
+            P[3 * k + 1] = o->center[1];
+            P[3 * k + 2] = o->center[2] + (v - 0.5f) * o->size[1];
+            uv[2 * k] = u;
+            uv[2 * k + 1] = v;
+            N[3 * k + 1] = 1;
+        }
+    /* Counter-clockwise seen from +Y (right-handed, +Y up): normals point up. */
+    size_t t = 0;
+    for (int j = 0; j < nz; j++)
+        for (int i = 0; i < nx; i++) {
+            uint32_t a = (uint32_t)(j * (nx + 1) + i), b = a + 1, c = a + (uint32_t)(nx + 1), d = c + 1;
+            uint32_t *q = tri + 6 * t++;
+            q[0] = a; q[1] = c; q[2] = b;
+            q[3] = b; q[4] = c; q[5] = d;
+        }
+    strata_status s = strata_geo_set_faces(ctx, g, nt, NULL, tri, nt * 3);
+    strata_free(tri);
+    if (s) { strata_geo_release(g); return s; }
+    *out = g;
+    return STRATA_OK;
+}

@@ -1,0 +1,90 @@
+/* Gradient noise and fBm.
+ * Perlin's improved noise (K. Perlin, "Improving Noise", SIGGRAPH 2002): quintic
+ * fade 6t^5-15t^4+10t^3 and the 12 cube-edge gradients. Instead of a 256-entry
+ * permutation table, the gradient of a lattice corner is chosen by hashing its
+ * integer coordinates with the seed, so the noise has no 256-cell period and is a
+ * pure function of world position and seed (tiles agree on their halo). */
+#include "geo/noise.h"
+#include <math.h>
+
+static inline uint32_t corner_hash(uint64_t seed, int32_t x, int32_t y, int32_t z) {
+    /* A murmur3-style finaliser over the mixed coordinates: cheap and well spread. */
+    uint64_t h = seed ^ 0x9E3779B97F4A7C15ULL;
+    h ^= (uint64_t)(uint32_t)x * 0xFF51AFD7ED558CCDULL;
+    h = (h ^ (h >> 29)) * 0xC4CEB9FE1A85EC53ULL;
+    h ^= (uint64_t)(uint32_t)y * 0x9E3779B185EBCA87ULL;
+    h = (h ^ (h >> 32)) * 0xFF51AFD7ED558CCDULL;
+    h ^= (uint64_t)(uint32_t)z * 0xC2B2AE3D27D4EB4FULL;
+    h = (h ^ (h >> 29)) * 0xC4CEB9FE1A85EC53ULL;
+    return (uint32_t)(h >> 32);
+}
+
+static inline float grad(uint32_t h, float x, float y, float z) {
+    /* the 12 directions to the edges of a cube, picked without bias (h % 12) */
+    switch (h % 12u) {
+    case 0: return x + y;
+    case 1: return -x + y;
+    case 2: return x - y;
+    case 3: return -x - y;
+    case 4: return x + z;
+    case 5: return -x + z;
+    case 6: return x - z;
+    case 7: return -x - z;
+    case 8: return y + z;
+    case 9: return -y + z;
+    case 10: return y - z;
+    default: return -y - z;
+    }
+}
+
+static inline float fade(float t) { return t * t * t * (t * (t * 6 - 15) + 10); }
+static inline float lerp(float t, float a, float b) { return a + t * (b - a); }
+
+float strata_noise_perlin(uint64_t seed, float x, float y, float z) {
+    float fx = floorf(x), fy = floorf(y), fz = floorf(z);
+    int32_t X = (int32_t)fx, Y = (int32_t)fy, Z = (int32_t)fz;
+    x -= fx; y -= fy; z -= fz;
+    float u = fade(x), v = fade(y), w = fade(z);
+    float n000 = grad(corner_hash(seed, X, Y, Z), x, y, z);
+    float n100 = grad(corner_hash(seed, X + 1, Y, Z), x - 1, y, z);
+    float n010 = grad(corner_hash(seed, X, Y + 1, Z), x, y - 1, z);
+    float n110 = grad(corner_hash(seed, X + 1, Y + 1, Z), x - 1, y - 1, z);
+    float n001 = grad(corner_hash(seed, X, Y, Z + 1), x, y, z - 1);
+    float n101 = grad(corner_hash(seed, X + 1, Y, Z + 1), x - 1, y, z - 1);
+    float n011 = grad(corner_hash(seed, X, Y + 1, Z + 1), x, y - 1, z - 1);
+    float n111 = grad(corner_hash(seed, X + 1, Y + 1, Z + 1), x - 1, y - 1, z - 1);
+    float r = lerp(w, lerp(v, lerp(u, n000, n100), lerp(u, n010, n110)),
+                   lerp(v, lerp(u, n001, n101), lerp(u, n011, n111)));
+    /* The improved noise peaks a little above 1 in rare corners; clamp so the
+     * documented range [-1, 1] holds exactly. */
+    return r > 1 ? 1 : (r < -1 ? -1 : r);
+}
+
+float strata_noise_fbm(const strata_fbm_opts *o, float x, float y, float z) {
+    int oct = o->octaves > 0 ? (o->octaves > 16 ? 16 : o->octaves) : 5;
+    float lac = o->lacunarity > 0 ? o->lacunarity : 2.0f, gain = o->gain > 0 ? o->gain : 0.5f;
+    float fx = o->frequency[0], fy = o->frequency[1], fz = o->frequency[2];
+    float amp = 1, sum = 0, norm = 0;
+    for (int i = 0; i < oct; i++) {
+        /* each octave has its own seed so octaves do not line up at the origin */
+        sum += amp * strata_noise_perlin(o->seed + (uint64_t)i * 0x632BE59BD9B4E019ULL, x * fx, y * fy, z * fz);
+        norm += amp;
+        amp *= gain;
+        fx *= lac; fy *= lac; fz *= lac;
+    }
+    return sum / norm;
+}
+
+typedef struct fbm_job { const strata_fbm_opts *o; const float *P; float *out; } fbm_job;
+
+static strata_status fbm_range(void *user, size_t b, size_t e) {
+    fbm_job *j = user;
+    for (size_t i = b; i < e; i++) j->out[i] = strata_noise_fbm(j->o, j->P[3 * i], j->P[3 * i + 1], j->P[3 * i + 2]);
+    return STRATA_OK;
+}
+
+strata_status strata_noise_fbm_bulk(strata_context *ctx, const strata_fbm_opts *o, const float *P, size_t n,
+                                    float *out) {
+    fbm_job j = {o, P, out};
+    return strata_parallel_for(ctx, n, 4096, fbm_range, &j);
+}

@@ -1,0 +1,20 @@
+/* The strata host: one Lua state running one recipe (used by cli/main.c). */
+#ifndef STRATA_HOST_H
+#define STRATA_HOST_H
+
+typedef struct strata_host_opts {
+    const char *recipe;       /* path of the recipe file */
+    const char *out_dir;      /* NULL: out/<recipe name> */
+    int threads;              /* < 1: all cores */
+    int preview;              /* write preview.png */
+    int nparams;
+    const char **params;      /* "key.path=value" */
+    const char *params_file;  /* NULL or a file of key.path=value lines */
+    int quiet;
+} strata_host_opts;
+
+/* Runs the recipe; returns the process exit status (0 on success). Errors are
+ * printed to stderr as "strata: FILE:LINE: cause" followed by a traceback. */
+int strata_host_run(const strata_host_opts *o);
+
+#endif

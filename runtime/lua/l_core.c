@@ -1,0 +1,302 @@
+/* The raw C module "strata.core": constructors, loading, hashing, random
+ * numbers. lua/strata/init.lua wraps it into the friendly API. */
+#include "lua/lstrata.h"
+#include "io/io.h"
+#include "ray/ray.h"
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <errno.h>
+#include <sys/stat.h>
+
+int strata_lua_array_new(lua_State *L);
+int strata_lua_volume_from_mesh(lua_State *L);
+int strata_lua_volume_estimate(lua_State *L);
+int strata_lua_volume_load(lua_State *L);
+void strata_lua_push_saved(lua_State *L);
+
+/* grid{size = {x, z}, cells = {nx, nz}, center = {x, y, z}} */
+static int l_grid(lua_State *L) {
+    luaL_checktype(L, 1, LUA_TTABLE);
+    double size[2] = {100, 100}, cells[2] = {100, 100}, c[3] = {0, 0, 0};
+    strata_lua_opt_vec(L, 1, "size", size, 2);
+    strata_lua_opt_vec(L, 1, "cells", cells, 2);
+    strata_lua_opt_vec(L, 1, "center", c, 3);
+    for (int k = 0; k < 2; k++)
+        if (cells[k] != floor(cells[k]) || !(cells[k] >= 1) || cells[k] > 65535)
+            strata_lua_error(L, "grid: cells must be whole numbers from 1 to 65535 (got %f)", cells[k]);
+    strata_grid_opts o = {{(float)size[0], (float)size[1]}, {(int)cells[0], (int)cells[1]},
+                          {(float)c[0], (float)c[1], (float)c[2]}};
+    strata_geo *g = NULL;
+    if (strata_grid(strata_lua_ctx(L), &o, &g)) return strata_lua_raise(L);
+    strata_lua_push_geo(L, g);
+    return 1;
+}
+
+/* Reads a Lua list of {x, y, z} points at idx into a new geometry of a kind. */
+static strata_geo *points_from_table(lua_State *L, int idx, const char *key, strata_geo_kind kind) {
+    lua_Integer n = luaL_len(L, idx);
+    if (n > (1 << 26)) strata_lua_error(L, "%s: %d points is too many to pass as a table", key, (int)n);
+    strata_geo *g = strata_geo_new(kind, (size_t)n);
+    if (!g) strata_lua_error(L, "out of memory");
+    float *P = strata_geo_P_write(g);
+    for (lua_Integer i = 1; i <= n; i++) {
+        if (lua_rawgeti(L, idx, i) != LUA_TTABLE) { strata_geo_release(g); strata_lua_error(L, "%s: point %d must be a table {x, y, z}", key, (int)i); }
+        for (int k = 0; k < 3; k++) {
+            lua_rawgeti(L, -1, k + 1);
+            int ok;
+            double v = lua_tonumberx(L, -1, &ok);
+            if (!ok || !isfinite(v)) { strata_geo_release(g); strata_lua_error(L, "%s: point %d coordinate %d must be a finite number", key, (int)i, k + 1); }
+            P[3 * (i - 1) + k] = (float)v;
+            lua_pop(L, 1);
+        }
+        lua_pop(L, 1);
+    }
+    return g;
+}
+
+/* mesh{points = {{x,y,z}...}, faces = {{1,2,3}, {1,3,4,5}...}} (1-based) */
+static int l_mesh(lua_State *L) {
+    luaL_checktype(L, 1, LUA_TTABLE);
+    if (lua_getfield(L, 1, "points") != LUA_TTABLE) strata_lua_error(L, "mesh: 'points' must be a list of {x, y, z}");
+    strata_geo *g = points_from_table(L, lua_gettop(L), "mesh", STRATA_MESH);
+    strata_lua_push_geo(L, g); /* owned by Lua from here: errors below cannot leak it */
+    if (lua_getfield(L, 1, "faces") != LUA_TTABLE) strata_lua_error(L, "mesh: 'faces' must be a list of point lists");
+    int ft = lua_gettop(L);
+    lua_Integer nf = luaL_len(L, ft);
+    size_t nc = 0;
+    for (lua_Integer f = 1; f <= nf; f++) {
+        if (lua_rawgeti(L, ft, f) != LUA_TTABLE) strata_lua_error(L, "mesh: face %d must be a list of point numbers", (int)f);
+        lua_Integer m = luaL_len(L, -1);
+        if (m < 3) strata_lua_error(L, "mesh: face %d has %d corners (3 or more needed)", (int)f, (int)m);
+        nc += (size_t)m;
+        lua_pop(L, 1);
+    }
+    uint32_t *fs = lua_newuserdatauv(L, ((size_t)nf + 1) * 4, 0);
+    uint32_t *cp = lua_newuserdatauv(L, (nc ? nc : 1) * 4, 0);
+    size_t c = 0;
+    fs[0] = 0;
+    for (lua_Integer f = 1; f <= nf; f++) {
+        lua_rawgeti(L, ft, f);
+        lua_Integer m = luaL_len(L, -1);
+        for (lua_Integer k = 1; k <= m; k++) {
+            lua_rawgeti(L, -1, k);
+            int ok;
+            lua_Integer p = lua_tointegerx(L, -1, &ok);
+            if (!ok || p < 1 || (size_t)p > g->npoints)
+                strata_lua_error(L, "mesh: face %d corner %d refers to point %s of %d", (int)f, (int)k,
+                                 lua_tostring(L, -1) ? lua_tostring(L, -1) : "?", (int)g->npoints);
+            cp[c++] = (uint32_t)(p - 1);
+            lua_pop(L, 1);
+        }
+        fs[f] = (uint32_t)c;
+        lua_pop(L, 1);
+    }
+    if (strata_geo_set_faces(strata_lua_ctx(L), g, (size_t)nf, fs, cp, nc)) return strata_lua_raise(L);
+    lua_pop(L, 3);
+    return 1;
+}
+
+/* points{{x,y,z}, ...} */
+static int l_points(lua_State *L) {
+    luaL_checktype(L, 1, LUA_TTABLE);
+    strata_lua_push_geo(L, points_from_table(L, 1, "points", STRATA_POINTS));
+    return 1;
+}
+
+/* curve{{x,y,z}, ..., closed = bool} */
+static int l_curve(lua_State *L) {
+    luaL_checktype(L, 1, LUA_TTABLE);
+    strata_geo *g = points_from_table(L, 1, "curve", STRATA_CURVE);
+    g->closed = strata_lua_opt_bool(L, 1, "closed", 0);
+    strata_lua_push_geo(L, g);
+    return 1;
+}
+
+static int l_load(lua_State *L) {
+    strata_geo *g = NULL;
+    if (strata_load(strata_lua_ctx(L), luaL_checkstring(L, 1), &g)) return strata_lua_raise(L);
+    strata_lua_push_geo(L, g);
+    return 1;
+}
+
+/* ---- content hash of Lua values: tables by sorted keys, so the hash never
+ * depends on table iteration order ---- */
+static int key_less(lua_State *L, int a, int b) {
+    int ta = lua_type(L, a), tb = lua_type(L, b);
+    if (ta != tb) return ta < tb;
+    if (ta == LUA_TNUMBER) return lua_tonumber(L, a) < lua_tonumber(L, b);
+    if (ta == LUA_TSTRING) return strcmp(lua_tostring(L, a), lua_tostring(L, b)) < 0;
+    if (ta == LUA_TBOOLEAN) return !lua_toboolean(L, a) && lua_toboolean(L, b);
+    return 0;
+}
+
+static void hash_value(lua_State *L, strata_hasher *h, int idx, int depth) {
+    idx = lua_absindex(L, idx);
+    if (depth > 64) strata_lua_error(L, "hash: value nested deeper than 64 levels (a cycle?)");
+    int t = lua_type(L, idx);
+    strata_hash_u64(h, (uint64_t)t);
+    switch (t) {
+    case LUA_TNIL: break;
+    case LUA_TBOOLEAN: strata_hash_u64(h, (uint64_t)lua_toboolean(L, idx)); break;
+    case LUA_TNUMBER:
+        if (lua_isinteger(L, idx)) { strata_hash_u64(h, 1); strata_hash_u64(h, (uint64_t)lua_tointeger(L, idx)); }
+        else { double d = lua_tonumber(L, idx); strata_hash_u64(h, 2); strata_hash_update(h, &d, 8); }
+        break;
+    case LUA_TSTRING: {
+        size_t n;
+        const char *s = lua_tolstring(L, idx, &n);
+        strata_hash_u64(h, n);
+        strata_hash_update(h, s, n);
+        break;
+    }
+    case LUA_TTABLE: {
+        /* collect keys, sort them with insertion into a Lua array (stable, deterministic) */
+        lua_newtable(L);
+        int keys = lua_gettop(L), n = 0;
+        lua_pushnil(L);
+        while (lua_next(L, idx)) {
+            lua_pop(L, 1);
+            int kt = lua_type(L, -1);
+            if (kt != LUA_TNUMBER && kt != LUA_TSTRING && kt != LUA_TBOOLEAN)
+                strata_lua_error(L, "hash: table keys must be numbers, strings or booleans");
+            lua_pushvalue(L, -1);
+            lua_rawseti(L, keys, ++n);
+        }
+        for (int i = 2; i <= n; i++)
+            for (int j = i; j > 1; j--) {
+                lua_rawgeti(L, keys, j);
+                lua_rawgeti(L, keys, j - 1);
+                int less = key_less(L, -2, -1);
+                if (less) { lua_rawseti(L, keys, j); lua_rawseti(L, keys, j - 1); }
+                else { lua_pop(L, 2); break; }
+            }
+        strata_hash_u64(h, (uint64_t)n);
+        for (int i = 1; i <= n; i++) {
+            lua_rawgeti(L, keys, i);
+            hash_value(L, h, -1, depth + 1);
+            lua_rawget(L, idx);
+            hash_value(L, h, -1, depth + 1);
+            lua_pop(L, 1);
+        }
+        lua_pop(L, 1);
+        break;
+    }
+    case LUA_TUSERDATA: {
+        if (luaL_testudata(L, idx, STRATA_ARRAY_MT)) {
+            larray *a = strata_lua_check_array(L, idx);
+            strata_hash_u64(h, a->n * 8 + (uint64_t)a->comps);
+            strata_hash_update(h, a->buf->data, a->buf->bytes);
+        } else if (luaL_testudata(L, idx, STRATA_VOLUME_MT)) {
+            strata_hash_u64(h, strata_volume_hash(((lvolume *)lua_touserdata(L, idx))->v));
+        } else {
+            strata_hash_u64(h, strata_geo_hash(strata_lua_check_geo(L, idx)));
+        }
+        break;
+    }
+    default: strata_lua_error(L, "hash: cannot hash a %s", lua_typename(L, t));
+    }
+}
+
+static int l_hash(lua_State *L) {
+    strata_hasher h;
+    strata_hash_init(&h, 0);
+    hash_value(L, &h, 1, 0);
+    char buf[32];
+    snprintf(buf, sizeof buf, "%016llx", (unsigned long long)strata_hash_final(&h));
+    lua_pushstring(L, buf);
+    return 1;
+}
+
+/* rng(seed, stream_name_or_number, index) -> float in [0, 1) */
+static int l_rng(lua_State *L) {
+    uint64_t seed = (uint64_t)luaL_checkinteger(L, 1);
+    uint64_t stream = lua_type(L, 2) == LUA_TSTRING ? strata_rng_stream(lua_tostring(L, 2)) : (uint64_t)luaL_checkinteger(L, 2);
+    uint64_t index = (uint64_t)luaL_checkinteger(L, 3);
+    lua_pushnumber(L, strata_rng_double(seed, stream, index));
+    return 1;
+}
+
+static int l_threads(lua_State *L) { lua_pushinteger(L, strata_context_threads(strata_lua_ctx(L))); return 1; }
+static int l_now(lua_State *L) { lua_pushnumber(L, strata_now()); return 1; }
+
+/* preview(path, meshes_table [, {width, height, azimuth, elevation, colour}]) */
+static int l_preview(lua_State *L) {
+    const char *path = luaL_checkstring(L, 1);
+    luaL_checktype(L, 2, LUA_TTABLE);
+    lua_Integer n = luaL_len(L, 2);
+    if (n > 1024) strata_lua_error(L, "preview: at most 1024 meshes");
+    const strata_geo *meshes[1024];
+    for (lua_Integer i = 1; i <= n; i++) {
+        lua_rawgeti(L, 2, i);
+        meshes[i - 1] = strata_lua_check_geo(L, -1);
+        lua_pop(L, 1); /* still referenced by the table */
+    }
+    strata_preview_opts o = {0};
+    o.width = strata_lua_opt_integer(L, 3, "width", 1280);
+    o.height = strata_lua_opt_integer(L, 3, "height", 720);
+    o.azimuth_deg = (float)strata_lua_opt_number(L, 3, "azimuth", 35);
+    o.elevation_deg = (float)strata_lua_opt_number(L, 3, "elevation", 35);
+    o.use_colour = strata_lua_opt_bool(L, 3, "colour", 1);
+    if (strata_preview_png(strata_lua_ctx(L), meshes, (size_t)n, &o, path)) return strata_lua_raise(L);
+    return 0;
+}
+
+/* run() -> the host's settings for this run (recipe, out, staging, overrides, ...) */
+static int l_run(lua_State *L) {
+    if (lua_getfield(L, LUA_REGISTRYINDEX, "strata.run") != LUA_TTABLE) {
+        lua_pop(L, 1);
+        lua_newtable(L);
+    }
+    return 1;
+}
+
+/* mkdirs(path): creates a folder and its parents */
+static int l_mkdirs(lua_State *L) {
+    char buf[4096];
+    const char *path = luaL_checkstring(L, 1);
+    if (snprintf(buf, sizeof buf, "%s", path) >= (int)sizeof buf) strata_lua_error(L, "path too long: %s", path);
+    for (char *p = buf + 1; ; p++) {
+        if (*p == '/' || !*p) {
+            char c = *p;
+            *p = 0;
+            if (mkdir(buf, 0777) != 0 && errno != EEXIST) strata_lua_error(L, "cannot create folder %s: %s", buf, strerror(errno));
+            *p = c;
+            if (!c) break;
+        }
+    }
+    return 0;
+}
+
+static int l_saved(lua_State *L) { strata_lua_push_saved(L); return 1; }
+
+/* where() -> "file:line" of the calling recipe line (for messages from Lua code) */
+static int l_where(lua_State *L) { strata_lua_where(L); return 1; }
+
+/* error(msg): raises msg prefixed with the recipe's file:line */
+static int l_error(lua_State *L) { return strata_lua_error(L, "%s", luaL_checkstring(L, 1)); }
+
+static int l_warn(lua_State *L) {
+    strata_lua_where(L);
+    strata_warn(strata_lua_ctx(L), "%s: %s", lua_tostring(L, -1), luaL_checkstring(L, 1));
+    return 0;
+}
+
+int luaopen_strata_core(lua_State *L) {
+    static const luaL_Reg fns[] = {
+        {"grid", l_grid}, {"mesh", l_mesh}, {"points", l_points}, {"curve", l_curve}, {"load", l_load},
+        {"array", strata_lua_array_new}, {"hash", l_hash}, {"rng", l_rng}, {"threads", l_threads},
+        {"now", l_now}, {"preview", l_preview}, {"saved", l_saved}, {"where", l_where}, {"error", l_error},
+        {"warn", l_warn}, {"run", l_run}, {"mkdirs", l_mkdirs}, {"volume_from_mesh", strata_lua_volume_from_mesh},
+        {"volume_estimate", strata_lua_volume_estimate}, {"volume_load", strata_lua_volume_load}, {NULL, NULL}};
+    strata_lua_open_geo(L);
+    strata_lua_open_array(L);
+    strata_lua_open_volume(L);
+    luaL_newlib(L, fns);
+    lua_getfield(L, LUA_REGISTRYINDEX, "strata.geo_methods");
+    lua_setfield(L, -2, "geo_methods");
+    lua_pushliteral(L, STRATA_VERSION);
+    lua_setfield(L, -2, "version");
+    return 1;
+}

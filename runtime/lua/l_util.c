@@ -1,0 +1,111 @@
+/* Context lookup, recipe-located errors and option-table helpers. */
+#include "lua/lstrata.h"
+#include <stdio.h>
+#include <string.h>
+
+static const char CTX_KEY = 'c';
+
+strata_context *strata_lua_ctx(lua_State *L) {
+    lua_rawgetp(L, LUA_REGISTRYINDEX, &CTX_KEY);
+    strata_context *c = lua_touserdata(L, -1);
+    lua_pop(L, 1);
+    return c;
+}
+
+void strata_lua_set_ctx(lua_State *L, strata_context *ctx) {
+    lua_pushlightuserdata(L, ctx);
+    lua_rawsetp(L, LUA_REGISTRYINDEX, &CTX_KEY);
+}
+
+/* A frame belongs to the user when it is Lua code outside the embedded
+ * library (whose chunk names start with "@lua/strata/"). */
+static int user_frame(lua_Debug *ar) {
+    return ar->currentline > 0 && strncmp(ar->source, "@lua/strata/", 12) != 0 && ar->source[0] == '@';
+}
+
+void strata_lua_where(lua_State *L) {
+    lua_Debug ar;
+    for (int level = 1; lua_getstack(L, level, &ar); level++) {
+        lua_getinfo(L, "Sl", &ar);
+        if (user_frame(&ar)) {
+            lua_pushfstring(L, "%s:%d", ar.source + 1, ar.currentline);
+            return;
+        }
+    }
+    lua_pushliteral(L, "?");
+}
+
+int strata_lua_error(lua_State *L, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    strata_lua_where(L);
+    lua_pushliteral(L, ": ");
+    lua_pushvfstring(L, fmt, ap);
+    va_end(ap);
+    lua_concat(L, 3);
+    return lua_error(L);
+}
+
+int strata_lua_raise(lua_State *L) {
+    strata_context *ctx = strata_lua_ctx(L);
+    const char *m = strata_last_error(ctx);
+    return strata_lua_error(L, "%s", m && *m ? m : strata_status_name(strata_last_status(ctx)));
+}
+
+static int field(lua_State *L, int idx, const char *name) {
+    if (lua_isnoneornil(L, idx)) return LUA_TNIL;
+    luaL_checktype(L, idx, LUA_TTABLE);
+    return lua_getfield(L, idx, name);
+}
+
+double strata_lua_opt_number(lua_State *L, int idx, const char *name, double def) {
+    int t = field(L, idx, name);
+    double v = def;
+    if (t == LUA_TNUMBER) v = lua_tonumber(L, -1);
+    else if (t != LUA_TNIL) strata_lua_error(L, "option '%s' must be a number, got %s", name, luaL_typename(L, -1));
+    if (t != LUA_TNIL || !lua_isnoneornil(L, idx)) lua_pop(L, 1);
+    return v;
+}
+
+int strata_lua_opt_integer(lua_State *L, int idx, const char *name, int def) {
+    int t = field(L, idx, name);
+    int v = def;
+    if (t == LUA_TNUMBER) {
+        int ok;
+        lua_Integer i = lua_tointegerx(L, -1, &ok);
+        if (!ok || i < -2147483647 || i > 2147483647)
+            strata_lua_error(L, "option '%s' must be an integer, got %s", name, lua_tostring(L, -1));
+        v = (int)i;
+    } else if (t != LUA_TNIL) strata_lua_error(L, "option '%s' must be an integer, got %s", name, luaL_typename(L, -1));
+    if (!lua_isnoneornil(L, idx)) lua_pop(L, 1);
+    return v;
+}
+
+int strata_lua_opt_bool(lua_State *L, int idx, const char *name, int def) {
+    int t = field(L, idx, name);
+    int v = def;
+    if (t == LUA_TBOOLEAN) v = lua_toboolean(L, -1);
+    else if (t != LUA_TNIL) strata_lua_error(L, "option '%s' must be a boolean, got %s", name, luaL_typename(L, -1));
+    if (!lua_isnoneornil(L, idx)) lua_pop(L, 1);
+    return v;
+}
+
+int strata_lua_opt_vec(lua_State *L, int idx, const char *name, double *out, int n) {
+    int t = field(L, idx, name), got = 0;
+    if (t == LUA_TNUMBER) {
+        for (int i = 0; i < n; i++) out[i] = lua_tonumber(L, -1);
+        got = n;
+    } else if (t == LUA_TTABLE) {
+        lua_Integer len = luaL_len(L, -1);
+        if (len != n) strata_lua_error(L, "option '%s' must have %d numbers, got %d", name, n, (int)len);
+        for (int i = 0; i < n; i++) {
+            if (lua_rawgeti(L, -1, i + 1) != LUA_TNUMBER)
+                strata_lua_error(L, "option '%s'[%d] must be a number", name, i + 1);
+            out[i] = lua_tonumber(L, -1);
+            lua_pop(L, 1);
+        }
+        got = n;
+    } else if (t != LUA_TNIL) strata_lua_error(L, "option '%s' must be a number or a table of %d numbers", name, n);
+    if (!lua_isnoneornil(L, idx)) lua_pop(L, 1);
+    return got;
+}

@@ -1,0 +1,124 @@
+/* strata.Volume: an OpenVDB level set behind the C bridge. */
+#include "lua/lstrata.h"
+#include <stdio.h>
+
+void strata_lua_push_volume(lua_State *L, strata_volume *v) {
+    lvolume *u = lua_newuserdatauv(L, sizeof *u, 0);
+    u->v = NULL;
+    luaL_setmetatable(L, STRATA_VOLUME_MT);
+    u->v = v;
+}
+
+static strata_volume *check(lua_State *L, int idx) {
+    lvolume *u = luaL_checkudata(L, idx, STRATA_VOLUME_MT);
+    luaL_argcheck(L, u->v != NULL, idx, "released strata.Volume");
+    return u->v;
+}
+
+static int l_gc(lua_State *L) {
+    lvolume *u = luaL_checkudata(L, 1, STRATA_VOLUME_MT);
+    strata_volume_release(u->v);
+    u->v = NULL;
+    return 0;
+}
+
+static int l_tostring(lua_State *L) {
+    lvolume *u = luaL_checkudata(L, 1, STRATA_VOLUME_MT);
+    if (!u->v) lua_pushliteral(L, "strata.Volume (released)");
+    else {
+        char buf[160];
+        snprintf(buf, sizeof buf, "strata.Volume: %llu active voxels, voxel %g m",
+                 (unsigned long long)strata_volume_voxel_count(u->v), strata_volume_voxel_size(u->v));
+        lua_pushstring(L, buf);
+    }
+    return 1;
+}
+
+/* S.volume.from_mesh(mesh, {voxel = m, band = voxels}) */
+int strata_lua_volume_from_mesh(lua_State *L) {
+    strata_geo *g = strata_lua_check_mesh(L, 1);
+    strata_volume_opts o = {0};
+    if (lua_isnoneornil(L, 2)) strata_lua_error(L, "volume.from_mesh: options {voxel = size in metres} are required");
+    o.voxel_size = strata_lua_opt_number(L, 2, "voxel", 0);
+    o.band = strata_lua_opt_number(L, 2, "band", 3);
+    strata_volume *v = NULL;
+    strata_context *ctx = strata_lua_ctx(L);
+    strata_vdb_set_threads(strata_context_threads(ctx));
+    if (strata_volume_from_mesh(ctx, g, &o, &v)) return strata_lua_raise(L);
+    strata_lua_push_volume(L, v);
+    return 1;
+}
+
+/* S.volume.estimate(mesh, {voxel, band}) -> voxels, bytes */
+int strata_lua_volume_estimate(lua_State *L) {
+    strata_geo *g = strata_lua_check_mesh(L, 1);
+    strata_volume_opts o = {0};
+    o.voxel_size = strata_lua_opt_number(L, 2, "voxel", 0);
+    o.band = strata_lua_opt_number(L, 2, "band", 3);
+    double voxels, bytes;
+    if (strata_volume_estimate(strata_lua_ctx(L), g, &o, &voxels, &bytes)) return strata_lua_raise(L);
+    lua_pushnumber(L, voxels);
+    lua_pushnumber(L, bytes);
+    return 2;
+}
+
+int strata_lua_volume_load(lua_State *L) {
+    strata_volume *v = NULL;
+    if (strata_volume_load(strata_lua_ctx(L), luaL_checkstring(L, 1), &v)) return strata_lua_raise(L);
+    strata_lua_push_volume(L, v);
+    return 1;
+}
+
+/* to_mesh{offset = metres, adaptivity = 0..1} */
+static int l_to_mesh(lua_State *L) {
+    strata_volume *v = check(L, 1);
+    strata_to_mesh_opts o = {strata_lua_opt_number(L, 2, "offset", 0), strata_lua_opt_number(L, 2, "adaptivity", 0)};
+    if (o.adaptivity < 0 || o.adaptivity > 1) strata_lua_error(L, "to_mesh: adaptivity must be in [0, 1] (got %f)", o.adaptivity);
+    strata_geo *g = NULL;
+    strata_context *ctx = strata_lua_ctx(L);
+    strata_vdb_set_threads(strata_context_threads(ctx));
+    if (strata_volume_to_mesh(ctx, v, &o, &g)) return strata_lua_raise(L);
+    strata_lua_push_geo(L, g);
+    return 1;
+}
+
+static int l_voxel_count(lua_State *L) { lua_pushinteger(L, (lua_Integer)strata_volume_voxel_count(check(L, 1))); return 1; }
+static int l_voxel_size(lua_State *L) { lua_pushnumber(L, strata_volume_voxel_size(check(L, 1))); return 1; }
+static int l_band(lua_State *L) { lua_pushnumber(L, strata_volume_band(check(L, 1))); return 1; }
+static int l_memory(lua_State *L) { lua_pushinteger(L, (lua_Integer)strata_volume_memory_bytes(check(L, 1))); return 1; }
+
+static int l_bounds(lua_State *L) {
+    double mn[3], mx[3];
+    strata_volume_bounds(check(L, 1), mn, mx);
+    for (int t = 0; t < 2; t++) {
+        lua_createtable(L, 3, 0);
+        for (int k = 0; k < 3; k++) { lua_pushnumber(L, t ? mx[k] : mn[k]); lua_rawseti(L, -2, k + 1); }
+    }
+    return 2;
+}
+
+static int l_hash(lua_State *L) {
+    char buf[32];
+    snprintf(buf, sizeof buf, "%016llx", (unsigned long long)strata_volume_hash(check(L, 1)));
+    lua_pushstring(L, buf);
+    return 1;
+}
+
+static int l_save(lua_State *L) {
+    if (strata_volume_save(strata_lua_ctx(L), check(L, 1), luaL_checkstring(L, 2))) return strata_lua_raise(L);
+    lua_settop(L, 1);
+    return 1;
+}
+
+void strata_lua_open_volume(lua_State *L) {
+    static const luaL_Reg methods[] = {
+        {"to_mesh", l_to_mesh}, {"voxel_count", l_voxel_count}, {"voxel_size", l_voxel_size}, {"band", l_band},
+        {"memory", l_memory}, {"bounds", l_bounds}, {"hash", l_hash}, {"save", l_save}, {NULL, NULL}};
+    luaL_newmetatable(L, STRATA_VOLUME_MT);
+    luaL_newlib(L, methods);
+    lua_setfield(L, -2, "__index");
+    lua_pushcfunction(L, l_gc); lua_setfield(L, -2, "__gc");
+    lua_pushcfunction(L, l_gc); lua_setfield(L, -2, "__close");
+    lua_pushcfunction(L, l_tostring); lua_setfield(L, -2, "__tostring");
+    lua_pop(L, 1);
+}

@@ -1,0 +1,64 @@
+/*
+ * The Lua layer: the only code that touches lua_State. One l_<type>.c per type;
+ * host.c sets up the state, the embedded standard library and runs recipes.
+ * Bridges and core never raise Lua errors; this layer turns a strata_status
+ * into a Lua error naming the recipe file and line (strata_lua_raise).
+ */
+#ifndef STRATA_LSTRATA_H
+#define STRATA_LSTRATA_H
+
+#include <lua.h>
+#include <lauxlib.h>
+#include "core/core.h"
+#include "geo/geo.h"
+#include "bridge/vdb.h"
+
+#define STRATA_MESH_MT "strata.Mesh"
+#define STRATA_POINTS_MT "strata.Points"
+#define STRATA_CURVE_MT "strata.Curve"
+#define STRATA_VOLUME_MT "strata.Volume"
+#define STRATA_ARRAY_MT "strata.Array"
+
+typedef struct lgeo { strata_geo *g; } lgeo;
+typedef struct lvolume { strata_volume *v; } lvolume;
+typedef struct larray {
+    strata_buffer *buf;   /* n * comps * 4 bytes, shared copy-on-write */
+    size_t n;
+    int comps;
+    strata_attr_type type;
+} larray;
+
+/* The context of this Lua state (created by the host). */
+strata_context *strata_lua_ctx(lua_State *L);
+/* Raises a Lua error "file:line: message" where file:line is the innermost
+ * frame of the user's recipe (frames of the embedded library are skipped). */
+int strata_lua_error(lua_State *L, const char *fmt, ...);
+/* Raises the context's last error (call right after a failing core call). */
+int strata_lua_raise(lua_State *L);
+/* Pushes "file:line" of the innermost user frame (or "?"). */
+void strata_lua_where(lua_State *L);
+
+/* types */
+void strata_lua_open_geo(lua_State *L);     /* registers metatables, pushes nothing */
+void strata_lua_open_array(lua_State *L);
+void strata_lua_open_volume(lua_State *L);
+/* Takes ownership of g (pushes the right type for its kind). */
+void strata_lua_push_geo(lua_State *L, strata_geo *g);
+strata_geo *strata_lua_check_geo(lua_State *L, int idx);
+strata_geo *strata_lua_check_mesh(lua_State *L, int idx);
+/* Takes a reference to buf. */
+larray *strata_lua_push_array(lua_State *L, strata_buffer *buf, size_t n, int comps, strata_attr_type type);
+larray *strata_lua_check_array(lua_State *L, int idx);
+void strata_lua_push_volume(lua_State *L, strata_volume *v);
+
+/* option-table helpers: read field `name` of the table at idx */
+double strata_lua_opt_number(lua_State *L, int idx, const char *name, double def);
+int strata_lua_opt_integer(lua_State *L, int idx, const char *name, int def);
+int strata_lua_opt_bool(lua_State *L, int idx, const char *name, int def);
+/* reads a table field of n numbers (or a single number repeated); returns count read */
+int strata_lua_opt_vec(lua_State *L, int idx, const char *name, double *out, int n);
+
+/* the raw C module "strata.core" */
+int luaopen_strata_core(lua_State *L);
+
+#endif

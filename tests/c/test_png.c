@@ -1,0 +1,305 @@
+/* PNG writing and reading: round trip, 16-bit precision, every colour type,
+ * hostile files, size limits, atomic failure (no temp files left). */
+#define _POSIX_C_SOURCE 200809L
+#include "testutil.h"
+#include "io/io.h"
+#include <dirent.h>
+#include <png.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Writes a PNG with libpng directly (any colour type / bit depth), for
+ * inputs the strata writer does not produce. samples: big-endian as in PNG. */
+static const char *write_raw_png(const char *name, int w, int h, int bit_depth, int colour_type,
+                                 const unsigned char *samples, size_t rowbytes, const png_color *palette,
+                                 int npalette) {
+    const char *path = test_path(name);
+    FILE *fp = fopen(path, "wb");
+    if (!fp) { perror(path); exit(2); }
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
+    png_infop info = png_create_info_struct(png);
+    if (setjmp(png_jmpbuf(png))) { fprintf(stderr, "test PNG writer failed\n"); exit(2); }
+    png_init_io(png, fp);
+    png_set_IHDR(png, info, (png_uint_32)w, (png_uint_32)h, bit_depth, colour_type, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    if (palette) png_set_PLTE(png, info, palette, npalette);
+    png_write_info(png, info);
+    for (int y = 0; y < h; y++) png_write_row(png, samples + (size_t)y * rowbytes);
+    png_write_end(png, NULL);
+    png_destroy_write_struct(&png, &info);
+    fclose(fp);
+    return path;
+}
+
+static unsigned char *slurp(const char *path, size_t *len) {
+    FILE *fp = fopen(path, "rb");
+    if (!fp) return NULL;
+    fseek(fp, 0, SEEK_END);
+    long n = ftell(fp);
+    fseek(fp, 0, SEEK_SET);
+    unsigned char *buf = malloc((size_t)n + 1);
+    *len = fread(buf, 1, (size_t)n, fp);
+    fclose(fp);
+    return buf;
+}
+
+/* Number of "*.tmp.*" names left in the directory holding path. */
+static int temp_files_beside(const char *path) {
+    char dir[1024];
+    snprintf(dir, sizeof dir, "%s", path);
+    char *slash = strrchr(dir, '/');
+    if (slash) *slash = 0;
+    DIR *d = opendir(dir);
+    if (!d) return 0;
+    int count = 0;
+    struct dirent *e;
+    while ((e = readdir(d)))
+        if (strstr(e->d_name, ".tmp.")) count++;
+    closedir(d);
+    return count;
+}
+
+static int mentions(const strata_context *ctx, const char *path) {
+    return strstr(strata_last_error(ctx), path) != NULL;
+}
+
+static void test_round_trip(strata_context *ctx) {
+    enum { W = 37, H = 23 };
+    unsigned char rgb[W * H * 3];
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            unsigned char *p = rgb + 3 * (y * W + x);
+            if (x < 5) { p[0] = p[1] = p[2] = (unsigned char)(y * 11); continue; } /* pure greys */
+            p[0] = (unsigned char)(x * 7);
+            p[1] = (unsigned char)(y * 11);
+            p[2] = (unsigned char)((x * y) & 255);
+        }
+    const char *path = test_path("round.png");
+    CHECK_OK(ctx, strata_png_write_rgb8(ctx, path, W, H, rgb));
+    CHECK(temp_files_beside(path) == 0);
+    int w = 0, h = 0;
+    float *grey = NULL;
+    CHECK_OK(ctx, strata_png_read_grey(ctx, path, &w, &h, &grey));
+    CHECK(w == W && h == H);
+    if (grey && w == W && h == H) {
+        double worst = 0, worst_grey = 0;
+        for (int i = 0; i < W * H; i++) {
+            const unsigned char *p = rgb + 3 * i;
+            double want = (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]) / 255.0;
+            if (p[0] == p[1] && p[1] == p[2]) {
+                double d = fabs(grey[i] - p[0] / 255.0);
+                if (d > worst_grey) worst_grey = d;
+            }
+            double d = fabs(grey[i] - want);
+            if (d > worst) worst = d;
+        }
+        CHECK(worst < 1e-5);
+        CHECK(worst_grey < 1e-7); /* greys come back as exactly v / 255 */
+        CHECK_NEAR(grey[0], 0.0, 0);
+        CHECK_NEAR(grey[(H - 1) * W], (H - 1) * 11 / 255.0, 1e-7);
+    }
+    strata_free(grey);
+
+    /* Same pixels, same bytes: no timestamps, fixed compression. */
+    const char *again = test_path("round-again.png");
+    CHECK_OK(ctx, strata_png_write_rgb8(ctx, again, W, H, rgb));
+    size_t n1 = 0, n2 = 0;
+    unsigned char *a = slurp(path, &n1), *b = slurp(again, &n2);
+    CHECK(a && b && n1 == n2 && n1 > 0 && memcmp(a, b, n1) == 0);
+    if (a && n1 > 8) CHECK(memcmp(a, "\x89PNG\r\n\x1a\n", 8) == 0);
+    free(a);
+    free(b);
+}
+
+static void test_16bit_grey(strata_context *ctx) {
+    enum { W = 300, H = 2 };
+    /* Values no 8-bit image could hold: steps of 219 (not a multiple of 257). */
+    unsigned char samples[W * H * 2];
+    unsigned values[W * H];
+    for (int i = 0; i < W * H; i++) {
+        values[i] = (unsigned)(i * 219) % 65536u;
+        samples[2 * i] = (unsigned char)(values[i] >> 8);
+        samples[2 * i + 1] = (unsigned char)(values[i] & 255);
+    }
+    values[0] = 65535; samples[0] = samples[1] = 255;
+    values[1] = 1; samples[2] = 0; samples[3] = 1;
+    const char *path = write_raw_png("grey16.png", W, H, 16, PNG_COLOR_TYPE_GRAY, samples, W * 2, NULL, 0);
+    int w = 0, h = 0;
+    float *grey = NULL;
+    CHECK_OK(ctx, strata_png_read_grey(ctx, path, &w, &h, &grey));
+    CHECK(w == W && h == H);
+    if (grey && w == W && h == H) {
+        double worst = 0;
+        for (int i = 0; i < W * H; i++) {
+            double d = fabs(grey[i] - values[i] / 65535.0);
+            if (d > worst) worst = d;
+        }
+        /* Half an 8-bit step is 2e-3; 16-bit precision means ~1e-7. */
+        CHECK(worst < 2e-7);
+        CHECK_NEAR(grey[0], 1.0, 0);
+        CHECK_NEAR(grey[1], 1.0 / 65535.0, 1e-9);
+    }
+    strata_free(grey);
+
+    /* 16-bit RGBA: alpha ignored, luma of the 16-bit channels. */
+    unsigned char rgba[2 * 8] = {0x12, 0x34, 0x12, 0x34, 0x12, 0x34, 0x00, 0x00,
+                                 0xff, 0xff, 0x00, 0x00, 0x00, 0x00, 0x80, 0x00};
+    path = write_raw_png("rgba16.png", 2, 1, 16, PNG_COLOR_TYPE_RGB_ALPHA, rgba, 16, NULL, 0);
+    CHECK_OK(ctx, strata_png_read_grey(ctx, path, &w, &h, &grey));
+    if (grey && w == 2 && h == 1) {
+        CHECK_NEAR(grey[0], 0x1234 / 65535.0, 1e-7);
+        CHECK_NEAR(grey[1], 0.2126, 1e-6);
+    }
+    strata_free(grey);
+}
+
+static void test_colour_types(strata_context *ctx) {
+    int w = 0, h = 0;
+    float *grey = NULL;
+    /* 8-bit grey + alpha */
+    unsigned char ga[4] = {200, 0, 50, 255};
+    const char *path = write_raw_png("ga8.png", 2, 1, 8, PNG_COLOR_TYPE_GRAY_ALPHA, ga, 4, NULL, 0);
+    CHECK_OK(ctx, strata_png_read_grey(ctx, path, &w, &h, &grey));
+    if (grey && w == 2 && h == 1) {
+        CHECK_NEAR(grey[0], 200 / 255.0, 1e-7);
+        CHECK_NEAR(grey[1], 50 / 255.0, 1e-7);
+    }
+    strata_free(grey);
+    grey = NULL;
+    /* palette */
+    png_color pal[2] = {{0, 0, 255}, {90, 90, 90}};
+    unsigned char idx[3] = {1, 0, 1};
+    path = write_raw_png("pal.png", 3, 1, 8, PNG_COLOR_TYPE_PALETTE, idx, 3, pal, 2);
+    CHECK_OK(ctx, strata_png_read_grey(ctx, path, &w, &h, &grey));
+    if (grey && w == 3 && h == 1) {
+        CHECK_NEAR(grey[0], 90 / 255.0, 1e-7);
+        CHECK_NEAR(grey[1], 0.0722, 1e-6);
+    }
+    strata_free(grey);
+    grey = NULL;
+    /* 1-bit grey */
+    unsigned char bits[1] = {0xA0}; /* 1 0 1 0 */
+    path = write_raw_png("grey1.png", 4, 1, 1, PNG_COLOR_TYPE_GRAY, bits, 1, NULL, 0);
+    CHECK_OK(ctx, strata_png_read_grey(ctx, path, &w, &h, &grey));
+    if (grey && w == 4 && h == 1) {
+        CHECK_NEAR(grey[0], 1.0, 0);
+        CHECK_NEAR(grey[1], 0.0, 0);
+        CHECK_NEAR(grey[2], 1.0, 0);
+    }
+    strata_free(grey);
+}
+
+static void expect_read_error(strata_context *ctx, const char *path, strata_status want) {
+    int w = 7, h = 7;
+    float *grey = (float *)1;
+    strata_clear_error(ctx);
+    strata_status s = strata_png_read_grey(ctx, path, &w, &h, &grey);
+    CHECK(s == want);
+    CHECK(mentions(ctx, path));
+    CHECK(grey == NULL && w == 0 && h == 0);
+    if (s != want || !mentions(ctx, path))
+        fprintf(stderr, "  %s: got %s: %s\n", path, strata_status_name(s), strata_last_error(ctx));
+}
+
+static void test_malformed(strata_context *ctx) {
+    const char garbage[] = "this is not a PNG file at all, just some text pretending";
+    expect_read_error(ctx, test_write("garbage.png", garbage, sizeof garbage), STRATA_ERR_PARSE);
+    expect_read_error(ctx, test_write("empty.png", "", 0), STRATA_ERR_PARSE);
+    expect_read_error(ctx, test_path("does-not-exist.png"), STRATA_ERR_IO);
+
+    /* A real file cut at several places, and one with a flipped pixel-data byte. */
+    enum { W = 64, H = 64 };
+    static unsigned char rgb[W * H * 3];
+    for (int i = 0; i < W * H * 3; i++) rgb[i] = (unsigned char)((i * 2654435761u) >> 24);
+    const char *good = test_path("good.png");
+    CHECK_OK(ctx, strata_png_write_rgb8(ctx, good, W, H, rgb));
+    size_t n = 0;
+    unsigned char *bytes = slurp(good, &n);
+    CHECK(bytes && n > 100);
+    if (!bytes || n <= 100) return;
+    size_t cuts[] = {8, 20, 33, 40, n / 2, n - 13, n - 1};
+    for (size_t i = 0; i < sizeof cuts / sizeof cuts[0]; i++) {
+        char name[64];
+        snprintf(name, sizeof name, "cut-%zu.png", cuts[i]);
+        expect_read_error(ctx, test_write(name, bytes, cuts[i]), STRATA_ERR_PARSE);
+    }
+    unsigned char *bad = malloc(n);
+    memcpy(bad, bytes, n);
+    bad[n / 2] ^= 0x5a; /* inside IDAT: CRC or zlib error */
+    expect_read_error(ctx, test_write("flipped.png", bad, n), STRATA_ERR_PARSE);
+
+    /* An IHDR claiming 40000 x 10: refused before libpng allocates anything. */
+    memcpy(bad, bytes, n);
+    bad[16] = 0; bad[17] = 0; bad[18] = 0x9c; bad[19] = 0x40;
+    expect_read_error(ctx, test_write("huge.png", bad, n), STRATA_ERR_LIMIT);
+    /* Zero width. */
+    memset(bad + 16, 0, 4);
+    expect_read_error(ctx, test_write("zero.png", bad, n), STRATA_ERR_PARSE);
+    free(bad);
+    free(bytes);
+
+    /* Within the side limit but over the memory cap. */
+    uint64_t old_cap = strata_context_memory_cap(ctx);
+    strata_context_set_memory_cap(ctx, 1000);
+    expect_read_error(ctx, good, STRATA_ERR_LIMIT);
+    strata_context_set_memory_cap(ctx, old_cap);
+}
+
+static void test_write_failures(strata_context *ctx) {
+    unsigned char rgb[4 * 4 * 3] = {0};
+    const char *path = test_path("no/such/dir/out.png");
+    strata_clear_error(ctx);
+    CHECK(strata_png_write_rgb8(ctx, path, 4, 4, rgb) == STRATA_ERR_IO);
+    CHECK(mentions(ctx, path));
+    FILE *fp = fopen(path, "rb");
+    CHECK(fp == NULL);
+    if (fp) fclose(fp);
+    CHECK(strata_png_write_rgb8(ctx, test_path("bad.png"), 0, 4, rgb) == STRATA_ERR_INVALID);
+    CHECK(strata_png_write_rgb8(ctx, test_path("bad.png"), 4, 4, NULL) == STRATA_ERR_INVALID);
+
+    /* Out of memory at every allocation in turn (libpng's included): each
+     * failure is an error, and neither the target nor a temp file remains. */
+    const char *target = test_path("oom.png");
+    int failures = 0, clean = 1;
+    for (long k = 1; k < 200; k++) {
+        remove(target);
+        strata_alloc_fail_after(k);
+        strata_status s = strata_png_write_rgb8(ctx, target, 4, 4, rgb);
+        strata_alloc_fail_after(0);
+        if (s == STRATA_OK) break;
+        failures++;
+        if (s != STRATA_ERR_NOMEM) clean = 0;
+        FILE *f = fopen(target, "rb");
+        if (f) { clean = 0; fclose(f); }
+        if (temp_files_beside(target) != 0) clean = 0;
+    }
+    CHECK(failures > 2);
+    CHECK(clean);
+    CHECK(temp_files_beside(target) == 0);
+
+    /* And the reader under the same switch: errors, never crashes. */
+    int read_failures = 0, read_ok = 0;
+    for (long k = 1; k < 200; k++) {
+        int w, h;
+        float *grey = NULL;
+        strata_alloc_fail_after(k);
+        strata_status s = strata_png_read_grey(ctx, target, &w, &h, &grey);
+        strata_alloc_fail_after(0);
+        strata_free(grey);
+        if (s == STRATA_OK) { read_ok = 1; break; }
+        if (s == STRATA_ERR_NOMEM) read_failures++;
+    }
+    CHECK(read_ok);
+    CHECK(read_failures > 2);
+}
+
+int main(void) {
+    strata_context *ctx = strata_context_new();
+    test_round_trip(ctx);
+    test_16bit_grey(ctx);
+    test_colour_types(ctx);
+    test_malformed(ctx);
+    test_write_failures(ctx);
+    strata_context_release(ctx);
+    return test_finish();
+}
