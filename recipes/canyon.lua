@@ -9,7 +9,7 @@ local P = S.params {
   size = 200,           -- metres, square level
   cells = 200,          -- grid cells per side
   terrain = {
-    amplitude = 15,     -- metres of height variation
+    amplitude = 30,     -- metres of height variation (fBm peaks reach about a third of it)
     frequency = 0.012,  -- cycles per metre of the first octave
     octaves = 5,
   },

@@ -85,13 +85,18 @@ static int arith(lua_State *L, binop f) {
         a = b;
         comps = a->comps;
     }
+    /* a scalar array times a vector {x, y, z} gives a vector array */
+    if (comps == 1 && lua_type(L, bi) == LUA_TTABLE) {
+        lua_Integer len = luaL_len(L, bi);
+        if (len >= 1 && len <= 4) comps = (int)len;
+    }
     operand o;
     check_operand(L, bi, a->n, comps, &o);
     larray *r = new_float(L, a->n, comps);
     float *d = r->buf->data;
     for (size_t i = 0; i < a->n; i++)
         for (int k = 0; k < comps; k++) {
-            float x = get(a, i * comps + k), y = operand_at(&o, i, k, comps);
+            float x = a->comps == 1 ? get(a, i) : get(a, i * comps + k), y = operand_at(&o, i, k, comps);
             d[i * comps + k] = ai == 1 ? f(x, y) : f(y, x);
         }
     return 1;

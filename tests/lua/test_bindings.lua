@@ -1,0 +1,103 @@
+-- The Lua surface: userdata types, bulk attribute arrays, values-not-mutation,
+-- constructors, hashing and errors that name this file and line.
+local S = require "strata"
+local T = dofile "tests/lua/testlib.lua"
+
+-- constructors and tostring
+local quad = S.mesh { points = { {0,0,0}, {1,0,0}, {1,0,1}, {0,0,1} }, faces = { {1,4,3,2} } }
+T.check(tostring(quad) == "strata.Mesh: 4 points, 1 faces", tostring(quad))
+T.check(#quad == 4 and quad:face_count() == 1 and quad:corner_count() == 4)
+local tri = quad:triangulate()
+T.check(tostring(tri) == "strata.Mesh: 4 points, 2 triangles", tostring(tri))
+T.check(tostring(S.points { {0,0,0}, {1,2,3} }) == "strata.Points: 2 points")
+local c = S.curve { {0,0,0}, {1,0,0}, {2,1,0}, closed = true }
+T.check(tostring(c) == "strata.Curve: 3 points, closed" and c:closed() and c:kind() == "curve")
+T.check(getmetatable(quad).__name == "strata.Mesh")
+local x, y, z = S.points { {1,2,3} }:point(1)
+T.check(x == 1 and y == 2 and z == 3)
+T.check(table.concat(quad:face(1), ",") == "1,4,3,2")
+
+-- arrays: bulk arithmetic
+local g = S.grid { size = {10, 10}, cells = {4, 4} }
+T.check(g:point_count() == 25 and g:face_count() == 32)
+local P = g:attr "P"
+T.check(tostring(P) == "strata.Array: 25 x float3" and #P == 25 and P:components() == 3)
+local h = P:component(1) * 0.5 + 2          -- x / 2 + 2
+T.near(h[1], -0.5, 1e-6, "component/mul/add")
+T.near((2 - P:component(1))[1], 7, 1e-6, "number on the left")
+T.near(((P:component(3)):pow(2))[25], 25, 1e-5, "pow")
+T.near(((P:component(1)):clamp(-1, 1))[1], -1, 0, "clamp")
+T.near(((P:component(1)):remap(-5, 5))[25], 1, 1e-6, "remap to 0..1")
+T.near(((P:component(1)):remap(-5, 5, 10, 20))[1], 10, 1e-6, "remap to 10..20")
+T.near(((P:component(1)):min(0))[25], 0, 0, "min")
+T.near(((P:component(1)):max(0))[1], 0, 0, "max")
+T.near((-P:component(1))[1], 5, 0, "unary minus")
+local s = (P:component(1)):sum()
+T.near(s, 0, 1e-4, "fixed order sum of a symmetric grid")
+local lo, hi = P:component(3):range()
+T.check(lo == -5 and hi == 5)
+local scaled = P * {1, 0, 2}                 -- per-component vector
+T.near(scaled[25][3], 10, 1e-6, "vector broadcast")
+T.near((P:length())[1], math.sqrt(50), 1e-5, "length")
+local mapped = P:component(1):map(function(i, v) return v * 10 + i end)
+T.near(mapped[2], -25 + 2, 1e-5, "map (slow path)")
+T.raises(function() return P + S.array(3) end, "arrays differ in length")
+T.raises(function() return P[26] end, "out of range")
+
+-- per-element writes copy on write: the mesh keeps its data
+local Pc = g:attr "P"
+Pc[1] = {100, 0, 0}
+T.check(Pc[1][1] == 100 and (g:attr "P")[1][1] == -5, "writing an array leaves the mesh alone")
+
+-- values, not mutation
+local h0 = g:hash()
+local lifted = g:set("P", P + {0, 3, 0})
+T.check(g:hash() == h0, "set returns a new mesh")
+T.near((lifted:attr "P")[1][2], 3, 1e-6)
+local masked = g:set("mask", P:component(1):remap(-5, 5))
+T.check(masked:has("mask") and not g:has("mask"))
+T.check(masked:attr("mask", "point") ~= nil)
+local attrs = {}
+for _, a in ipairs(masked:attributes()) do attrs[a.name] = a.class .. ":" .. a.type .. a.components end
+T.check(attrs.mask == "point:float1" and attrs.P == "point:float3" and attrs.uv == "point:float2")
+local faced = g:set("weight", S.array(g:face_count(), 1, 0.5))
+T.check(faced:attr("weight", "face") ~= nil, "length picks the face class")
+T.check(not faced:remove("weight"):has("weight"))
+T.raises(function() g:set("bad", S.array(7)) end, "match no class")
+T.raises(function() g:set("P", S.array(25, 3, 0 / 0)) end, "not finite")
+T.raises(function() g:remove("P") end, "cannot be removed")
+
+-- displacement and extrusion return new closed solids
+local hills = g:displace_noise { amplitude = 2, frequency = 0.2, seed = 3 }
+T.check(hills:hash() ~= g:hash() and hills:hash() == g:displace_noise { amplitude = 2, frequency = 0.2, seed = 3 }:hash())
+T.check(hills:hash() ~= g:displace_noise { amplitude = 2, frequency = 0.2, seed = 4 }:hash(), "seed changes noise")
+local solid = hills:extrude { depth = 5 }
+local e = solid:edges()
+T.check(e.closed and e.open == 0, "extruded solid is closed")
+T.check(solid:signed_volume() > 10 * 10 * 5 * 0.9)
+T.raises(function() g:displace_noise { octaves = 40 } end, "octaves must be 1 to 16")
+T.raises(function() g:extrude { depth = -1 } end, "depth must be positive")
+
+-- errors raised in C name this recipe file and line
+local ok, err = pcall(function() S.grid { size = {10, 10}, cells = {0, 3} } end)
+T.check(not ok and err:find("test_bindings.lua:%d+: grid: cells") ~= nil, err)
+T.raises(function() S.mesh { points = { {0,0,0} }, faces = { {1, 2, 3} } } end, "refers to point")
+T.raises(function() quad:attr() end, "bad argument")
+
+-- content hash of Lua values does not depend on insertion order
+local a1, a2 = {}, {}
+for i = 1, 50 do a1["k" .. i] = i end
+for i = 50, 1, -1 do a2["k" .. i] = i end
+T.check(S.hash(a1) == S.hash(a2) and S.hash(a1) ~= S.hash { k1 = 2 })
+T.check(S.hash { 1, 2, { x = quad } } == S.hash { 1, 2, { x = quad } })
+
+-- counter RNG: same key, same number
+T.check(S.rng(1, "trees", 5) == S.rng(1, "trees", 5) and S.rng(1, "trees", 5) ~= S.rng(1, "trees", 6))
+
+-- to-be-closed and released handles
+do
+  local tmp <close> = S.grid { size = {1, 1}, cells = {1, 1} }
+  T.check(tmp:point_count() == 4)
+end
+
+T.done()

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# End to end: the default recipe runs, its outputs are valid and closed, and the
+# same seed gives byte-identical files for any thread count.
+set -uo pipefail
+bin=$1; tmp=$2
+. "$(dirname "$0")/lib.sh"
+rm -rf "$tmp"; mkdir -p "$tmp"
+
+# the default recipe at its default size, as a user runs it
+check "default run" "$bin" run recipes/canyon.lua --out "$tmp/default" --preview --quiet
+for f in terrain.glb terrain.obj preview.png; do check "default writes $f" test -s "$tmp/default/$f"; done
+check "no staging folder left" bash -c "! ls -a '$tmp/default' | grep -q staging"
+check "glb closed, no NaN" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.glb" -p min_triangles=10000
+check "obj closed, no NaN" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.obj" -p min_triangles=10000
+if [ -f tools/node_modules/gltf-validator/package.json ]; then
+  check "glTF validator: zero errors" node tools/validate-gltf.mjs "$tmp/default/terrain.glb"
+else
+  bad "gltf-validator is not installed (run scripts/install-deps.sh)"
+fi
+
+# determinism: same seed, 1 and 2 threads, twice
+small=(-p size=80 -p cells=40 -p voxel=1 --preview --quiet)
+"$bin" run recipes/canyon.lua --out "$tmp/t1" -p seed=3 --threads 1 "${small[@]}"
+"$bin" run recipes/canyon.lua --out "$tmp/t2" -p seed=3 --threads 2 "${small[@]}"
+"$bin" run recipes/canyon.lua --out "$tmp/t2b" -p seed=3 --threads 2 "${small[@]}"
+"$bin" run recipes/canyon.lua --out "$tmp/s4" -p seed=4 --threads 2 "${small[@]}"
+for f in terrain.glb terrain.obj preview.png; do
+  check "$f identical for --threads 1 and 2" cmp -s "$tmp/t1/$f" "$tmp/t2/$f"
+  check "$f identical run to run" cmp -s "$tmp/t2/$f" "$tmp/t2b/$f"
+done
+check "another seed gives another terrain" bash -c "! cmp -s '$tmp/t2/terrain.glb' '$tmp/s4/terrain.glb'"
+
+# the second example recipe runs too
+check "island recipe" "$bin" run recipes/island.lua --out "$tmp/island" -p cells=40 --quiet
+check "island writes ply" test -s "$tmp/island/island.ply"
+finish

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Bad input: a one-line cause naming the file and line, a non-zero exit, and no
+# partial or lost output.
+set -uo pipefail
+bin=$(realpath "$1"); tmp=$2
+. "$(dirname "$0")/lib.sh"
+rm -rf "$tmp"; mkdir -p "$tmp"
+
+printf 'local S = require "strata"\nlocal x = = 1\n' > "$tmp/bad_syntax.lua"
+expect_fail "syntax error" "bad_syntax.lua:2:" -- "$bin" run "$tmp/bad_syntax.lua" --out "$tmp/o"
+printf 'local S = require "strata"\n\nS.grid { cells = {0, 1} }\n' > "$tmp/bad_call.lua"
+expect_fail "runtime error names the line" "bad_call.lua:3: grid: cells" -- "$bin" run "$tmp/bad_call.lua" --out "$tmp/o"
+expect_fail "unknown -p key" "unknown parameter 'nope'" -- "$bin" run recipes/canyon.lua -p nope=1 --out "$tmp/o"
+expect_fail "unknown -p key lists known keys" "terrain.amplitude" -- "$bin" run recipes/canyon.lua -p terrain.nope=1 --out "$tmp/o"
+expect_fail "unknown -p key names the recipe line" "canyon.lua:" -- "$bin" run recipes/canyon.lua -p nope=1 --out "$tmp/o"
+expect_fail "wrong -p type" "expected a whole number" -- "$bin" run recipes/canyon.lua -p seed=1.5 --out "$tmp/o"
+expect_fail "wrong -p number" "expected a number" -- "$bin" run recipes/canyon.lua -p voxel=big --out "$tmp/o"
+expect_fail "-p without =" "expected key.path=value" -- "$bin" run recipes/canyon.lua -p seed --out "$tmp/o"
+expect_fail "bad --threads" "--threads 0" -- "$bin" run recipes/canyon.lua --threads 0
+expect_fail "missing recipe" "recipe not found" -- "$bin" run "$tmp/none.lua"
+expect_fail "NaN voxel" "voxel" -- "$bin" run recipes/canyon.lua -p voxel=nan --out "$tmp/o"
+
+# malformed inputs: the loader names the file and line / offset
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n' > "$tmp/bad.obj"
+printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n' > "$tmp/bad.ply"
+printf 'glTF\002\000\000\000\377\377\000\000' > "$tmp/bad.glb"
+printf 'ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n\001\002' > "$tmp/huge.ply"
+for f in bad.obj bad.ply bad.glb huge.ply; do
+  printf 'local S = require "strata"\nS.load("%s")\n' "$tmp/$f" > "$tmp/load_$f.lua"
+  expect_fail "malformed $f" "$tmp/$f" -- "$bin" run "$tmp/load_$f.lua" --out "$tmp/o"
+done
+expect_fail "obj error names the line" "bad.obj:4" -- "$bin" run "$tmp/load_bad.obj.lua" --out "$tmp/o"
+expect_fail "obj error names the recipe line" "load_bad.obj.lua:2:" -- "$bin" run "$tmp/load_bad.obj.lua" --out "$tmp/o"
+
+# no partial output: a run that saves a file and then fails leaves the old outputs alone
+mkdir -p "$tmp/keep"
+printf 'local S = require "strata"\nS.grid { size = {1, 1}, cells = {1, 1} }:save(S.out "a.obj")\n' > "$tmp/good.lua"
+check "good run" "$bin" run "$tmp/good.lua" --out "$tmp/keep" --quiet
+before=$(sha256sum "$tmp/keep/a.obj")
+printf 'local S = require "strata"\nS.grid { size = {2, 2}, cells = {3, 3} }:save(S.out "a.obj")\nS.grid { size = {2, 2}, cells = {3, 3} }:save(S.out "b.obj")\nerror("stop here")\n' > "$tmp/fails.lua"
+expect_fail "failing run" "fails.lua:4: stop here" -- "$bin" run "$tmp/fails.lua" --out "$tmp/keep"
+check "old output kept" test "$(sha256sum "$tmp/keep/a.obj")" = "$before"
+check "no new output from a failed run" test ! -e "$tmp/keep/b.obj"
+check "no temporary files left" bash -c "[ -z \"\$(ls -A '$tmp/keep' | grep -v '^a.obj$')\" ]"
+finish
