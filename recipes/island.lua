@@ -9,10 +9,10 @@ local P = S.params {
   seed = 11,
   size = 160,
   cells = 160,
-  height = 18,        -- metres from sea floor to the highest hills
+  height = 40,        -- metres from sea floor to the highest hills
   falloff = 0.45,     -- fraction of the size where the coast begins
   voxel = 0.5,
-  colour = { sand = 1.5, rock = 9 },   -- heights (m) where sand ends and rock starts
+  colour = { sand = 3, rock = 16 },   -- heights (m) where sand ends and rock starts
 }
 
 local terrain = S.stage("layout", function()
@@ -37,7 +37,8 @@ S.stage("colour", { ground }, function(g)
   local sand = y:remap(P.colour.sand, P.colour.sand + 1, 1, 0)     -- 1 below the sand line
   local rock = y:remap(P.colour.rock - 1, P.colour.rock + 1)       -- 1 above the rock line
   local grass = (1 - sand - rock):clamp(0, 1)
-  local Cd = sand * { 0.76, 0.70, 0.50 } + grass * { 0.30, 0.45, 0.20 } + rock * { 0.45, 0.43, 0.40 }
+  -- linear colours (glTF's COLOR_0 is linear; the preview encodes to sRGB)
+  local Cd = sand * { 0.45, 0.37, 0.20 } + grass * { 0.07, 0.16, 0.04 } + rock * { 0.18, 0.17, 0.15 }
   local coloured = g:set("Cd", Cd)
   coloured:save(S.out "island.glb")
   coloured:save(S.out "island.ply")

@@ -31,6 +31,10 @@ typedef struct png_state {
     int out_of_memory;   /* our allocator returned NULL */
     png_structp png;
     png_infop info;
+    /* reader input: the file and the offset of the next byte, for messages */
+    FILE *fp;
+    uint64_t offset;
+    char io_message[96];
     /* reader buffers, released by the caller */
     unsigned char *image;
     png_bytep *rows;
@@ -45,6 +49,8 @@ static void on_png_error(png_structp png, png_const_charp msg) {
 
 static void on_png_warning(png_structp png, png_const_charp msg) {
     png_state *st = png_get_error_ptr(png);
+    /* libpng warns before it fails on a failed allocation; the error says it. */
+    if (st->out_of_memory) return;
     strata_warn(st->ctx, "%s: libpng: %s", st->path, msg ? msg : "warning");
 }
 
@@ -126,6 +132,22 @@ static uint32_t read_be32(const unsigned char *p) {
     return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | (uint32_t)p[3];
 }
 
+/* libpng's own reader says only "Read Error"; this one says where the file ends. */
+static void read_from_file(png_structp png, png_bytep data, size_t length) {
+    png_state *st = png_get_io_ptr(png);
+    size_t got = fread(data, 1, length, st->fp);
+    if (got != length) {
+        if (ferror(st->fp))
+            snprintf(st->io_message, sizeof st->io_message, "read error at byte %llu: %s",
+                     (unsigned long long)(st->offset + got), strerror(errno));
+        else
+            snprintf(st->io_message, sizeof st->io_message, "truncated: file ends at byte %llu",
+                     (unsigned long long)(st->offset + got));
+        png_error(png, st->io_message);
+    }
+    st->offset += length;
+}
+
 /* Rec. 709 luma weights (ITU-R BT.709-6, item 3.2), applied to the stored
  * values as they are: a heightmap's channels are data, not light, so no sRGB
  * linearisation. An image with r = g = b gives back exactly that grey. */
@@ -136,13 +158,13 @@ static float luma(float r, float g, float b) {
 
 /* Drives libpng after the 8 signature bytes; returns STRATA_OK or a status
  * with the error recorded in ctx. Buffers go into st for the caller to free. */
-static strata_status read_grey_pixels(png_state *st, FILE *fp, int *width, int *height) {
+static strata_status read_grey_pixels(png_state *st, int *width, int *height) {
     if (setjmp(png_jmpbuf(st->png))) {
         if (st->out_of_memory)
             return strata_fail(st->ctx, STRATA_ERR_NOMEM, "%s: out of memory reading PNG", st->path);
         return strata_fail(st->ctx, STRATA_ERR_PARSE, "%s: invalid PNG: %s", st->path, st->message);
     }
-    png_init_io(st->png, fp);
+    png_set_read_fn(st->png, st, read_from_file);
     png_set_sig_bytes(st->png, 8);
     /* Belt and braces with the IHDR check done before libpng runs. */
     png_set_user_limits(st->png, PNG_READ_MAX_SIDE, PNG_READ_MAX_SIDE);
@@ -253,6 +275,8 @@ strata_status strata_png_read_grey(strata_context *ctx, const char *path, int *w
     memset(&st, 0, sizeof st);
     st.ctx = ctx;
     st.path = path;
+    st.fp = fp;
+    st.offset = 8;
     st.png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, &st, on_png_error, on_png_warning, &st,
                                       on_png_malloc, on_png_free);
     if (st.png) st.info = png_create_info_struct(st.png);
@@ -260,7 +284,7 @@ strata_status strata_png_read_grey(strata_context *ctx, const char *path, int *w
     if (!st.png || !st.info)
         s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory starting libpng", path);
     else
-        s = read_grey_pixels(&st, fp, width, height);
+        s = read_grey_pixels(&st, width, height);
     png_destroy_read_struct(&st.png, &st.info, NULL);
     fclose(fp);
     strata_free(st.image);

@@ -10,12 +10,13 @@
  *    toward -Z, with +X to the right of the image; azimuth 90 puts it on +X
  *    looking toward -X, with -Z to the right (right = forward x up). Positive
  *    azimuth turns the camera counter-clockwise seen from above (right-hand
- *    rule about +Y); positive elevation raises it. Because ray.h makes 0 mean "default 35", pass 360
- *    for the straight front view and e.g. 0.001 for a horizon-level view.
+ *    rule about +Y); positive elevation raises it. Because ray.h makes 0
+ *    mean "default 35", pass 360 for the straight front view and e.g. 0.001
+ *    for a horizon-level view.
  *    Elevation is clamped to [-89, 89] degrees so "up" stays defined.
  *  - Framing: 45 degree vertical field of view; the distance makes the
  *    bounding sphere of the union of the bounds fit both the vertical and the
- *    horizontal field of view, with a 5 % margin.
+ *    horizontal field of view, with a 2 % margin.
  *  - Size: width = height = 0 gives 1280 x 720; one of them 0 is derived from
  *    the other at 16:9. Each side must be 1..8192.
  *  - Meshes without faces (and point clouds, curves) are skipped. When nothing
@@ -33,8 +34,10 @@
  *
  * Determinism: every pixel depends only on its own rays; rows are rendered in
  * fixed chunks by strata_parallel_for, so the image does not depend on the
- * thread count as long as Embree's closest hit does not (the BVH built with
- * more threads is the same for Embree's SAH builders, which the test checks). */
+ * thread count as long as Embree's closest hit does not. Embree does not
+ * promise the same BVH for every build thread count, but a closest hit can
+ * only change on an exact tie in distance, where the shading is continuous
+ * anyway; tests/c/test_ray.c checks 1, 2 and 7 threads give the same bytes. */
 #define _POSIX_C_SOURCE 200809L
 #include "ray/ray.h"
 #include "io/io.h"
@@ -49,7 +52,7 @@
 #define PREVIEW_DEFAULT_AZIMUTH_DEG 35.0f
 #define PREVIEW_DEFAULT_ELEVATION_DEG 35.0f
 #define PREVIEW_VERTICAL_FOV_DEG 45.0f
-#define PREVIEW_FRAME_MARGIN 1.05f
+#define PREVIEW_FRAME_MARGIN 1.02f
 /* Rows per parallel chunk: small enough to balance, large enough to be cheap. */
 #define PREVIEW_ROWS_PER_CHUNK 4
 /* Rough Embree memory per triangle (BVH nodes + leaf data, high quality with
@@ -117,10 +120,10 @@ typedef struct render_job {
 } render_job;
 
 /* Linear-light colours of the lighting rig (hand-tuned for readability). */
-static const vec3 sun_colour = {0.80f, 0.76f, 0.68f};
-static const vec3 ambient_sky = {0.34f, 0.39f, 0.48f};
-static const vec3 ambient_ground = {0.16f, 0.14f, 0.12f};
-static const vec3 clay = {0.72f, 0.69f, 0.64f};
+static const vec3 sun_colour = {1.00f, 0.96f, 0.88f};
+static const vec3 ambient_sky = {0.24f, 0.28f, 0.36f};
+static const vec3 ambient_ground = {0.07f, 0.06f, 0.05f};
+static const vec3 clay = {0.45f, 0.42f, 0.38f};
 static const vec3 sky_top = {0.26f, 0.42f, 0.70f};
 static const vec3 sky_horizon = {0.74f, 0.80f, 0.88f};
 
@@ -172,11 +175,11 @@ static vec3 base_colour(const render_job *job, const preview_mesh *m, unsigned t
         return v3(isfinite(r.x) ? clamp01(r.x) : 0.0f, isfinite(r.y) ? clamp01(r.y) : 0.0f,
                   isfinite(r.z) ? clamp01(r.z) : 0.0f);
     }
-    /* Clay tinted by the world normal (the usual 0.5 + 0.5 N normal colour,
-     * mixed in at a quarter) so faces of different orientation separate even
-     * in the ambient-only shadow. */
-    vec3 tint = v3(0.5f + 0.5f * normal.x, 0.5f + 0.5f * normal.y, 0.5f + 0.5f * normal.z);
-    return v3_mix(clay, tint, 0.25f);
+    /* Clay tinted by the world normal: the usual normal colour 0.5 + 0.5 N,
+     * applied as a gentle factor in [0.8, 1.2] so faces of different
+     * orientation separate even in shadow while the clay stays neutral. */
+    vec3 tint = v3(0.8f + 0.2f * (1.0f + normal.x), 0.8f + 0.2f * (1.0f + normal.y), 0.8f + 0.2f * (1.0f + normal.z));
+    return v3_mul(clay, tint);
 }
 
 /* Radiance along one camera ray (linear light). */
@@ -479,6 +482,8 @@ strata_status strata_render_preview(strata_context *ctx, const strata_geo *const
         rtcCommitScene(scene);
         if ((s = embree_status(ctx, device, &errors, "building the scene"))) goto done;
         job.scene = scene;
+    } else {
+        strata_warn(ctx, "preview: no mesh with faces to render; the image shows only the sky");
     }
     job.cam = make_camera(centre, radius, azimuth, elevation, (float)o.width / (float)o.height);
     /* Sun above the camera's left shoulder (up, toward the viewer, to the left). */

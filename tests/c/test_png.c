@@ -10,9 +10,9 @@
 
 /* Writes a PNG with libpng directly (any colour type / bit depth), for
  * inputs the strata writer does not produce. samples: big-endian as in PNG. */
-static const char *write_raw_png(const char *name, int w, int h, int bit_depth, int colour_type,
+static const char *write_png_any(const char *name, int w, int h, int bit_depth, int colour_type,
                                  const unsigned char *samples, size_t rowbytes, const png_color *palette,
-                                 int npalette) {
+                                 int npalette, int interlace) {
     const char *path = test_path(name);
     FILE *fp = fopen(path, "wb");
     if (!fp) { perror(path); exit(2); }
@@ -20,15 +20,25 @@ static const char *write_raw_png(const char *name, int w, int h, int bit_depth, 
     png_infop info = png_create_info_struct(png);
     if (setjmp(png_jmpbuf(png))) { fprintf(stderr, "test PNG writer failed\n"); exit(2); }
     png_init_io(png, fp);
-    png_set_IHDR(png, info, (png_uint_32)w, (png_uint_32)h, bit_depth, colour_type, PNG_INTERLACE_NONE,
-                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_set_IHDR(png, info, (png_uint_32)w, (png_uint_32)h, bit_depth, colour_type,
+                 interlace ? PNG_INTERLACE_ADAM7 : PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+                 PNG_FILTER_TYPE_DEFAULT);
     if (palette) png_set_PLTE(png, info, palette, npalette);
     png_write_info(png, info);
-    for (int y = 0; y < h; y++) png_write_row(png, samples + (size_t)y * rowbytes);
+    png_bytep *rows = malloc((size_t)h * sizeof *rows);
+    for (int y = 0; y < h; y++) rows[y] = (png_bytep)samples + (size_t)y * rowbytes;
+    png_write_image(png, rows); /* handles the Adam7 passes */
     png_write_end(png, NULL);
+    free(rows);
     png_destroy_write_struct(&png, &info);
     fclose(fp);
     return path;
+}
+
+static const char *write_raw_png(const char *name, int w, int h, int bit_depth, int colour_type,
+                                 const unsigned char *samples, size_t rowbytes, const png_color *palette,
+                                 int npalette) {
+    return write_png_any(name, w, h, bit_depth, colour_type, samples, rowbytes, palette, npalette, 0);
 }
 
 static unsigned char *slurp(const char *path, size_t *len) {
@@ -140,6 +150,20 @@ static void test_16bit_grey(strata_context *ctx) {
         CHECK_NEAR(grey[1], 1.0 / 65535.0, 1e-9);
     }
     strata_free(grey);
+    grey = NULL;
+
+    /* The same pixels interlaced (Adam7), on an odd size. */
+    path = write_png_any("grey16-adam7.png", 29, 7, 16, PNG_COLOR_TYPE_GRAY, samples, 58, NULL, 0, 1);
+    CHECK_OK(ctx, strata_png_read_grey(ctx, path, &w, &h, &grey));
+    CHECK(w == 29 && h == 7);
+    if (grey && w == 29 && h == 7) {
+        int exact = 1;
+        for (int y = 0; y < 7; y++)
+            for (int x = 0; x < 29; x++)
+                if (fabs(grey[y * 29 + x] - values[y * 29 + x] / 65535.0) > 2e-7) exact = 0;
+        CHECK(exact);
+    }
+    strata_free(grey);
 
     /* 16-bit RGBA: alpha ignored, luma of the 16-bit channels. */
     unsigned char rgba[2 * 8] = {0x12, 0x34, 0x12, 0x34, 0x12, 0x34, 0x00, 0x00,
@@ -222,6 +246,8 @@ static void test_malformed(strata_context *ctx) {
         char name[64];
         snprintf(name, sizeof name, "cut-%zu.png", cuts[i]);
         expect_read_error(ctx, test_write(name, bytes, cuts[i]), STRATA_ERR_PARSE);
+        /* Past the header the message says where the file ends. */
+        if (cuts[i] >= 33) CHECK(strstr(strata_last_error(ctx), "file ends at byte") != NULL);
     }
     unsigned char *bad = malloc(n);
     memcpy(bad, bytes, n);

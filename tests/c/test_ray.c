@@ -184,6 +184,43 @@ static void test_colour(strata_context *ctx) {
         CHECK(p[0] < 2 * p[1] && p[0] < 2 * p[2]);
     }
     strata_free(img);
+
+    /* Face colours (constant per face) are used too. */
+    float lo[3] = {-1, -1, -1}, hi[3] = {1, 1, 1};
+    strata_geo *box = make_box(ctx, lo, hi);
+    float *cd = strata_geo_add(ctx, box, STRATA_FACE, "Cd", STRATA_FLOAT, 3);
+    CHECK(cd != NULL);
+    for (size_t f = 0; cd && f < box->nfaces; f++) { cd[3 * f] = 0.05f; cd[3 * f + 1] = 0.1f; cd[3 * f + 2] = 0.9f; }
+    const strata_geo *boxes[1] = {box};
+    o.use_colour = 1;
+    img = NULL;
+    CHECK_OK(ctx, strata_render_preview(ctx, boxes, 1, &o, &img, &w, &h));
+    if (img) {
+        const unsigned char *p = pixel(img, w, w / 2, h / 2);
+        CHECK(p[2] > 80 && p[2] > 2 * p[0] && p[2] > p[1]);
+    }
+    strata_free(img);
+    strata_geo_release(box);
+
+    /* Per-corner "N" holding the same normals shades exactly like point "N". */
+    strata_geo *corner = strata_geo_clone(sphere);
+    float *vn = strata_geo_add(ctx, corner, STRATA_VERTEX, "N", STRATA_FLOAT, 3);
+    const strata_attr *pn = strata_geo_find(sphere, STRATA_POINT, "N");
+    CHECK(vn && pn);
+    if (vn && pn) {
+        const uint32_t *cp = strata_geo_corners(sphere);
+        const float *src = pn->data->data;
+        for (size_t c = 0; c < sphere->ncorners; c++) memcpy(vn + 3 * c, src + 3 * cp[c], 12);
+    }
+    strata_geo_remove(corner, STRATA_POINT, "N");
+    const strata_geo *with_point[1] = {sphere}, *with_corner[1] = {corner};
+    unsigned char *a = NULL, *b = NULL;
+    CHECK_OK(ctx, strata_render_preview(ctx, with_point, 1, &o, &a, &w, &h));
+    CHECK_OK(ctx, strata_render_preview(ctx, with_corner, 1, &o, &b, &w, &h));
+    CHECK(a && b && memcmp(a, b, (size_t)w * h * 3) == 0);
+    strata_free(a);
+    strata_free(b);
+    strata_geo_release(corner);
     strata_geo_release(sphere);
 }
 
