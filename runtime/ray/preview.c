@@ -14,9 +14,9 @@
  *    mean "default 35", pass 360 for the straight front view and e.g. 0.001
  *    for a horizon-level view.
  *    Elevation is clamped to [-89, 89] degrees so "up" stays defined.
- *  - Framing: 45 degree vertical field of view; the distance makes the
- *    bounding sphere of the union of the bounds fit both the vertical and the
- *    horizontal field of view, with a 2 % margin.
+ *  - Framing: 45 degree vertical field of view; the distance makes the eight
+ *    corners of the union of the bounds fit both the vertical and the
+ *    horizontal field of view, with a small margin (see make_camera).
  *  - Size: width = height = 0 gives 1280 x 720; one of them 0 is derived from
  *    the other at 16:9. Each side must be 1..8192.
  *  - Meshes without faces (and point clouds, curves) are skipped. When nothing
@@ -52,7 +52,7 @@
 #define PREVIEW_DEFAULT_AZIMUTH_DEG 35.0f
 #define PREVIEW_DEFAULT_ELEVATION_DEG 35.0f
 #define PREVIEW_VERTICAL_FOV_DEG 45.0f
-#define PREVIEW_FRAME_MARGIN 1.02f
+#define PREVIEW_FRAME_MARGIN 1.06f
 /* Rows per parallel chunk: small enough to balance, large enough to be cheap. */
 #define PREVIEW_ROWS_PER_CHUNK 4
 /* Rough Embree memory per triangle (BVH nodes + leaf data, high quality with
@@ -276,8 +276,15 @@ static strata_status render_rows(void *user, size_t begin, size_t end) {
     return STRATA_OK;
 }
 
-/* Camera looking at the bounding sphere (centre, radius) as the header describes. */
-static camera make_camera(vec3 centre, float radius, float azimuth_deg, float elevation_deg, float aspect) {
+/* Camera looking at the centre of the bounds from (azimuth, elevation). The
+ * distance is the smallest at which all eight corners of the bounding box
+ * project inside the field of view (with a small margin), so flat terrains fill
+ * the frame instead of floating in a sphere's worth of sky. For a corner at
+ * (x, y) across and z along the view from the centre, at camera distance D:
+ * |x| / (D + z) <= tan(half horizontal fov), likewise y, so
+ * D >= |x| / tan_h - z and D >= |y| / tan_v - z. */
+static camera make_camera(vec3 centre, vec3 half, float radius, float azimuth_deg, float elevation_deg,
+                          float aspect) {
     camera cam;
     float az = azimuth_deg * pi_f / 180.0f;
     if (elevation_deg > 89.0f) elevation_deg = 89.0f;
@@ -286,15 +293,19 @@ static camera make_camera(vec3 centre, float radius, float azimuth_deg, float el
     vec3 from_centre = v3(sinf(az) * cosf(el), sinf(el), cosf(az) * cosf(el));
     cam.tan_half_vertical = tanf(0.5f * PREVIEW_VERTICAL_FOV_DEG * pi_f / 180.0f);
     cam.tan_half_horizontal = cam.tan_half_vertical * aspect;
-    /* A sphere of radius r fits a cone of half-angle a at distance r / sin(a);
-     * use the narrower of the two fields of view. */
-    float half_fov = atanf(cam.tan_half_horizontal < cam.tan_half_vertical ? cam.tan_half_horizontal
-                                                                           : cam.tan_half_vertical);
-    float distance = PREVIEW_FRAME_MARGIN * radius / sinf(half_fov);
-    cam.origin = v3_add(centre, v3_scale(from_centre, distance));
     cam.forward = v3_scale(from_centre, -1.0f);
     cam.right = v3_normalize_or(v3_cross(cam.forward, v3(0, 1, 0)), v3(1, 0, 0));
     cam.up = v3_cross(cam.right, cam.forward);
+    float distance = 0.0f;
+    for (int c = 0; c < 8; c++) {
+        vec3 p = v3(c & 1 ? half.x : -half.x, c & 2 ? half.y : -half.y, c & 4 ? half.z : -half.z);
+        float x = fabsf(v3_dot(p, cam.right)), y = fabsf(v3_dot(p, cam.up)), z = v3_dot(p, cam.forward);
+        float need = fmaxf(x / cam.tan_half_horizontal, y / cam.tan_half_vertical) - z;
+        if (need > distance) distance = need;
+    }
+    /* never inside the bounds, whatever the view */
+    distance = fmaxf(PREVIEW_FRAME_MARGIN * distance, 1.05f * radius);
+    cam.origin = v3_add(centre, v3_scale(from_centre, distance));
     return cam;
 }
 
@@ -439,11 +450,11 @@ strata_status strata_render_preview(strata_context *ctx, const strata_geo *const
     job.use_colour = o.use_colour;
     job.rgb = image;
 
-    vec3 centre = v3(0, 0, 0);
+    vec3 centre = v3(0, 0, 0), half = v3(1, 1, 1);
     float radius = 1.0f;
     if (nprepared > 0) {
         centre = v3(0.5f * (lo[0] + hi[0]), 0.5f * (lo[1] + hi[1]), 0.5f * (lo[2] + hi[2]));
-        vec3 half = v3(0.5f * (hi[0] - lo[0]), 0.5f * (hi[1] - lo[1]), 0.5f * (hi[2] - lo[2]));
+        half = v3(0.5f * (hi[0] - lo[0]), 0.5f * (hi[1] - lo[1]), 0.5f * (hi[2] - lo[2]));
         radius = sqrtf(v3_dot(half, half));
         if (!(radius > 0.0f)) radius = 1.0f; /* a single point or a degenerate mesh */
 
@@ -485,7 +496,7 @@ strata_status strata_render_preview(strata_context *ctx, const strata_geo *const
     } else {
         strata_warn(ctx, "preview: no mesh with faces to render; the image shows only the sky");
     }
-    job.cam = make_camera(centre, radius, azimuth, elevation, (float)o.width / (float)o.height);
+    job.cam = make_camera(centre, half, radius, azimuth, elevation, (float)o.width / (float)o.height);
     /* Sun above the camera's left shoulder (up, toward the viewer, to the left). */
     job.sun_direction = v3_normalize_or(
         v3_add(v3_add(v3_scale(v3(0, 1, 0), 1.0f), v3_scale(job.cam.forward, -0.55f)),
