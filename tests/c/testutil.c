@@ -31,6 +31,9 @@ const char *test_path(const char *name) {
 
 const char *test_write(const char *name, const void *data, size_t len) {
     const char *p = test_path(name);
+    /* a fresh file, not a truncated one: ext4 flushes truncated files on close
+     * (auto_da_alloc), which makes thousands of rewrites take seconds */
+    remove(p);
     FILE *f = fopen(p, "wb");
     if (!f) { perror(p); exit(2); }
     fwrite(data, 1, len, f);
