@@ -106,8 +106,8 @@ static int read_numbers(obj_reader *r, const char **sp, double *out, int max) {
             rerr(r, "bad number", tok);
             return -1;
         }
-        if (isnan(d) || isinf(d)) { rerr(r, "number is not finite (NaN or Inf)", NULL); return -1; }
-        if (fabs(d) > FLT_MAX) { rerr(r, "number out of range for a 32-bit float", NULL); return -1; }
+        if (isnan(d)) { rerr(r, "NaN is not a valid number", NULL); return -1; }
+        if (fabs(d) > FLT_MAX) { rerr(r, "number is infinite or out of range for a 32-bit float", NULL); return -1; }
         out[n++] = d;
         s = e;
     }
