@@ -28,6 +28,7 @@
 #include <tbb/task_arena.h>
 
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -203,16 +204,34 @@ strata_status check_opts(strata_context *ctx, const char *what, const strata_vol
  * Crumpled or self-intersecting meshes have more area than volume shell, so
  * the area term over-counts them: the estimate errs high.
  *
- * Bytes: OpenVDB keeps active voxels in 8^3 leaves of 512 floats (2 KiB) plus
- * a 64-byte mask and a small header; a band a few voxels thick crossing a leaf
- * at an angle fills it only partly, so we count 1.5x the 4 bytes per voxel
- * (6 B/voxel) for the distance grid. meshToLevelSet also builds, with the same
- * topology, an Int32 closest-primitive index grid (6 B/voxel) and bool masks
- * of the intersecting voxels (under 1 B/voxel), and per-thread partial grids
- * of the surface layer while voxelising. Measured peak resident growth on a
- * sphere and on the bench terrain was 9-11 B per active voxel; we charge 16.
+ * Bytes, measured rather than guessed (peak resident growth of
+ * meshToLevelSet on a UV sphere and on the bench terrain, 0.7M-5M active
+ * voxels, 1 and 2 threads): 40-56 bytes per active voxel. Where it goes: the
+ * final grid's 8^3 float leaves (2 KiB of values + 64 B mask each) are only
+ * about a third full in a band a few voxels thick, so memUsage() is ~12.5
+ * B/voxel; meshToLevelSet also holds, with the same topology, an Int32
+ * closest-primitive index grid and bool masks, plus per-thread partial grids
+ * while voxelising and allocator slack. We charge 48 B/voxel, plus the
+ * internal nodes, which do not scale with voxels: a 16^3 node (128 voxels a
+ * side) is ~34 KiB and a 32^3 node (4096 voxels a side) ~264 KiB, whether
+ * one voxel or all are active; and 8 MiB for TBB and the allocator.
  */
-constexpr double kBytesPerVoxel = 16.0;
+constexpr double kBytesPerVoxel = 48.0;
+
+double estimate_bytes(const MeshInfo &info, const VolumeParams &p, double h, double voxels) {
+    const double pad = p.pad > 0 ? p.pad : p.band * h;
+    double blocks1 = 1, blocks2 = 1;
+    for (int j = 0; j < 3; j++) {
+        double e = (info.bmax[j] - info.bmin[j] + 2 * pad) / h;
+        blocks1 *= std::floor(e / 128) + 2;
+        blocks2 *= std::floor(e / 4096) + 2;
+    }
+    /* A surface crosses about area / side^2 nodes of a given side (x3 for
+     * orientation and band thickness), never more than the bbox holds. */
+    double n1 = std::min(blocks1, 3 * info.area / ((128 * h) * (128 * h)) + 8);
+    double n2 = std::min(blocks2, 3 * info.area / ((4096 * h) * (4096 * h)) + 8);
+    return voxels * kBytesPerVoxel + n1 * 34.0 * 1024 + n2 * 264.0 * 1024 + 8.0 * 1024 * 1024;
+}
 
 double estimate_voxels(const MeshInfo &info, const VolumeParams &p, double h) {
     const double r = p.band + 1;
@@ -228,16 +247,18 @@ double estimate_voxels(const MeshInfo &info, const VolumeParams &p, double h) {
     return std::min(shell, box);
 }
 
-double estimate_bytes(double voxels) { return voxels * kBytesPerVoxel + 64.0 * 1024; }
+double estimate_total_bytes(const MeshInfo &info, const VolumeParams &p, double h) {
+    return estimate_bytes(info, p, h, estimate_voxels(info, p, h));
+}
 
 /* The smallest voxel size (m) whose estimate fits under cap: the estimate
  * decreases with h, so bisect between the requested size and the extent. */
 double smallest_fitting_voxel(const MeshInfo &info, const VolumeParams &p, double cap) {
     double lo = p.voxel, hi = info.max_extent;
-    if (estimate_bytes(estimate_voxels(info, p, hi)) > cap) return -1;
+    if (estimate_total_bytes(info, p, hi) > cap) return -1;
     for (int i = 0; i < 100; i++) {
         double mid = 0.5 * (lo + hi);
-        if (estimate_bytes(estimate_voxels(info, p, mid)) > cap) lo = mid;
+        if (estimate_total_bytes(info, p, mid) > cap) lo = mid;
         else hi = mid;
     }
     return hi;
@@ -375,6 +396,68 @@ bool set_header_uuid(FILE *fp, uint64_t hash) {
 /* OpenVDB's file magic (io/Archive.h OPENVDB_MAGIC = 0x56444220, " BDV"). */
 constexpr int64_t kVdbMagic = 0x56444220;
 
+/* Reads the first float grid of a VDB file (the magic number is already checked). */
+strata_status load_grid(strata_context *ctx, const char *what, const char *path, strata_volume **out) {
+    openvdb::io::File file(path);
+    file.open(false); /* no delayed loading: read now, keep no mapping */
+    std::string name, others;
+    openvdb::GridBase::Ptr meta;
+    for (auto it = file.beginName(); it != file.endName(); ++it) {
+        others += (others.empty() ? "" : ", ") + it.gridName();
+        openvdb::GridBase::Ptr m = file.readGridMetadata(it.gridName());
+        if (m && m->isType<FloatGrid>()) {
+            name = it.gridName();
+            meta = m;
+            break;
+        }
+    }
+    if (!meta) {
+        file.close();
+        if (others.empty())
+            return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s' holds no grids (empty or truncated VDB file)",
+                               what, path);
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: '%s' holds no float grid (grids: %s)", what, path,
+                           others.c_str());
+    }
+    /* The writer records the in-memory size; refuse before reading it. */
+    auto mem = meta->getMetadata<openvdb::Int64Metadata>("file_mem_bytes");
+    if (mem) {
+        double bytes = (double)mem->value();
+        uint64_t cap = strata_context_memory_cap(ctx);
+        if (bytes > (double)cap) {
+            file.close();
+            return strata_fail(ctx, STRATA_ERR_LIMIT,
+                               "%s: '%s': grid '%s' needs %.2f GiB, over the memory cap of %.2f GiB", what, path,
+                               name.c_str(), bytes / kGiB, (double)cap / kGiB);
+        }
+    }
+    if (!meta->hasUniformVoxels()) {
+        file.close();
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: '%s': grid '%s' has non-uniform voxels", what, path,
+                           name.c_str());
+    }
+    strata_volume *v = nullptr;
+    in_arena(strata_context_threads(ctx), [&] {
+            FloatGrid::Ptr grid = openvdb::gridPtrCast<FloatGrid>(file.readGrid(name));
+            file.close();
+            if (!grid) return;
+            double band = 0;
+            auto b = grid->getMetadata<openvdb::DoubleMetadata>(kBandMeta);
+            if (b) band = b->value();
+            if (!std::isfinite(band) || band <= 0)
+                band = std::fabs((double)grid->background()) / grid->voxelSize()[0];
+            /* The file-level statistics are not part of the volume. */
+            for (const char *k : {"file_bbox_min", "file_bbox_max", "file_mem_bytes", "file_voxel_count",
+                                  "file_compression", "file_delayed_load"})
+                grid->removeMeta(k);
+            v = new_volume(grid, band);
+    });
+    if (!v) return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s': grid '%s' could not be read", what, path,
+                               name.c_str());
+    *out = v;
+    return STRATA_OK;
+}
+
 } // namespace
 
 extern "C" {
@@ -403,7 +486,7 @@ strata_status strata_volume_estimate(strata_context *ctx, const strata_geo *mesh
         if (s != STRATA_OK) return s;
         double n = estimate_voxels(info, p, p.voxel);
         if (voxels) *voxels = n;
-        if (bytes) *bytes = estimate_bytes(n);
+        if (bytes) *bytes = estimate_bytes(info, p, p.voxel, n);
         return STRATA_OK;
     });
 }
@@ -433,7 +516,7 @@ strata_status strata_volume_from_mesh(strata_context *ctx, const strata_geo *mes
                                (unsigned)report.first_open[1]);
 
         double est_voxels = estimate_voxels(info, p, p.voxel);
-        double est_bytes = estimate_bytes(est_voxels);
+        double est_bytes = estimate_bytes(info, p, p.voxel, est_voxels);
         uint64_t cap = strata_context_memory_cap(ctx);
         if (est_bytes > (double)cap) {
             double fit = smallest_fitting_voxel(info, p, (double)cap);
@@ -704,68 +787,14 @@ strata_status strata_volume_load(strata_context *ctx, const char *path, strata_v
         if (got != sizeof magic || magic != kVdbMagic)
             return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s' is not a VDB file (bad magic number)", what, path);
 
-        openvdb::io::File file(path);
+        /* Anything OpenVDB throws while reading is a malformed file: say which. */
         try {
-            file.open(false); /* no delayed loading: read now, keep no mapping */
+            return load_grid(ctx, what, path, out);
+        } catch (const std::bad_alloc &) {
+            throw;
         } catch (const std::exception &e) {
-            return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s' is not a readable VDB file: %s", what, path,
-                               e.what());
+            return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s': malformed VDB file: %s", what, path, e.what());
         }
-        std::string name;
-        openvdb::GridBase::Ptr meta;
-        for (auto it = file.beginName(); it != file.endName(); ++it) {
-            openvdb::GridBase::Ptr m = file.readGridMetadata(it.gridName());
-            if (m && m->isType<FloatGrid>()) {
-                name = it.gridName();
-                meta = m;
-                break;
-            }
-        }
-        if (!meta) {
-            file.close();
-            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: '%s' holds no float grid", what, path);
-        }
-        /* The writer records the in-memory size; refuse before reading it. */
-        openvdb::Metadata::ConstPtr mem = meta->getMetadata<openvdb::Int64Metadata>("file_mem_bytes");
-        if (mem) {
-            double bytes = (double)static_cast<const openvdb::Int64Metadata &>(*mem).value();
-            uint64_t cap = strata_context_memory_cap(ctx);
-            if (bytes > (double)cap) {
-                file.close();
-                return strata_fail(ctx, STRATA_ERR_LIMIT,
-                                   "%s: '%s': grid '%s' needs %.2f GiB, over the memory cap of %.2f GiB", what, path,
-                                   name.c_str(), bytes / kGiB, (double)cap / kGiB);
-            }
-        }
-        if (!meta->hasUniformVoxels()) {
-            file.close();
-            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: '%s': grid '%s' has non-uniform voxels", what, path,
-                               name.c_str());
-        }
-        strata_volume *v = nullptr;
-        try {
-            in_arena(strata_context_threads(ctx), [&] {
-                FloatGrid::Ptr grid = openvdb::gridPtrCast<FloatGrid>(file.readGrid(name));
-                file.close();
-                if (!grid) return;
-                double band = 0;
-                openvdb::Metadata::Ptr b = grid->getMetadata<openvdb::DoubleMetadata>(kBandMeta);
-                if (b) band = static_cast<openvdb::DoubleMetadata &>(*b).value();
-                if (!std::isfinite(band) || band <= 0)
-                    band = std::fabs((double)grid->background()) / grid->voxelSize()[0];
-                /* The file-level statistics are not part of the volume. */
-                for (const char *k : {"file_bbox_min", "file_bbox_max", "file_mem_bytes", "file_voxel_count",
-                                      "file_compression", "file_delayed_load"})
-                    grid->removeMeta(k);
-                v = new_volume(grid, band);
-            });
-        } catch (const openvdb::Exception &e) {
-            return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s': %s", what, path, e.what());
-        }
-        if (!v) return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s': grid '%s' could not be read", what, path,
-                                   name.c_str());
-        *out = v;
-        return STRATA_OK;
     });
 }
 

@@ -162,16 +162,20 @@ static void test_sphere_round_trip(strata_context *ctx) {
     }
     strata_geo_release(m);
 
-    /* Adaptive meshing keeps it closed and reduces the triangle count. */
+    /* Adaptive meshing keeps it closed, consistently wound and smaller.
+     * OpenVDB 10.0.1 merges about as far as it can for any adaptivity > 0 on
+     * this sphere (348 faces; the volume shrinks ~6%), hence the loose bound. */
     strata_geo *ma = NULL;
-    strata_to_mesh_opts mao = {0, 0.5};
+    strata_to_mesh_opts mao = {0, 0.25};
     CHECK_OK(ctx, strata_volume_to_mesh(ctx, v, &mao, &ma));
     if (ma) {
         strata_edge_report r;
         CHECK_OK(ctx, strata_geo_edge_report(ctx, ma, &r));
         CHECK(r.open_edges == 0);
+        CHECK(r.misoriented_edges == 0);
+        CHECK(ma->nfaces < 23340);
         CHECK(strata_geo_signed_volume(ma) > 0);
-        CHECK_NEAR(strata_geo_signed_volume(ma) / mesh_vol, 1.0, 0.05);
+        CHECK_NEAR(strata_geo_signed_volume(ma) / mesh_vol, 1.0, 0.10);
     }
     strata_geo_release(ma);
 
@@ -415,12 +419,12 @@ static void test_threads(void) {
     strata_context *c1 = strata_context_new(), *c2 = strata_context_new();
     strata_context_set_threads(c1, 1);
     strata_context_set_threads(c2, 2);
-    strata_geo *sphere = uv_sphere(c1, 1.0, 64, 128);
+    strata_geo *sphere = uv_sphere(c1, 1.0, 48, 96);
     float lo[3] = {0.3f, -1.4f, -0.2f}, hi[3] = {1.7f, 1.2f, 0.6f};
     strata_geo *box = box_quads(c1, lo, hi, 6);
     strata_geo *shapes[2] = {sphere, box};
     for (int k = 0; k < 2; k++) {
-        strata_volume_opts o = {0.015, 0, 0};
+        strata_volume_opts o = {0.025, 0, 0};
         strata_volume *v1 = NULL, *v2 = NULL;
         CHECK_OK(c1, strata_volume_from_mesh(c1, shapes[k], &o, &v1));
         CHECK_OK(c2, strata_volume_from_mesh(c2, shapes[k], &o, &v2));
