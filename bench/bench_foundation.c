@@ -3,13 +3,18 @@
  *   mesh_to_volume  closed terrain solid -> narrow-band level set (OpenVDB)
  *   volume_to_mesh  level set -> triangle mesh
  *   glb_write       that mesh -> .glb
+ *   obj_write       that mesh -> .obj (text: float formatting dominates)
+ *   glb_read        the .glb back into a mesh
+ *   preview         a 1280 x 720 preview of the mesh (Embree)
  * Each stage runs REPEATS times; the median is reported as one JSON object:
- *   bench_foundation [--threads N] [--voxel V]
+ *   bench_foundation [--threads N] [--voxel V] [--dir DIR]
  * The scene: a 200 m x 200 m sinusoidal height field, 140 x 140 cells,
- * extruded 20 m below its lowest point into a closed solid (79,520 triangles). */
+ * extruded 20 m below its lowest point into a closed solid (79,520 triangles).
+ * Scratch files go to DIR (default: the current folder) and are removed. */
 #include "bridge/vdb.h"
 #include "geo/geo.h"
 #include "io/io.h"
+#include "ray/ray.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -28,72 +33,19 @@ static double height_m(double x, double z) {
     return 3.0 * sin(2 * PI * x / 50.0) * cos(2 * PI * z / 70.0) + 1.5 * sin(2 * PI * (x + z) / 23.0);
 }
 
-/* Top and bottom grids of (CELLS+1)^2 points each, joined by walls along the
- * border. Triangles are wound so that normals point out of the solid. */
+/* A grid displaced by height_m, extruded by the runtime's own extrude (so the
+ * bench measures the same solids recipes make). */
 static strata_geo *terrain_solid(strata_context *ctx) {
-    const int n = CELLS, side = CELLS + 1;
-    size_t np = 2 * (size_t)side * side;
-    size_t nt = 4 * (size_t)n * n + 8 * (size_t)n;
-    float *P = malloc(np * 3 * sizeof *P);
-    uint32_t *T = malloc(nt * 3 * sizeof *T);
-    if (!P || !T) { free(P); free(T); return NULL; }
-    double lowest = 1e30;
-    for (int i = 0; i < side; i++)
-        for (int j = 0; j < side; j++) {
-            double x = -SIZE_M / 2 + SIZE_M * i / n, z = -SIZE_M / 2 + SIZE_M * j / n, y = height_m(x, z);
-            if (y < lowest) lowest = y;
-            float *top = P + 3 * ((size_t)i * side + j);
-            top[0] = (float)x; top[1] = (float)y; top[2] = (float)z;
-        }
-    for (size_t k = 0; k < (size_t)side * side; k++) {
-        float *bottom = P + 3 * ((size_t)side * side + k);
-        bottom[0] = P[3 * k]; bottom[1] = (float)(lowest - DEPTH_M); bottom[2] = P[3 * k + 2];
-    }
-#define TOP(i, j) (uint32_t)((size_t)(i) * side + (j))
-#define BOT(i, j) (uint32_t)((size_t)side * side + (size_t)(i) * side + (j))
-    size_t t = 0;
-    for (int i = 0; i < n; i++)
-        for (int j = 0; j < n; j++) {
-            /* (a, c, b) faces +Y on the top, (a, b, c) faces -Y on the bottom */
-            uint32_t *q = T + 3 * t;
-            q[0] = TOP(i, j); q[1] = TOP(i + 1, j + 1); q[2] = TOP(i + 1, j);
-            q[3] = TOP(i, j); q[4] = TOP(i, j + 1); q[5] = TOP(i + 1, j + 1);
-            q[6] = BOT(i, j); q[7] = BOT(i + 1, j); q[8] = BOT(i + 1, j + 1);
-            q[9] = BOT(i, j); q[10] = BOT(i + 1, j + 1); q[11] = BOT(i, j + 1);
-            t += 4;
-        }
-    /* Walls: for each border edge (p, q) of the top, the quad p q q' p' wound
-     * so that its normal points away from the centre (checked, not assumed). */
-    for (int side_index = 0; side_index < 4; side_index++)
-        for (int k = 0; k < n; k++) {
-            int i0, j0, i1, j1;
-            switch (side_index) {
-            case 0: i0 = k; j0 = 0; i1 = k + 1; j1 = 0; break;
-            case 1: i0 = n; j0 = k; i1 = n; j1 = k + 1; break;
-            case 2: i0 = k; j0 = n; i1 = k + 1; j1 = n; break;
-            default: i0 = 0; j0 = k; i1 = 0; j1 = k + 1; break;
-            }
-            uint32_t p = TOP(i0, j0), q = TOP(i1, j1), qb = BOT(i1, j1), pb = BOT(i0, j0);
-            const float *a = P + 3 * p, *b = P + 3 * q, *c = P + 3 * qb;
-            double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-            double nx = u[1] * v[2] - u[2] * v[1], nz = u[0] * v[1] - u[1] * v[0];
-            double outward = nx * (a[0] + b[0]) + nz * (a[2] + b[2]); /* centre is the origin */
-            uint32_t *w = T + 3 * t;
-            if (outward > 0) {
-                w[0] = p; w[1] = q; w[2] = qb; w[3] = p; w[4] = qb; w[5] = pb;
-            } else {
-                w[0] = p; w[1] = qb; w[2] = q; w[3] = p; w[4] = pb; w[5] = qb;
-            }
-            t += 2;
-        }
-#undef TOP
-#undef BOT
-    strata_geo *g = NULL;
-    strata_status s = strata_mesh_from_triangles(ctx, P, np, T, t, &g);
-    free(P);
-    free(T);
+    strata_grid_opts go = {{(float)SIZE_M, (float)SIZE_M}, {CELLS, CELLS}, {0, 0, 0}};
+    strata_geo *grid = NULL, *solid = NULL;
+    if (strata_grid(ctx, &go, &grid) != STRATA_OK) return NULL;
+    float *P = strata_geo_P_write(grid);
+    for (size_t i = 0; i < grid->npoints; i++) P[3 * i + 1] = (float)height_m(P[3 * i], P[3 * i + 2]);
+    strata_extrude_opts eo = {(float)DEPTH_M};
+    strata_status s = strata_extrude(ctx, grid, &eo, &solid);
+    strata_geo_release(grid);
     if (s != STRATA_OK) { fprintf(stderr, "bench: %s\n", strata_last_error(ctx)); return NULL; }
-    return g;
+    return solid;
 }
 
 static int cmp_double(const void *a, const void *b) {
@@ -111,14 +63,29 @@ static int fail(strata_context *ctx, const char *stage) {
     return 1;
 }
 
+static long long file_size(const char *path) {
+    struct stat st;
+    return stat(path, &st) == 0 ? (long long)st.st_size : 0;
+}
+
+/* One stage's timings and the amount it processed, for the JSON line. */
+typedef struct stage {
+    const char *name, *unit;
+    double seconds[REPEATS];
+    double amount;
+    int mb; /* amount is bytes: report MB/s */
+} stage;
+
 int main(int argc, char **argv) {
     int threads = 0;
     double voxel = 0.5;
+    const char *dir = ".";
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--threads") && i + 1 < argc) threads = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--voxel") && i + 1 < argc) voxel = atof(argv[++i]);
+        else if (!strcmp(argv[i], "--dir") && i + 1 < argc) dir = argv[++i];
         else {
-            fprintf(stderr, "usage: %s [--threads N] [--voxel metres]\n", argv[0]);
+            fprintf(stderr, "usage: %s [--threads N] [--voxel metres] [--dir DIR]\n", argv[0]);
             return 2;
         }
     }
@@ -126,6 +93,7 @@ int main(int argc, char **argv) {
     if (!ctx) return 1;
     strata_context_set_threads(ctx, threads);
     threads = strata_context_threads(ctx);
+    strata_vdb_set_threads(threads);
 
     strata_geo *solid = terrain_solid(ctx);
     if (!solid) return 1;
@@ -137,45 +105,67 @@ int main(int argc, char **argv) {
         return 1;
     }
 
-    double t_vol[REPEATS], t_mesh[REPEATS], t_glb[REPEATS];
-    uint64_t voxels = 0;
-    size_t triangles = 0;
-    long long glb_bytes = 0;
-    char glb_path[256];
-    snprintf(glb_path, sizeof glb_path, "/tmp/bench_foundation.%ld.glb", (long)getpid());
+    enum { VOL, MESH, GLB, OBJ, GLBREAD, PREVIEW, NSTAGES };
+    stage st[NSTAGES] = {{.name = "mesh_to_volume", .unit = "voxels"}, {.name = "volume_to_mesh", .unit = "triangles"},
+                         {.name = "glb_write", .unit = "bytes", .mb = 1}, {.name = "obj_write", .unit = "bytes", .mb = 1},
+                         {.name = "glb_read", .unit = "bytes", .mb = 1}, {.name = "preview", .unit = "pixels"}};
+    char glb_path[1024], obj_path[1024], png_path[1024];
+    snprintf(glb_path, sizeof glb_path, "%s/.bench_foundation.%ld.glb", dir, (long)getpid());
+    snprintf(obj_path, sizeof obj_path, "%s/.bench_foundation.%ld.obj", dir, (long)getpid());
+    snprintf(png_path, sizeof png_path, "%s/.bench_foundation.%ld.png", dir, (long)getpid());
 
     for (int r = 0; r < REPEATS; r++) {
         strata_volume_opts vo = {voxel, 0, 0};
         strata_volume *v = NULL;
         double t0 = strata_now();
         if (strata_volume_from_mesh(ctx, solid, &vo, &v) != STRATA_OK) return fail(ctx, "mesh_to_volume");
-        t_vol[r] = strata_now() - t0;
-        voxels = strata_volume_voxel_count(v);
+        st[VOL].seconds[r] = strata_now() - t0;
+        st[VOL].amount = (double)strata_volume_voxel_count(v);
 
-        strata_geo *m = NULL;
+        strata_geo *m = NULL, *back = NULL;
         strata_to_mesh_opts mo = {0, 0};
         t0 = strata_now();
         if (strata_volume_to_mesh(ctx, v, &mo, &m) != STRATA_OK) return fail(ctx, "volume_to_mesh");
-        t_mesh[r] = strata_now() - t0;
-        triangles = m->nfaces;
+        st[MESH].seconds[r] = strata_now() - t0;
+        st[MESH].amount = (double)m->nfaces;
         strata_volume_release(v);
 
         t0 = strata_now();
         if (strata_glb_write(ctx, m, glb_path) != STRATA_OK) return fail(ctx, "glb_write");
-        t_glb[r] = strata_now() - t0;
-        struct stat st;
-        glb_bytes = stat(glb_path, &st) == 0 ? (long long)st.st_size : 0;
+        st[GLB].seconds[r] = strata_now() - t0;
+        st[GLB].amount = st[GLBREAD].amount = (double)file_size(glb_path);
+
+        t0 = strata_now();
+        if (strata_obj_write(ctx, m, obj_path) != STRATA_OK) return fail(ctx, "obj_write");
+        st[OBJ].seconds[r] = strata_now() - t0;
+        st[OBJ].amount = (double)file_size(obj_path);
+
+        t0 = strata_now();
+        if (strata_glb_read(ctx, glb_path, &back) != STRATA_OK) return fail(ctx, "glb_read");
+        st[GLBREAD].seconds[r] = strata_now() - t0;
+
+        strata_preview_opts po = {1280, 720, 35, 35, 1};
+        const strata_geo *list[1] = {m};
+        t0 = strata_now();
+        if (strata_preview_png(ctx, list, 1, &po, png_path) != STRATA_OK) return fail(ctx, "preview");
+        st[PREVIEW].seconds[r] = strata_now() - t0;
+        st[PREVIEW].amount = 1280.0 * 720.0;
+
         remove(glb_path);
+        remove(obj_path);
+        remove(png_path);
+        strata_geo_release(back);
         strata_geo_release(m);
     }
-    double sv = median(t_vol, REPEATS), sm = median(t_mesh, REPEATS), sg = median(t_glb, REPEATS);
-    printf("{\"bench\":\"foundation\",\"threads\":%d,\"voxel\":%g,\"input_triangles\":%zu,\"stages\":["
-           "{\"stage\":\"mesh_to_volume\",\"seconds\":%.4f,\"voxels\":%llu,\"voxels_per_s\":%.0f},"
-           "{\"stage\":\"volume_to_mesh\",\"seconds\":%.4f,\"triangles\":%zu,\"triangles_per_s\":%.0f},"
-           "{\"stage\":\"glb_write\",\"seconds\":%.4f,\"bytes\":%lld,\"mb_per_s\":%.1f}]}\n",
-           threads, voxel, solid->nfaces, sv, (unsigned long long)voxels, sv > 0 ? (double)voxels / sv : 0, sm,
-           triangles, sm > 0 ? (double)triangles / sm : 0, sg, glb_bytes,
-           sg > 0 ? (double)glb_bytes / sg / 1e6 : 0);
+    printf("{\"bench\":\"foundation\",\"threads\":%d,\"voxel\":%g,\"input_triangles\":%zu,\"repeats\":%d,\"stages\":[",
+           threads, voxel, solid->nfaces, REPEATS);
+    for (int k = 0; k < NSTAGES; k++) {
+        double sec = median(st[k].seconds, REPEATS), rate = sec > 0 ? st[k].amount / sec : 0;
+        printf("%s{\"stage\":\"%s\",\"seconds\":%.4f,\"%s\":%.0f,", k ? "," : "", st[k].name, sec, st[k].unit, st[k].amount);
+        if (st[k].mb) printf("\"mb_per_s\":%.1f}", rate / 1e6);
+        else printf("\"%s_per_s\":%.0f}", st[k].unit, rate);
+    }
+    printf("]}\n");
     strata_geo_release(solid);
     strata_context_release(ctx);
     return 0;

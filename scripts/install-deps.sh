@@ -9,8 +9,10 @@ packages=(
   liblua5.4-dev lua5.4
   libopenvdb-dev libboost-iostreams-dev libtbb-dev
   libembree-dev libosd-dev libopenmesh-dev libpng-dev
-  nodejs npm
 )
+# Node.js runs the glTF validator in the tests; any node with npm will do (a
+# machine may already have one that is not Debian's, whose npm would clash).
+command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -131,11 +131,12 @@ static locale_t c_locale(void) {
 int strata_format_float(char *buf, float v) {
     if (!isfinite(v)) v = 0; /* callers check first; never write nan/inf */
     locale_t old = uselocale(c_locale());
-    int n = 0;
-    for (int prec = 6; prec <= 9; prec++) {
-        n = snprintf(buf, 32, "%.*g", prec, (double)v);
-        if (strtof_l(buf, NULL, c_locale()) == v) break;
-    }
+    /* Short where that is exact (grid coordinates, 0.5, 1), otherwise 9
+     * significant digits, which always read back as the same float (IEEE 754
+     * binary32 needs at most 9). Two tries instead of a search keeps text
+     * writers fast. */
+    int n = snprintf(buf, 32, "%.7g", (double)v);
+    if (strtof_l(buf, NULL, c_locale()) != v) n = snprintf(buf, 32, "%.9g", (double)v);
     uselocale(old);
     return n;
 }
