@@ -5,21 +5,20 @@
 #include "geo/noise.h"
 #include <string.h>
 
-static strata_geo *cube(strata_context *ctx) {
-    static const float P[] = {0,0,0, 1,0,0, 1,1,0, 0,1,0, 0,0,1, 1,0,1, 1,1,1, 0,1,1};
-    /* quads, outward (counter-clockwise seen from outside) */
-    static const uint32_t fs[] = {0, 4, 8, 12, 16, 20, 24};
-    static const uint32_t cp[] = {0,3,2,1, 4,5,6,7, 0,1,5,4, 2,3,7,6, 1,2,6,5, 0,4,7,3};
-    strata_geo *g = strata_geo_new(STRATA_MESH, 8);
-    memcpy(strata_geo_P_write(g), P, sizeof P);
-    CHECK_OK(ctx, strata_geo_set_faces(ctx, g, 6, fs, cp, 24));
-    return g;
+/* strata_grid with the options in user; releases what it made */
+static strata_status grid_op(strata_context *ctx, void *user) {
+    strata_geo *x = NULL;
+    strata_status s = strata_grid(ctx, user, &x);
+    strata_geo_release(x);
+    return s;
 }
 
 int main(void) {
     strata_context *ctx = strata_context_new();
 
-    strata_geo *g = cube(ctx);
+    strata_geo *g = test_cube(ctx);
+    CHECK(g != NULL);
+    if (!g) { strata_context_release(ctx); return test_finish(); }
     CHECK(g->nfaces == 6 && g->ncorners == 24 && !strata_geo_all_triangles(g));
     strata_edge_report r;
     CHECK_OK(ctx, strata_geo_edge_report(ctx, g, &r));
@@ -82,16 +81,7 @@ int main(void) {
     CHECK(strata_grid(ctx, &bad_grid, &none) == STRATA_ERR_INVALID);
 
     /* an allocation failure anywhere in grid() is an error, never a crash or leak */
-    int all_failed_cleanly = 1;
-    for (long n = 1; n < 12; n++) {
-        strata_geo *x = NULL;
-        strata_alloc_fail_after(n);
-        strata_status s = strata_grid(ctx, &go, &x);
-        strata_alloc_fail_after(0);
-        if (s == STRATA_OK) strata_geo_release(x);
-        else all_failed_cleanly &= s == STRATA_ERR_NOMEM;
-    }
-    CHECK(all_failed_cleanly);
+    CHECK(test_survives_oom(ctx, 100, grid_op, &go)); /* grid makes 13 allocations */
 
     /* noise: deterministic, seed-dependent, in range */
     CHECK(strata_noise_perlin(1, 0.3f, 0.7f, 0.1f) == strata_noise_perlin(1, 0.3f, 0.7f, 0.1f));

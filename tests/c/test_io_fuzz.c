@@ -10,18 +10,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static unsigned char *slurp(const char *path, size_t *n) {
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    unsigned char *b = malloc((size_t)len + 1);
-    *n = fread(b, 1, (size_t)len, f);
-    fclose(f);
-    return b;
-}
-
 static uint32_t rnd(uint64_t stream, uint64_t *counter) { return strata_rng_u32(2024, stream, (*counter)++); }
 
 static size_t mutate(const unsigned char *src, size_t n, unsigned char *dst, size_t cap, uint64_t stream) {
@@ -63,7 +51,7 @@ static size_t mutate(const unsigned char *src, size_t n, unsigned char *dst, siz
 
 static int run_corpus(strata_context *ctx, const char *name, const char *valid, int rounds, uint64_t stream0) {
     size_t n;
-    unsigned char *src = slurp(valid, &n);
+    unsigned char *src = test_slurp(valid, &n);
     if (!src) return 0;
     size_t cap = n + 64 * 4 + 16;
     unsigned char *buf = malloc(cap);

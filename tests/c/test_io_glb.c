@@ -10,13 +10,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The unit cube with point colours (some outside [0,1]) and point or vertex uvs. */
 static strata_geo *cube(strata_context *ctx, int vertex_uv) {
-    static const float P[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-    static const uint32_t fs[7] = {0, 4, 8, 12, 16, 20, 24};
-    static const uint32_t cp[24] = {0, 3, 2, 1, 4, 5, 6, 7, 0, 1, 5, 4, 2, 3, 7, 6, 1, 2, 6, 5, 0, 4, 7, 3};
-    strata_geo *g = strata_geo_new(STRATA_MESH, 8);
-    memcpy(strata_geo_P_write(g), P, sizeof P);
-    if (strata_geo_set_faces(ctx, g, 6, fs, cp, 24)) return NULL;
+    strata_geo *g = test_cube(ctx);
+    if (!g) return NULL;
+    const float *P = strata_geo_P(g);
     float *cd = strata_geo_add(ctx, g, STRATA_POINT, "Cd", STRATA_FLOAT, 3);
     for (int i = 0; i < 8; i++) { cd[3 * i] = i / 7.0f; cd[3 * i + 1] = 1.5f; cd[3 * i + 2] = -0.5f + i * 0.2f; }
     if (vertex_uv) {
@@ -25,21 +23,9 @@ static strata_geo *cube(strata_context *ctx, int vertex_uv) {
         for (int c = 0; c < 24; c++) { uv[2 * c] = q[c % 4][0] * 0.5f; uv[2 * c + 1] = q[c % 4][1] * 0.25f + 0.125f; }
     } else {
         float *uv = strata_geo_add(ctx, g, STRATA_POINT, "uv", STRATA_FLOAT, 2);
-        for (int i = 0; i < 8; i++) { uv[2 * i] = P[i][0] * 0.5f + P[i][2] * 0.25f; uv[2 * i + 1] = P[i][1] * 0.75f; }
+        for (int i = 0; i < 8; i++) { uv[2 * i] = P[3 * i] * 0.5f + P[3 * i + 2] * 0.25f; uv[2 * i + 1] = P[3 * i + 1] * 0.75f; }
     }
     return g;
-}
-
-static unsigned char *slurp(const char *path, size_t *len) {
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    unsigned char *b = malloc((size_t)n + 1);
-    *len = fread(b, 1, (size_t)n, f);
-    fclose(f);
-    return b;
 }
 
 static char *validate_paths[8];
@@ -72,7 +58,7 @@ static void test_round_trip(strata_context *ctx) {
     const char *path2 = test_path("cube2.glb");
     CHECK_OK(ctx, strata_glb_write(ctx, g, path2));
     size_t n1 = 0, n2 = 0;
-    unsigned char *a = slurp(path, &n1), *b = slurp(path2, &n2);
+    unsigned char *a = test_slurp(path, &n1), *b = test_slurp(path2, &n2);
     CHECK(a && b && n1 == n2 && memcmp(a, b, n1) == 0);
     CHECK(n1 % 4 == 0);
     /* JSON chunk padded with spaces; contains what the spec requires */
@@ -105,8 +91,8 @@ static void test_round_trip(strata_context *ctx) {
         CHECK_OK(ctx, strata_glb_write(ctx, g, pl));
         setlocale(LC_NUMERIC, "C");
         size_t n3;
-        unsigned char *c = slurp(pl, &n3);
-        unsigned char *d = slurp(path, &n2);
+        unsigned char *c = test_slurp(pl, &n3);
+        unsigned char *d = test_slurp(path, &n2);
         CHECK(c && d && n3 == n1 && memcmp(c, d, n3) == 0);
         free(c);
         free(d);
@@ -356,6 +342,16 @@ static void test_hand_built(strata_context *ctx) {
     expect_fail(ctx, "accidx.glb", glb.d, glb.n, "POSITION: accessor index out of range");
 }
 
+/* parses the JSON text in user and frees the result; each failure is checked */
+static strata_status json_parse_op(strata_context *ctx, void *user) {
+    const char *text = user;
+    strata_json *v = NULL;
+    strata_status s = strata_json_parse(ctx, "t", text, strlen(text), 0, &v);
+    if (s == STRATA_OK) strata_json_free(v);
+    else CHECK(s == STRATA_ERR_NOMEM);
+    return s;
+}
+
 static void test_json(strata_context *ctx) {
     strata_json *v = NULL;
     const char *t = " {\"a\": [1, -2.5e1, true, false, null, \"x\\u00e9\\ud83d\\ude00\\n\"], \"b\": {}} ";
@@ -378,15 +374,7 @@ static void test_json(strata_context *ctx) {
         CHECK(s == STRATA_ERR_PARSE && v == NULL && strstr(strata_last_error(ctx), "bad: offset 1"));
     }
     /* out of memory anywhere while parsing: an error, never a crash or a leak */
-    int done = 0;
-    for (long k = 1; k < 200 && !done; k++) {
-        strata_alloc_fail_after(k);
-        strata_status s = strata_json_parse(ctx, "t", t, strlen(t), 0, &v);
-        strata_alloc_fail_after(0);
-        if (s == STRATA_OK) { done = 1; strata_json_free(v); }
-        else CHECK(s == STRATA_ERR_NOMEM);
-    }
-    CHECK(done);
+    CHECK(test_survives_oom(ctx, 199, json_parse_op, (void *)t));
     strata_strbuf b;
     strata_strbuf_init(&b);
     strata_strbuf_json_string(&b, "a\"b\\c\n");
@@ -398,30 +386,29 @@ static void test_json(strata_context *ctx) {
     strata_strbuf_free(&b);
 }
 
+/* reads the GLB at path user: a success must be the whole cube */
+static strata_status read_op(strata_context *ctx, void *user) {
+    strata_geo *r = NULL;
+    strata_status s = strata_glb_read(ctx, user, &r);
+    if (s == STRATA_OK) CHECK(r && r->nfaces == 12);
+    strata_geo_release(r);
+    return s;
+}
+
+typedef struct write_job { const strata_geo *g; const char *path; } write_job;
+
+static strata_status write_op(strata_context *ctx, void *user) {
+    const write_job *job = user;
+    return strata_glb_write(ctx, job->g, job->path);
+}
+
 static void test_oom(strata_context *ctx) {
     strata_geo *g = cube(ctx, 1);
     const char *path = test_path("oom.glb");
     CHECK_OK(ctx, strata_glb_write(ctx, g, path));
-    int done = 0;
-    for (long k = 1; k < 600 && !done; k++) {
-        strata_geo *r = NULL;
-        strata_alloc_fail_after(k);
-        strata_status s = strata_glb_read(ctx, path, &r);
-        strata_alloc_fail_after(0);
-        if (s == STRATA_OK) { done = 1; CHECK(r && r->nfaces == 12); }
-        else if (s != STRATA_ERR_NOMEM) { fprintf(stderr, "oom %ld: %s\n", k, strata_last_error(ctx)); CHECK(0); break; }
-        strata_geo_release(r);
-    }
-    CHECK(done);
-    done = 0;
-    for (long k = 1; k < 600 && !done; k++) {
-        strata_alloc_fail_after(k);
-        strata_status s = strata_glb_write(ctx, g, path);
-        strata_alloc_fail_after(0);
-        if (s == STRATA_OK) done = 1;
-        else if (s != STRATA_ERR_NOMEM) { fprintf(stderr, "oom write %ld: %s\n", k, strata_last_error(ctx)); CHECK(0); break; }
-    }
-    CHECK(done);
+    CHECK(test_survives_oom(ctx, 599, read_op, (void *)path));
+    write_job job = {g, path};
+    CHECK(test_survives_oom(ctx, 599, write_op, &job));
     strata_geo_release(g);
 }
 

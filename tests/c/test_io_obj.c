@@ -9,19 +9,16 @@
 #include <string.h>
 #include <sys/stat.h>
 
-/* A unit cube made of 6 quads with point colours, point uvs and a face group. */
+/* The unit cube with point colours, point uvs and a face group. */
 static strata_geo *cube(strata_context *ctx) {
-    static const float P[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-    static const uint32_t fs[7] = {0, 4, 8, 12, 16, 20, 24};
-    static const uint32_t cp[24] = {0, 3, 2, 1, 4, 5, 6, 7, 0, 1, 5, 4, 2, 3, 7, 6, 1, 2, 6, 5, 0, 4, 7, 3};
-    strata_geo *g = strata_geo_new(STRATA_MESH, 8);
-    memcpy(strata_geo_P_write(g), P, sizeof P);
-    if (strata_geo_set_faces(ctx, g, 6, fs, cp, 24)) return NULL;
+    strata_geo *g = test_cube(ctx);
+    if (!g) return NULL;
+    const float *P = strata_geo_P(g);
     float *cd = strata_geo_add(ctx, g, STRATA_POINT, "Cd", STRATA_FLOAT, 3);
     float *uv = strata_geo_add(ctx, g, STRATA_POINT, "uv", STRATA_FLOAT, 2);
     for (int i = 0; i < 8; i++) {
         cd[3 * i] = i / 7.0f; cd[3 * i + 1] = 0.25f; cd[3 * i + 2] = 1.0f - i / 9.0f;
-        uv[2 * i] = P[i][0] * 0.5f + 0.1f; uv[2 * i + 1] = P[i][1] * 0.3f + P[i][2] * 0.01f;
+        uv[2 * i] = P[3 * i] * 0.5f + 0.1f; uv[2 * i + 1] = P[3 * i + 1] * 0.3f + P[3 * i + 2] * 0.01f;
     }
     int32_t *top = strata_geo_add(ctx, g, STRATA_FACE, "group:top", STRATA_INT, 1);
     top[3] = 1;
@@ -31,19 +28,6 @@ static strata_geo *cube(strata_context *ctx) {
 static int same_floats(const strata_attr *a, const strata_attr *b) {
     if (!a || !b || a->data->bytes != b->data->bytes || a->components != b->components) return 0;
     return memcmp(a->data->data, b->data->data, a->data->bytes) == 0;
-}
-
-static unsigned char *slurp(const char *path, size_t *len) {
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    unsigned char *b = malloc((size_t)n + 1);
-    *len = fread(b, 1, (size_t)n, f);
-    b[*len] = 0;
-    fclose(f);
-    return b;
 }
 
 static int count_tmp_files(const char *dir) {
@@ -78,7 +62,7 @@ static void test_round_trip(strata_context *ctx) {
     const char *path2 = test_path("cube2.obj");
     CHECK_OK(ctx, strata_obj_write(ctx, g, path2));
     size_t n1, n2;
-    unsigned char *a = slurp(path, &n1), *b = slurp(path2, &n2);
+    unsigned char *a = test_slurp(path, &n1), *b = test_slurp(path2, &n2);
     CHECK(a && b && n1 == n2 && memcmp(a, b, n1) == 0);
     free(a);
     free(b);
@@ -109,7 +93,7 @@ static void test_round_trip(strata_context *ctx) {
         CHECK_OK(ctx, strata_obj_write(ctx, g, pl));
         setlocale(LC_NUMERIC, "C");
         size_t n;
-        unsigned char *t = slurp(pl, &n);
+        unsigned char *t = test_slurp(pl, &n);
         CHECK(t && strchr((char *)t, ',') == NULL && strstr((char *)t, "0.25") != NULL);
         free(t);
     } else {
@@ -219,13 +203,13 @@ static void test_atomic(strata_context *ctx) {
     const char *path = test_path("keep.obj");
     CHECK_OK(ctx, strata_save(ctx, g, path, NULL));
     size_t n1, n2;
-    unsigned char *before = slurp(path, &n1);
+    unsigned char *before = test_slurp(path, &n1);
     strata_geo *nan = strata_geo_clone(g);
     strata_geo_P_write(nan)[7] = NAN;
     CHECK(strata_save(ctx, nan, path, NULL) == STRATA_ERR_INVALID);
     CHECK(strstr(strata_last_error(ctx), "'P'") != NULL && strstr(strata_last_error(ctx), "element 2") != NULL);
     CHECK(strata_obj_write(ctx, nan, path) == STRATA_ERR_INVALID);
-    unsigned char *after = slurp(path, &n2);
+    unsigned char *after = test_slurp(path, &n2);
     CHECK(before && after && n1 == n2 && memcmp(before, after, n1) == 0);
     CHECK(count_tmp_files(dir) == 0);
     free(before);
@@ -249,30 +233,30 @@ static void test_dispatch(strata_context *ctx) {
     strata_geo_release(g);
 }
 
+/* reads the OBJ at path user: a success must be the whole cube */
+static strata_status read_op(strata_context *ctx, void *user) {
+    strata_geo *r = NULL;
+    strata_status s = strata_obj_read(ctx, user, &r);
+    if (s == STRATA_OK) CHECK(r && r->nfaces == 6);
+    strata_geo_release(r);
+    return s;
+}
+
+typedef struct write_job { const strata_geo *g; const char *path; } write_job;
+
+static strata_status write_op(strata_context *ctx, void *user) {
+    const write_job *job = user;
+    return strata_obj_write(ctx, job->g, job->path);
+}
+
 /* Running out of memory at any allocation is an error, never a crash or leak. */
 static void test_oom(strata_context *ctx) {
     strata_geo *g = cube(ctx);
     const char *path = test_path("oom.obj");
     CHECK_OK(ctx, strata_obj_write(ctx, g, path));
-    int done = 0;
-    for (long k = 1; k < 400 && !done; k++) {
-        strata_geo *r = NULL;
-        strata_alloc_fail_after(k);
-        strata_status s = strata_obj_read(ctx, path, &r);
-        strata_alloc_fail_after(0);
-        if (s == STRATA_OK) { done = 1; CHECK(r && r->nfaces == 6); }
-        else if (s != STRATA_ERR_NOMEM) { fprintf(stderr, "oom %ld: %s\n", k, strata_last_error(ctx)); CHECK(0); break; }
-        strata_geo_release(r);
-    }
-    CHECK(done);
-    done = 0;
-    for (long k = 1; k < 400 && !done; k++) {
-        strata_alloc_fail_after(k);
-        strata_status s = strata_obj_write(ctx, g, path);
-        strata_alloc_fail_after(0);
-        if (s == STRATA_OK) done = 1;
-    }
-    CHECK(done);
+    CHECK(test_survives_oom(ctx, 399, read_op, (void *)path));
+    write_job job = {g, path};
+    CHECK(test_survives_oom(ctx, 399, write_op, &job));
     strata_geo_release(g);
 }
 

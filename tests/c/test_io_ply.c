@@ -25,19 +25,6 @@ static strata_geo *mesh(strata_context *ctx) {
     return g;
 }
 
-static unsigned char *slurp(const char *path, size_t *len) {
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    unsigned char *b = malloc((size_t)n + 1);
-    *len = fread(b, 1, (size_t)n, f);
-    b[*len] = 0;
-    fclose(f);
-    return b;
-}
-
 static void compare(const strata_geo *a, const strata_geo *b) {
     CHECK(b->kind == STRATA_MESH && a->npoints == b->npoints && a->nfaces == b->nfaces && a->ncorners == b->ncorners);
     if (a->npoints != b->npoints || a->ncorners != b->ncorners) return;
@@ -64,7 +51,7 @@ static void test_round_trip(strata_context *ctx) {
         CHECK_OK(ctx, strata_ply_write(ctx, g, p1, ascii));
         CHECK_OK(ctx, strata_ply_write(ctx, g, p2, ascii));
         size_t n1 = 0, n2 = 0;
-        unsigned char *a = slurp(p1, &n1), *b = slurp(p2, &n2);
+        unsigned char *a = test_slurp(p1, &n1), *b = test_slurp(p2, &n2);
         CHECK(a && b && n1 == n2 && memcmp(a, b, n1) == 0);
         CHECK(a && strstr((char *)a, ascii ? "format ascii 1.0" : "format binary_little_endian 1.0"));
         CHECK(a && strstr((char *)a, "property uchar red") && strstr((char *)a, "property float s"));
@@ -79,19 +66,19 @@ static void test_round_trip(strata_context *ctx) {
     const char *pa = test_path("opt.ply");
     strata_save_opts opts = {1};
     CHECK_OK(ctx, strata_save(ctx, g, pa, &opts));
-    unsigned char *t = slurp(pa, &n);
+    unsigned char *t = test_slurp(pa, &n);
     CHECK(t && strstr((char *)t, "format ascii"));
     free(t);
     pa = test_path("name.ascii.ply");
     CHECK_OK(ctx, strata_save(ctx, g, pa, NULL));
-    t = slurp(pa, &n);
+    t = test_slurp(pa, &n);
     CHECK(t && strstr((char *)t, "format ascii"));
     free(t);
     if (setlocale(LC_NUMERIC, "de_DE.UTF-8")) {
         const char *pl = test_path("locale.ply");
         CHECK_OK(ctx, strata_ply_write(ctx, g, pl, 1));
         setlocale(LC_NUMERIC, "C");
-        t = slurp(pl, &n);
+        t = test_slurp(pl, &n);
         CHECK(t && strchr((char *)t, ',') == NULL && strstr((char *)t, "0.75"));
         free(t);
     } else {
@@ -260,21 +247,20 @@ static void test_malformed(strata_context *ctx) {
     expect_fail(ctx, "overflow_b2.ply", o2.d, o2.n, "declares 1000000000000000000 items");
 }
 
+/* reads the PLY at path user: a success must be the whole pyramid */
+static strata_status read_op(strata_context *ctx, void *user) {
+    strata_geo *r = NULL;
+    strata_status s = strata_ply_read(ctx, user, &r);
+    if (s == STRATA_OK) CHECK(r && r->nfaces == 5);
+    strata_geo_release(r);
+    return s;
+}
+
 static void test_oom(strata_context *ctx) {
     strata_geo *g = mesh(ctx);
     const char *path = test_path("oom.ply");
     CHECK_OK(ctx, strata_ply_write(ctx, g, path, 0));
-    int done = 0;
-    for (long k = 1; k < 400 && !done; k++) {
-        strata_geo *r = NULL;
-        strata_alloc_fail_after(k);
-        strata_status s = strata_ply_read(ctx, path, &r);
-        strata_alloc_fail_after(0);
-        if (s == STRATA_OK) { done = 1; CHECK(r && r->nfaces == 5); }
-        else if (s != STRATA_ERR_NOMEM) { fprintf(stderr, "oom %ld: %s\n", k, strata_last_error(ctx)); CHECK(0); break; }
-        strata_geo_release(r);
-    }
-    CHECK(done);
+    CHECK(test_survives_oom(ctx, 399, read_op, (void *)path));
     strata_geo_release(g);
 }
 

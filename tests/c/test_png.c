@@ -41,18 +41,6 @@ static const char *write_raw_png(const char *name, int w, int h, int bit_depth, 
     return write_png_any(name, w, h, bit_depth, colour_type, samples, rowbytes, palette, npalette, 0);
 }
 
-static unsigned char *slurp(const char *path, size_t *len) {
-    FILE *fp = fopen(path, "rb");
-    if (!fp) return NULL;
-    fseek(fp, 0, SEEK_END);
-    long n = ftell(fp);
-    fseek(fp, 0, SEEK_SET);
-    unsigned char *buf = malloc((size_t)n + 1);
-    *len = fread(buf, 1, (size_t)n, fp);
-    fclose(fp);
-    return buf;
-}
-
 /* Number of "*.tmp.*" names left in the directory holding path. */
 static int temp_files_beside(const char *path) {
     char dir[1024];
@@ -114,7 +102,7 @@ static void test_round_trip(strata_context *ctx) {
     const char *again = test_path("round-again.png");
     CHECK_OK(ctx, strata_png_write_rgb8(ctx, again, W, H, rgb));
     size_t n1 = 0, n2 = 0;
-    unsigned char *a = slurp(path, &n1), *b = slurp(again, &n2);
+    unsigned char *a = test_slurp(path, &n1), *b = test_slurp(again, &n2);
     CHECK(a && b && n1 == n2 && n1 > 0 && memcmp(a, b, n1) == 0);
     if (a && n1 > 8) CHECK(memcmp(a, "\x89PNG\r\n\x1a\n", 8) == 0);
     free(a);
@@ -238,7 +226,7 @@ static void test_malformed(strata_context *ctx) {
     const char *good = test_path("good.png");
     CHECK_OK(ctx, strata_png_write_rgb8(ctx, good, W, H, rgb));
     size_t n = 0;
-    unsigned char *bytes = slurp(good, &n);
+    unsigned char *bytes = test_slurp(good, &n);
     CHECK(bytes && n > 100);
     if (!bytes || n <= 100) return;
     size_t cuts[] = {8, 20, 33, 40, n / 2, n - 13, n - 1};
@@ -271,6 +259,35 @@ static void test_malformed(strata_context *ctx) {
     strata_context_set_memory_cap(ctx, old_cap);
 }
 
+typedef struct png_oom_job {
+    const char *target;
+    const unsigned char *rgb; /* 4 x 4 */
+    int failures, clean;
+} png_oom_job;
+
+/* writes the 4 x 4 image; a failure must leave neither the target nor a temp file */
+static strata_status write_op(strata_context *ctx, void *user) {
+    png_oom_job *job = user;
+    remove(job->target);
+    strata_status s = strata_png_write_rgb8(ctx, job->target, 4, 4, job->rgb);
+    if (s == STRATA_OK) return s;
+    job->failures++;
+    FILE *f = fopen(job->target, "rb");
+    if (f) { job->clean = 0; fclose(f); }
+    if (temp_files_beside(job->target) != 0) job->clean = 0;
+    return s;
+}
+
+static strata_status read_op(strata_context *ctx, void *user) {
+    png_oom_job *job = user;
+    int w, h;
+    float *grey = NULL;
+    strata_status s = strata_png_read_grey(ctx, job->target, &w, &h, &grey);
+    strata_free(grey);
+    if (s != STRATA_OK) job->failures++;
+    return s;
+}
+
 static void test_write_failures(strata_context *ctx) {
     unsigned char rgb[4 * 4 * 3] = {0};
     const char *path = test_path("no/such/dir/out.png");
@@ -285,38 +302,15 @@ static void test_write_failures(strata_context *ctx) {
 
     /* Out of memory at every allocation in turn (libpng's included): each
      * failure is an error, and neither the target nor a temp file remains. */
-    const char *target = test_path("oom.png");
-    int failures = 0, clean = 1;
-    for (long k = 1; k < 200; k++) {
-        remove(target);
-        strata_alloc_fail_after(k);
-        strata_status s = strata_png_write_rgb8(ctx, target, 4, 4, rgb);
-        strata_alloc_fail_after(0);
-        if (s == STRATA_OK) break;
-        failures++;
-        if (s != STRATA_ERR_NOMEM) clean = 0;
-        FILE *f = fopen(target, "rb");
-        if (f) { clean = 0; fclose(f); }
-        if (temp_files_beside(target) != 0) clean = 0;
-    }
-    CHECK(failures > 2);
-    CHECK(clean);
-    CHECK(temp_files_beside(target) == 0);
+    png_oom_job job = {test_path("oom.png"), rgb, 0, 1};
+    CHECK(test_survives_oom(ctx, 199, write_op, &job) && job.clean);
+    CHECK(job.failures > 2);
+    CHECK(temp_files_beside(job.target) == 0);
 
     /* And the reader under the same switch: errors, never crashes. */
-    int read_failures = 0, read_ok = 0;
-    for (long k = 1; k < 200; k++) {
-        int w, h;
-        float *grey = NULL;
-        strata_alloc_fail_after(k);
-        strata_status s = strata_png_read_grey(ctx, target, &w, &h, &grey);
-        strata_alloc_fail_after(0);
-        strata_free(grey);
-        if (s == STRATA_OK) { read_ok = 1; break; }
-        if (s == STRATA_ERR_NOMEM) read_failures++;
-    }
-    CHECK(read_ok);
-    CHECK(read_failures > 2);
+    job.failures = 0;
+    CHECK(test_survives_oom(ctx, 199, read_op, &job));
+    CHECK(job.failures > 2);
 }
 
 int main(void) {

@@ -258,6 +258,23 @@ static void test_orientation(strata_context *ctx) {
     strata_geo_release(grey);
 }
 
+typedef struct preview_job {
+    const strata_geo *const *list; /* one geometry */
+    const strata_preview_opts *opts;
+    int failures;
+} preview_job;
+
+/* renders the preview and frees the image */
+static strata_status preview_op(strata_context *ctx, void *user) {
+    preview_job *job = user;
+    unsigned char *img = NULL;
+    int w, h;
+    strata_status s = strata_render_preview(ctx, job->list, 1, job->opts, &img, &w, &h);
+    strata_free(img);
+    if (s != STRATA_OK) job->failures++;
+    return s;
+}
+
 static void test_errors(strata_context *ctx) {
     float lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
     strata_geo *box = make_box(ctx, lo, hi);
@@ -285,19 +302,11 @@ static void test_errors(strata_context *ctx) {
 
     /* Out of memory at each allocation in turn: an error, never a crash. */
     strata_preview_opts small = {32, 18, 0, 0, 0};
-    int ok = 0, nomem = 0;
+    preview_job job = {list, &small, 0};
     strata_context_set_threads(ctx, 1); /* the failure switch is per thread */
-    for (long k = 1; k < 100 && !ok; k++) {
-        img = NULL;
-        strata_alloc_fail_after(k);
-        strata_status s = strata_render_preview(ctx, list, 1, &small, &img, &w, &h);
-        strata_alloc_fail_after(0);
-        if (s == STRATA_OK) ok = 1;
-        else if (s == STRATA_ERR_NOMEM) nomem++;
-        strata_free(img);
-    }
+    int ok = test_survives_oom(ctx, 99, preview_op, &job);
     strata_context_set_threads(ctx, 0);
-    CHECK(ok && nomem > 0);
+    CHECK(ok && job.failures > 0);
     strata_geo_release(box);
 }
 

@@ -41,6 +41,51 @@ const char *test_write(const char *name, const void *data, size_t len) {
     return p;
 }
 
+unsigned char *test_slurp(const char *path, size_t *len) {
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    long n = fseek(f, 0, SEEK_END) == 0 ? ftell(f) : -1;
+    unsigned char *b = n >= 0 && fseek(f, 0, SEEK_SET) == 0 ? malloc((size_t)n + 1) : NULL;
+    if (b) {
+        *len = fread(b, 1, (size_t)n, f);
+        b[*len] = 0;
+    }
+    fclose(f);
+    return b;
+}
+
+strata_geo *test_cube(strata_context *ctx) {
+    static const float P[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+    static const uint32_t fs[7] = {0, 4, 8, 12, 16, 20, 24};
+    static const uint32_t cp[24] = {0, 3, 2, 1, 4, 5, 6, 7, 0, 1, 5, 4, 2, 3, 7, 6, 1, 2, 6, 5, 0, 4, 7, 3};
+    strata_geo *g = strata_geo_new(STRATA_MESH, 8);
+    if (!g) { fprintf(stderr, "test_cube: out of memory\n"); return NULL; }
+    memcpy(strata_geo_P_write(g), P, sizeof P);
+    strata_status s = strata_geo_set_faces(ctx, g, 6, fs, cp, 24);
+    if (s != STRATA_OK) {
+        fprintf(stderr, "test_cube: %s: %s\n", strata_status_name(s), strata_last_error(ctx));
+        strata_geo_release(g);
+        return NULL;
+    }
+    return g;
+}
+
+int test_survives_oom(strata_context *ctx, long max_steps,
+                      strata_status (*op)(strata_context *ctx, void *user), void *user) {
+    for (long k = 1; k <= max_steps; k++) {
+        strata_alloc_fail_after(k);
+        strata_status s = op(ctx, user);
+        strata_alloc_fail_after(0);
+        if (s == STRATA_OK) return 1;
+        if (s != STRATA_ERR_NOMEM) {
+            fprintf(stderr, "oom at allocation %ld: %s: %s\n", k, strata_status_name(s), strata_last_error(ctx));
+            return 0;
+        }
+    }
+    fprintf(stderr, "oom: still failing after %ld allocations\n", max_steps);
+    return 0;
+}
+
 int test_finish(void) {
     printf("%d passed, %d failed\n", strata_test_passed, strata_test_failed);
     return strata_test_failed ? 1 : 0;

@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <math.h>
 #include "core/core.h"
+#include "geo/geo.h"
 
 extern int strata_test_passed, strata_test_failed;
 
@@ -21,6 +22,18 @@ extern int strata_test_passed, strata_test_failed;
 const char *test_path(const char *name);
 /* Writes bytes to a scratch file and returns its path. */
 const char *test_write(const char *name, const void *data, size_t len);
+/* Reads a whole file into a NUL-terminated buffer (the NUL is not counted in
+ * *len). NULL if the file cannot be read. The caller frees it with free(). */
+unsigned char *test_slurp(const char *path, size_t *len);
+/* The unit cube 0..1 as a mesh of 8 points and 6 outward quads (counter-clockwise
+ * seen from outside), no other attributes. NULL (with a message) on failure. */
+strata_geo *test_cube(strata_context *ctx);
+/* Out-of-memory sweep: for k = 1..max_steps, makes the k-th allocation fail and
+ * runs op. Returns 1 when every failed run returned STRATA_ERR_NOMEM and a run
+ * succeeded (the sweep stops there); otherwise prints why and returns 0.
+ * op must release whatever it made, whether it fails or succeeds. */
+int test_survives_oom(strata_context *ctx, long max_steps,
+                      strata_status (*op)(strata_context *ctx, void *user), void *user);
 /* Prints the summary line and returns the exit code. */
 int test_finish(void);
 
