@@ -62,7 +62,7 @@ local function parse_value(default, text, key, origin)
   elseif kind == "boolean" then
     if text == "true" or text == "1" or text == "yes" then return true end
     if text == "false" or text == "0" or text == "no" then return false end
-    core.error(string.format("parameter '%s' (%s): expected true or false, got '%s'", key, origin, text))
+    core.error(string.format("parameter '%s' (%s): expected true or false (or yes/no, 1/0), got '%s'", key, origin, text))
   elseif kind == "string" then
     return text
   end
@@ -100,11 +100,13 @@ function S.params(defaults)
   for _, key in ipairs(sorted_keys(overrides)) do
     local ov = overrides[key]
     local node, parts = values, {}
-    for part in string.gmatch(key, "[^.]+") do parts[#parts + 1] = part end
+    -- "list.2" addresses list[2]: a part that is a whole number is an index
+    for part in string.gmatch(key, "[^.]+") do parts[#parts + 1] = math.tointeger(tonumber(part)) or part end
     for i = 1, #parts - 1 do
-      node = type(node) == "table" and node[parts[i]] or nil
+      if type(node) == "table" then node = node[parts[i]] else node = nil end
     end
-    local leaf = type(node) == "table" and node[parts[#parts]] or nil
+    local leaf = nil -- (not `a and b or c`: a false default must survive)
+    if type(node) == "table" then leaf = node[parts[#parts]] end
     if leaf == nil or type(leaf) == "table" then
       core.error(string.format("unknown parameter '%s' (from %s); known parameters: %s", key, ov.origin,
         table.concat(leaves(values, "", {}), ", ")))
@@ -127,9 +129,9 @@ function S.stage(name, inputs, fn)
   if stage_names[name] then core.error("S.stage: a stage named '" .. name .. "' already exists") end
   stage_names[name] = true
   local t0 = core.now()
-  local result = fn(table.unpack(inputs))
+  local results = table.pack(fn(table.unpack(inputs, 1, inputs.n or #inputs)))
   S.log("stage %-10s %.3f s", name, core.now() - t0)
-  return result
+  return table.unpack(results, 1, results.n)
 end
 
 -- ---------------------------------------------------------------------------

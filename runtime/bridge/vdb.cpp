@@ -510,10 +510,10 @@ strata_status strata_volume_from_mesh(strata_context *ctx, const strata_geo *mes
         if (s != STRATA_OK) return s;
         if (report.open_edges > 0)
             return strata_fail(ctx, STRATA_ERR_INVALID,
-                               "%s: mesh is not closed: %zu open edges (e.g. between points %u and %u); close it "
-                               "or use an unsigned-distance option",
-                               what, report.open_edges, (unsigned)report.first_open[0],
-                               (unsigned)report.first_open[1]);
+                               "%s: mesh is not closed: %zu open edges (e.g. between points %u and %u, "
+                               "numbered from 1); a signed distance needs a closed solid (extrude a surface first)",
+                               what, report.open_edges, (unsigned)report.first_open[0] + 1,
+                               (unsigned)report.first_open[1] + 1);
 
         double est_voxels = estimate_voxels(info, p, p.voxel);
         double est_bytes = estimate_bytes(info, p, p.voxel, est_voxels);
@@ -657,6 +657,19 @@ strata_status strata_volume_to_mesh(strata_context *ctx, const strata_volume *v,
         if (!std::isfinite(adaptivity) || adaptivity < 0 || adaptivity > 1)
             return strata_fail(ctx, STRATA_ERR_INVALID, "%s: adaptivity must be in [0, 1], got %g", what,
                                adaptivity);
+        /* Output estimate before meshing: the band is 2 * band voxels thick, so
+         * about voxels / (2 * band) cells straddle the surface; each gives one
+         * point and one quad (two triangles). Per cell: OpenVDB's arrays (12 B
+         * point + 16 B quad), the strata mesh (12 B P + 12 B N + 24 B of double
+         * normal sums + 2 x 12 B corners) = about 100 B; 128 B with slack. */
+        double cells = (double)v->voxels / (2.0 * (v->band > 0 ? v->band : 3.0));
+        double need = cells * 128.0;
+        if (need > (double)strata_context_memory_cap(ctx))
+            return strata_fail(ctx, STRATA_ERR_LIMIT,
+                               "%s: the surface would have about %.3g triangles and need about %.2f GiB, over the "
+                               "memory cap of %.2f GiB; use a larger voxel size",
+                               what, 2.0 * cells, need / 1073741824.0,
+                               (double)strata_context_memory_cap(ctx) / 1073741824.0);
         strata_status s = strata_progress(ctx, what, 0.0);
         if (s != STRATA_OK) return s;
 

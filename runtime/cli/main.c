@@ -15,6 +15,7 @@ static void usage(FILE *f) {
             "  --params FILE        read key.path=value lines from FILE (then -p wins)\n"
             "  --threads N          threads for every stage (default: all cores)\n"
             "  --preview            also write preview.png beside the outputs\n"
+            "  --memory-cap GIB     refuse any step estimated to need more (default 3/4 of RAM)\n"
             "  --quiet              print only warnings and errors\n"
             "  --version            print the version\n");
 }
@@ -44,6 +45,15 @@ int main(int argc, char **argv) {
                 return 2;
             }
             o.threads = (int)n;
+        } else if (!strcmp(a, "--memory-cap") && more) {
+            char *end;
+            double gib = strtod(argv[++i], &end);
+            if (*end || !(gib > 0) || gib > 1e6) {
+                fprintf(stderr, "strata: --memory-cap %s: expected a positive number of GiB\n", argv[i]);
+                free(params);
+                return 2;
+            }
+            o.memory_cap_bytes = (unsigned long long)(gib * 1073741824.0);
         } else if (!strcmp(a, "--preview")) o.preview = 1;
         else if (!strcmp(a, "--quiet")) o.quiet = 1;
         else if (a[0] == '-' ) {

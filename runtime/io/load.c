@@ -2,6 +2,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "io/io.h"
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 #include <strings.h>
 
@@ -38,12 +39,42 @@ static strata_status refuse_nonfinite(strata_context *ctx, const strata_geo *g, 
     return strata_fail(ctx, STRATA_ERR_INVALID, "%s: geometry has NaN or Inf values; not written", path);
 }
 
+/* Which attributes a format stores (see docs/formats.md). */
+static int stored(const strata_attr *a, int obj, int ply) {
+    const char *n = a->name;
+    if (a->cls == STRATA_DETAIL) return 0;
+    if (!strcmp(n, "P")) return 1;
+    if (!strcmp(n, "N") || !strcmp(n, "uv")) return a->cls == STRATA_POINT || (!ply && a->cls == STRATA_VERTEX);
+    if (!strcmp(n, "Cd")) return obj ? a->cls == STRATA_POINT : (ply ? a->cls == STRATA_POINT : a->cls != STRATA_DETAIL);
+    if (!strcmp(n, "Alpha")) return !obj && a->cls == STRATA_POINT;
+    if (!strncmp(n, "group:", 6)) return obj && a->cls == STRATA_FACE;
+    return 0;
+}
+
+/* One warning listing what the format cannot hold, so nothing disappears
+ * silently (a Houdini user expects to be told). */
+static void warn_dropped(strata_context *ctx, const strata_geo *g, const char *path, int obj, int ply) {
+    char list[512];
+    size_t len = 0, dropped = 0;
+    list[0] = 0;
+    for (size_t i = 0; i < g->nattrs; i++) {
+        const strata_attr *a = &g->attrs[i];
+        if (stored(a, obj, ply)) continue;
+        if (dropped++ < 8 && len < sizeof list - 80)
+            len += (size_t)snprintf(list + len, sizeof list - len, "%s%s %s", dropped > 1 ? ", " : "",
+                                    strata_attr_class_name(a->cls), a->name);
+    }
+    if (dropped > 8) snprintf(list + len, sizeof list - len, " and %zu more", dropped - 8);
+    if (dropped) strata_warn(ctx, "%s: the format cannot store these attributes, not written: %s", path, list);
+}
+
 strata_status strata_save(strata_context *ctx, const strata_geo *g, const char *path, const strata_save_opts *opts) {
     if (!g) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: no geometry to save", path);
     int obj = ends_with(path, ".obj"), ply = ends_with(path, ".ply"), glb = ends_with(path, ".glb");
     if (!obj && !ply && !glb)
         return strata_fail(ctx, STRATA_ERR_INVALID, "%s: unknown mesh file extension (" SUPPORTED ")", path);
     if (strata_geo_has_nonfinite(g, 1)) return refuse_nonfinite(ctx, g, path);
+    warn_dropped(ctx, g, path, obj, ply);
     if (obj) return strata_obj_write(ctx, g, path);
     if (glb) return strata_glb_write(ctx, g, path);
     int ascii = (opts && opts->ply_ascii) || ends_with(path, ".ascii.ply");

@@ -25,11 +25,13 @@ static lua_State *running_state;
 static void stop_hook(lua_State *L, lua_Debug *ar) {
     (void)ar;
     lua_sethook(L, NULL, 0, 0);
-    luaL_error(L, "interrupted");
+    strata_lua_error(L, "interrupted by a signal; no outputs were written");
 }
 
-static void on_sigint(int sig) {
-    (void)sig;
+/* SIGINT, SIGTERM and SIGHUP all stop the run cleanly (the staging folder is
+ * removed); a second signal ends the process at once. */
+static void on_stop_signal(int sig) {
+    signal(sig, SIG_DFL);
     interrupted = 1;
     /* as lua.c does: a hook stops the Lua code at its next instruction */
     if (running_state) lua_sethook(running_state, stop_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
@@ -38,11 +40,6 @@ static void on_sigint(int sig) {
 static int on_progress(void *user, const char *what, double fraction) {
     (void)user; (void)what; (void)fraction;
     return interrupted;
-}
-
-static void on_warn(void *user, const char *msg) {
-    (void)user;
-    fprintf(stderr, "strata: warning: %s\n", msg);
 }
 
 static int load_embedded(lua_State *L) {
@@ -128,6 +125,53 @@ static void remove_tree(const char *path) {
     rmdir(path);
 }
 
+/* Removes staging folders and temporary files left in out by runs that were
+ * killed outright (SIGKILL, power loss): their process id no longer exists. */
+static void remove_stale(const char *out) {
+    DIR *d = opendir(out);
+    if (!d) return;
+    struct dirent *e;
+    while ((e = readdir(d))) {
+        long pid = 0;
+        const char *p = NULL;
+        if (!strncmp(e->d_name, ".staging-", 9)) p = e->d_name + 9;
+        else if (e->d_name[0] == '.' && (p = strstr(e->d_name, ".tmp."))) p += 5;
+        if (!p) continue;
+        char *end;
+        pid = strtol(p, &end, 10);
+        if (pid <= 0 || end == p || pid == (long)getpid()) continue;
+        if (kill((pid_t)pid, 0) == 0 || errno != ESRCH) continue; /* alive, or not ours to judge */
+        char path[4096];
+        if (snprintf(path, sizeof path, "%s/%s", out, e->d_name) >= (int)sizeof path) continue;
+        struct stat st;
+        if (lstat(path, &st) == 0 && S_ISDIR(st.st_mode)) remove_tree(path);
+        else remove(path);
+    }
+    closedir(d);
+}
+
+/* Prints a message with the staging folder replaced by the output folder, so
+ * errors name the place the user will look. */
+static void print_message(const char *prefix, const char *msg, const char *staging, const char *out) {
+    size_t sl = strlen(staging);
+    fputs(prefix, stderr);
+    for (const char *p = msg; *p;) {
+        const char *hit = sl ? strstr(p, staging) : NULL;
+        if (!hit) { fputs(p, stderr); break; }
+        fwrite(p, 1, (size_t)(hit - p), stderr);
+        fputs(out, stderr);
+        p = hit + sl;
+    }
+    fputc('\n', stderr);
+}
+
+typedef struct warn_paths { const char *staging, *out; } warn_paths;
+
+static void on_warn_paths(void *user, const char *msg) {
+    warn_paths *w = user;
+    print_message("strata: warning: ", msg, w->staging, w->out);
+}
+
 static char *recipe_name(const char *recipe) {
     const char *b = strrchr(recipe, '/');
     b = b ? b + 1 : recipe;
@@ -175,8 +219,8 @@ int strata_host_run(const strata_host_opts *o) {
     strata_context *ctx = strata_context_new();
     if (!ctx) { fprintf(stderr, "strata: out of memory\n"); return 1; }
     strata_context_set_threads(ctx, o->threads);
+    if (o->memory_cap_bytes > 0) strata_context_set_memory_cap(ctx, o->memory_cap_bytes);
     strata_context_set_progress(ctx, on_progress, NULL);
-    strata_context_set_warn(ctx, on_warn, NULL);
     strata_vdb_set_threads(strata_context_threads(ctx));
 
     char *name = recipe_name(o->recipe);
@@ -184,6 +228,11 @@ int strata_host_run(const strata_host_opts *o) {
     if (o->out_dir) snprintf(out, sizeof out, "%s", o->out_dir);
     else snprintf(out, sizeof out, "out/%s", name);
     snprintf(staging, sizeof staging, "%s/.staging-%ld", out, (long)getpid());
+    warn_paths wp = {staging, out};
+    strata_context_set_warn(ctx, on_warn_paths, &wp);
+    struct stat out_st;
+    int out_existed = stat(out, &out_st) == 0;
+    if (out_existed) remove_stale(out);
 
     lua_State *L = luaL_newstate();
     if (!L) { fprintf(stderr, "strata: cannot create a Lua state\n"); free(name); strata_context_release(ctx); return 1; }
@@ -232,7 +281,9 @@ int strata_host_run(const strata_host_opts *o) {
         }
     }
     if (status == 0) {
-        signal(SIGINT, on_sigint);
+        signal(SIGINT, on_stop_signal);
+        signal(SIGTERM, on_stop_signal);
+        signal(SIGHUP, on_stop_signal);
         running_state = L;
         lua_pushcfunction(L, msghandler);
         int base = lua_gettop(L);
@@ -253,10 +304,9 @@ int strata_host_run(const strata_host_opts *o) {
             }
         }
         running_state = NULL;
-        signal(SIGINT, SIG_DFL);
         if (rc != LUA_OK) {
             const char *msg = lua_tostring(L, -1);
-            fprintf(stderr, "strata: %s\n", msg ? msg : "error");
+            print_message("strata: ", msg ? msg : "error", staging, out);
             status = 1;
         }
     }
@@ -270,7 +320,12 @@ int strata_host_run(const strata_host_opts *o) {
         }
     } else {
         remove_tree(staging);
+        if (!out_existed) rmdir(out); /* only if empty: a failed run leaves no new folder */
     }
+    /* signals keep stopping cleanly until the outputs are in place */
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    signal(SIGHUP, SIG_DFL);
     free(name);
     strata_context_release(ctx);
     return status;

@@ -11,6 +11,7 @@ typedef struct strata_host_opts {
     const char **params;      /* "key.path=value" */
     const char *params_file;  /* NULL or a file of key.path=value lines */
     int quiet;
+    unsigned long long memory_cap_bytes; /* 0: 3/4 of the machine's memory */
 } strata_host_opts;
 
 /* Runs the recipe; returns the process exit status (0 on success). Errors are

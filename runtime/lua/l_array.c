@@ -220,7 +220,8 @@ static int l_map(lua_State *L) {
         for (int k = 0; k < a->comps; k++) {
             int ok;
             d[i * a->comps + k] = (float)lua_tonumberx(L, -a->comps + k, &ok);
-            if (!ok) strata_lua_error(L, "map: the function must return %d numbers (element %d)", a->comps, (int)i + 1);
+            if (!ok) strata_lua_error(L, "map: the function must return %d number%s (element %d)", a->comps,
+                                     a->comps == 1 ? "" : "s", (int)i + 1);
         }
         lua_pop(L, a->comps);
     }
@@ -275,8 +276,10 @@ static int l_newindex(lua_State *L) {
     larray *a = strata_lua_check_array(L, 1);
     size_t i = check_index(L, a, 2);
     float v[4];
-    if (a->comps == 1) v[0] = (float)luaL_checknumber(L, 3);
-    else {
+    if (a->comps == 1 || lua_type(L, 3) == LUA_TNUMBER) { /* a number fills every component */
+        v[0] = (float)luaL_checknumber(L, 3);
+        for (int k = 1; k < a->comps; k++) v[k] = v[0];
+    } else {
         luaL_checktype(L, 3, LUA_TTABLE);
         for (int k = 0; k < a->comps; k++) {
             lua_rawgeti(L, 3, k + 1);

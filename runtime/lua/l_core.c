@@ -19,6 +19,7 @@ void strata_lua_push_saved(lua_State *L);
 /* grid{size = {x, z}, cells = {nx, nz}, center = {x, y, z}} */
 static int l_grid(lua_State *L) {
     luaL_checktype(L, 1, LUA_TTABLE);
+    strata_lua_check_keys(L, 1, "grid", STRATA_KEYS("size", "cells", "center"), 0);
     double size[2] = {100, 100}, cells[2] = {100, 100}, c[3] = {0, 0, 0};
     strata_lua_opt_vec(L, 1, "size", size, 2);
     strata_lua_opt_vec(L, 1, "cells", cells, 2);
@@ -59,6 +60,7 @@ static strata_geo *points_from_table(lua_State *L, int idx, const char *key, str
 /* mesh{points = {{x,y,z}...}, faces = {{1,2,3}, {1,3,4,5}...}} (1-based) */
 static int l_mesh(lua_State *L) {
     luaL_checktype(L, 1, LUA_TTABLE);
+    strata_lua_check_keys(L, 1, "mesh", STRATA_KEYS("points", "faces"), 0);
     if (lua_getfield(L, 1, "points") != LUA_TTABLE) strata_lua_error(L, "mesh: 'points' must be a list of {x, y, z}");
     strata_geo *g = points_from_table(L, lua_gettop(L), "mesh", STRATA_MESH);
     strata_lua_push_geo(L, g); /* owned by Lua from here: errors below cannot leak it */
@@ -108,6 +110,7 @@ static int l_points(lua_State *L) {
 /* curve{{x,y,z}, ..., closed = bool} */
 static int l_curve(lua_State *L) {
     luaL_checktype(L, 1, LUA_TTABLE);
+    strata_lua_check_keys(L, 1, "curve", STRATA_KEYS("closed"), 1);
     strata_geo *g = points_from_table(L, 1, "curve", STRATA_CURVE);
     g->closed = strata_lua_opt_bool(L, 1, "closed", 0);
     strata_lua_push_geo(L, g);
@@ -234,6 +237,7 @@ static int l_preview(lua_State *L) {
         lua_pop(L, 1); /* still referenced by the table */
     }
     strata_preview_opts o = {0};
+    strata_lua_check_keys(L, 3, "preview", STRATA_KEYS("width", "height", "azimuth", "elevation", "colour"), 0);
     o.width = strata_lua_opt_integer(L, 3, "width", 1280);
     o.height = strata_lua_opt_integer(L, 3, "height", 720);
     o.azimuth_deg = (float)strata_lua_opt_number(L, 3, "azimuth", 35);

@@ -257,6 +257,8 @@ static int l_has_nonfinite(lua_State *L) {
 static int l_displace_noise(lua_State *L) {
     strata_geo *g = strata_lua_check_geo(L, 1);
     luaL_checktype(L, 2, LUA_TTABLE);
+    strata_lua_check_keys(L, 2, "displace_noise",
+                          STRATA_KEYS("kind", "amplitude", "frequency", "octaves", "lacunarity", "gain", "seed", "offset"), 0);
     lua_getfield(L, 2, "kind");
     const char *kind = luaL_optstring(L, -1, "fbm");
     if (strcmp(kind, "fbm") != 0 && strcmp(kind, "perlin") != 0)
@@ -294,6 +296,7 @@ static int l_displace_noise(lua_State *L) {
 
 static int l_extrude(lua_State *L) {
     strata_geo *g = strata_lua_check_mesh(L, 1);
+    strata_lua_check_keys(L, 2, "extrude", STRATA_KEYS("depth"), 0);
     strata_extrude_opts o = {(float)strata_lua_opt_number(L, 2, "depth", 10)};
     strata_geo *r = NULL;
     if (strata_extrude(strata_lua_ctx(L), g, &o, &r)) return strata_lua_raise(L);
@@ -307,6 +310,7 @@ static const char SAVED_KEY = 's';
 static int l_save(lua_State *L) {
     strata_geo *g = strata_lua_check_geo(L, 1);
     const char *path = luaL_checkstring(L, 2);
+    strata_lua_check_keys(L, 3, "save", STRATA_KEYS("ascii"), 0);
     strata_save_opts o = {strata_lua_opt_bool(L, 3, "ascii", 0)};
     if (strata_save(strata_lua_ctx(L), g, path, &o)) return strata_lua_raise(L);
     if (g->kind == STRATA_MESH) {

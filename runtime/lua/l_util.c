@@ -109,3 +109,33 @@ int strata_lua_opt_vec(lua_State *L, int idx, const char *name, double *out, int
     if (!lua_isnoneornil(L, idx)) lua_pop(L, 1);
     return got;
 }
+
+void strata_lua_check_keys(lua_State *L, int idx, const char *what, const char *const *known, int allow_list) {
+    if (lua_isnoneornil(L, idx)) return;
+    if (lua_type(L, idx) != LUA_TTABLE) strata_lua_error(L, "%s: options must be a table, got %s", what, luaL_typename(L, idx));
+    idx = lua_absindex(L, idx);
+    /* the alphabetically first unknown key is reported, so the message does not
+     * depend on table iteration order */
+    const char *unknown = NULL;
+    lua_pushnil(L);
+    while (lua_next(L, idx)) {
+        lua_pop(L, 1);
+        if (lua_type(L, -1) == LUA_TNUMBER && allow_list && lua_isinteger(L, -1)) continue;
+        if (lua_type(L, -1) != LUA_TSTRING) strata_lua_error(L, "%s: option names must be strings", what);
+        const char *k = lua_tostring(L, -1);
+        int found = 0;
+        for (const char *const *p = known; *p; p++)
+            if (strcmp(*p, k) == 0) { found = 1; break; }
+        if (!found && (!unknown || strcmp(k, unknown) < 0)) unknown = k; /* key stays alive in the table */
+    }
+    if (unknown) {
+        luaL_Buffer b;
+        luaL_buffinit(L, &b);
+        for (const char *const *p = known; *p; p++) {
+            if (p != known) luaL_addstring(&b, ", ");
+            luaL_addstring(&b, *p);
+        }
+        luaL_pushresult(&b);
+        strata_lua_error(L, "%s: unknown option '%s' (known: %s)", what, unknown, lua_tostring(L, -1));
+    }
+}

@@ -1,5 +1,6 @@
 /* strata.Volume: an OpenVDB level set behind the C bridge. */
 #include "lua/lstrata.h"
+#include <math.h>
 #include <stdio.h>
 
 void strata_lua_push_volume(lua_State *L, strata_volume *v) {
@@ -34,13 +35,24 @@ static int l_tostring(lua_State *L) {
     return 1;
 }
 
+/* {voxel = metres (required), band = half-width in voxels (default 3, >= 1)} */
+static void read_volume_opts(lua_State *L, int idx, const char *what, strata_volume_opts *o) {
+    if (lua_isnoneornil(L, idx)) strata_lua_error(L, "%s: options {voxel = size in metres} are required", what);
+    strata_lua_check_keys(L, idx, what, STRATA_KEYS("voxel", "band"), 0);
+    lua_getfield(L, idx, "voxel");
+    int missing = lua_isnil(L, -1);
+    lua_pop(L, 1);
+    if (missing) strata_lua_error(L, "%s: 'voxel' (the voxel size in metres) is required", what);
+    o->voxel_size = strata_lua_opt_number(L, idx, "voxel", 0);
+    o->band = strata_lua_opt_number(L, idx, "band", 3);
+    if (!(o->band >= 1)) strata_lua_error(L, "%s: 'band' must be at least 1 voxel (got %f)", what, o->band);
+}
+
 /* S.volume.from_mesh(mesh, {voxel = m, band = voxels}) */
 int strata_lua_volume_from_mesh(lua_State *L) {
     strata_geo *g = strata_lua_check_mesh(L, 1);
     strata_volume_opts o = {0};
-    if (lua_isnoneornil(L, 2)) strata_lua_error(L, "volume.from_mesh: options {voxel = size in metres} are required");
-    o.voxel_size = strata_lua_opt_number(L, 2, "voxel", 0);
-    o.band = strata_lua_opt_number(L, 2, "band", 3);
+    read_volume_opts(L, 2, "volume.from_mesh", &o);
     strata_volume *v = NULL;
     strata_context *ctx = strata_lua_ctx(L);
     strata_vdb_set_threads(strata_context_threads(ctx));
@@ -53,12 +65,12 @@ int strata_lua_volume_from_mesh(lua_State *L) {
 int strata_lua_volume_estimate(lua_State *L) {
     strata_geo *g = strata_lua_check_mesh(L, 1);
     strata_volume_opts o = {0};
-    o.voxel_size = strata_lua_opt_number(L, 2, "voxel", 0);
-    o.band = strata_lua_opt_number(L, 2, "band", 3);
+    read_volume_opts(L, 2, "volume.estimate", &o);
     double voxels, bytes;
     if (strata_volume_estimate(strata_lua_ctx(L), g, &o, &voxels, &bytes)) return strata_lua_raise(L);
-    lua_pushnumber(L, voxels);
-    lua_pushnumber(L, bytes);
+    /* whole numbers: they are counts, even though estimated */
+    lua_pushinteger(L, (lua_Integer)ceil(voxels));
+    lua_pushinteger(L, (lua_Integer)ceil(bytes));
     return 2;
 }
 
@@ -72,6 +84,7 @@ int strata_lua_volume_load(lua_State *L) {
 /* to_mesh{offset = metres, adaptivity = 0..1} */
 static int l_to_mesh(lua_State *L) {
     strata_volume *v = check(L, 1);
+    strata_lua_check_keys(L, 2, "to_mesh", STRATA_KEYS("offset", "adaptivity"), 0);
     strata_to_mesh_opts o = {strata_lua_opt_number(L, 2, "offset", 0), strata_lua_opt_number(L, 2, "adaptivity", 0)};
     if (o.adaptivity < 0 || o.adaptivity > 1) strata_lua_error(L, "to_mesh: adaptivity must be in [0, 1] (got %f)", o.adaptivity);
     strata_geo *g = NULL;

@@ -58,6 +58,11 @@ int strata_lua_opt_bool(lua_State *L, int idx, const char *name, int def);
 /* reads a table field of n numbers (or a single number repeated); returns count read */
 int strata_lua_opt_vec(lua_State *L, int idx, const char *name, double *out, int n);
 
+/* Raises "<what>: unknown option 'x' (known: a, b)" when the table at idx has a
+ * key outside known (NULL-terminated); allow_list also accepts integer keys. */
+void strata_lua_check_keys(lua_State *L, int idx, const char *what, const char *const *known, int allow_list);
+#define STRATA_KEYS(...) ((const char *const[]){__VA_ARGS__, NULL})
+
 /* the raw C module "strata.core" */
 int luaopen_strata_core(lua_State *L);
 

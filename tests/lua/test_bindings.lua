@@ -91,6 +91,22 @@ for i = 50, 1, -1 do a2["k" .. i] = i end
 T.check(S.hash(a1) == S.hash(a2) and S.hash(a1) ~= S.hash { k1 = 2 })
 T.check(S.hash { 1, 2, { x = quad } } == S.hash { 1, 2, { x = quad } })
 
+-- option tables: a misspelt option is an error naming the known ones
+T.raises(function() S.grid { sise = {5, 5} } end, "grid: unknown option 'sise' (known: size, cells, center)")
+T.raises(function() g:displace_noise { amplitud = 5 } end, "unknown option 'amplitud'")
+T.raises(function() g:extrude { dept = 5 } end, "extrude: unknown option 'dept'")
+T.raises(function() S.curve { {0,0,0}, {1,0,0}, close = true } end, "curve: unknown option 'close'")
+T.raises(function() g:save(S.out "x.obj", { asci = true }) end, "save: unknown option 'asci'")
+
+-- stages pass every result through
+local s1, s2 = S.stage("two results", function() return 1, 2 end)
+T.check(s1 == 1 and s2 == 2, "a stage returns all its results")
+
+-- vector elements take a number for every component
+local V = S.array(2, 3, 0)
+V[1] = 5
+T.check(V[1][1] == 5 and V[1][3] == 5, "scalar fills a vector element")
+
 -- counter RNG: same key, same number
 T.check(S.rng(1, "trees", 5) == S.rng(1, "trees", 5) and S.rng(1, "trees", 5) ~= S.rng(1, "trees", 6))
 

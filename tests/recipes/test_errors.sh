@@ -42,4 +42,31 @@ expect_fail "failing run" "fails.lua:4: stop here" -- "$bin" run "$tmp/fails.lua
 check "old output kept" test "$(sha256sum "$tmp/keep/a.obj")" = "$before"
 check "no new output from a failed run" test ! -e "$tmp/keep/b.obj"
 check "no temporary files left" bash -c "[ -z \"\$(ls -A '$tmp/keep' | grep -v '^a.obj$')\" ]"
+# parameters: list elements by index, a params file, -p over the file
+printf 'local S = require "strata"\nlocal P = S.params { list = {1, 2, 3}, flag = false, n = 2 }\nassert(P.list[2] == 9 and P.flag == true and P.n == 5, "got " .. P.list[2] .. " " .. tostring(P.flag) .. " " .. P.n)\n' > "$tmp/params.lua"
+printf '# look\nflag = yes\nn = 4\n' > "$tmp/look.txt"
+check "list index, params file, -p wins" "$bin" run "$tmp/params.lua" --out "$tmp/p" --quiet -p list.2=9 --params "$tmp/look.txt" -p n=5
+printf 'flag\n' > "$tmp/bad_look.txt"
+expect_fail "bad params file line" "bad_look.txt:1: expected key.path=value" -- "$bin" run "$tmp/params.lua" --params "$tmp/bad_look.txt"
+expect_fail "bad --memory-cap" "--memory-cap" -- "$bin" run "$tmp/params.lua" --memory-cap -1
+expect_fail "memory cap refuses the volume" "over the memory cap" -- "$bin" run recipes/canyon.lua --memory-cap 0.01 --quiet --out "$tmp/o"
+
+# a failed run into a new folder leaves no folder
+expect_fail "failing run, new folder" "fails.lua:4: stop here" -- "$bin" run "$tmp/fails.lua" --out "$tmp/never"
+check "no folder from a failed run" test ! -e "$tmp/never"
+# errors name the output folder, never the staging folder
+printf 'local S = require "strata"\nS.grid { size = {1, 1}, cells = {1, 1} }:save(S.out "a.fbx")\n' > "$tmp/ext.lua"
+expect_fail "unknown extension names the output path" "$tmp/keep/a.fbx: unknown mesh file extension" -- "$bin" run "$tmp/ext.lua" --out "$tmp/keep"
+
+# SIGTERM (what timeout and CI send) stops cleanly: no staging folder, old outputs kept
+printf 'local S = require "strata"\nS.grid { size = {1, 1}, cells = {1, 1} }:save(S.out "b.obj")\nwhile true do end\n' > "$tmp/spin.lua"
+"$bin" run "$tmp/spin.lua" --out "$tmp/keep" --quiet 2>/dev/null & pid=$!
+sleep 1; kill -TERM $pid; wait $pid; rc=$?
+check "SIGTERM exits non-zero" test "$rc" -ne 0
+check "SIGTERM leaves no staging folder" bash -c "[ -z \"\$(ls -A '$tmp/keep' | grep -v '^a.obj$')\" ]"
+# leftovers of a run killed outright (dead pid) are removed by the next run
+mkdir -p "$tmp/keep/.staging-999999999" && touch "$tmp/keep/.staging-999999999/x" "$tmp/keep/.a.obj.tmp.999999999.1"
+check "next run" "$bin" run "$tmp/good.lua" --out "$tmp/keep" --quiet
+check "stale staging removed" test ! -e "$tmp/keep/.staging-999999999"
+check "stale temp file removed" test ! -e "$tmp/keep/.a.obj.tmp.999999999.1"
 finish
