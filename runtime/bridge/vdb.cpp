@@ -460,6 +460,80 @@ strata_status load_grid(strata_context *ctx, const char *what, const char *path,
 
 } // namespace
 
+/* OpenVDB trusts the sizes it reads: a truncated or corrupt file can make it
+ * allocate and copy gigabytes of "metadata" before failing. So the layout up
+ * to the grid descriptors is checked here first (io/Archive.cc readHeader,
+ * MetaMap::readMeta, GridDescriptor::read in OpenVDB 10): every length must fit
+ * in the bytes that remain, and every grid must end inside the file. */
+namespace {
+struct Reader {
+    const unsigned char *p, *end;
+    bool ok = true;
+    template <typename T> T get() {
+        T v{};
+        if ((size_t)(end - p) < sizeof v) { ok = false; p = end; return v; }
+        std::memcpy(&v, p, sizeof v);
+        p += sizeof v;
+        return v;
+    }
+    void skip(uint64_t n) {
+        if ((uint64_t)(end - p) < n) { ok = false; p = end; return; }
+        p += n;
+    }
+    void string() { skip(get<uint32_t>()); } /* uint32 length + bytes */
+};
+}
+
+static strata_status check_vdb_layout(strata_context *ctx, const char *what, const char *path) {
+    FILE *fp = fopen(path, "rb");
+    if (!fp) return strata_fail(ctx, STRATA_ERR_IO, "%s: cannot open '%s': %s", what, path, std::strerror(errno));
+    std::vector<unsigned char> buf;
+    long size = 0;
+    if (fseek(fp, 0, SEEK_END) == 0) size = ftell(fp);
+    rewind(fp);
+    /* the header, file metadata and descriptors sit at the front; 1 MiB is ample */
+    size_t want = (size_t)(size > (1 << 20) ? (1 << 20) : (size > 0 ? size : 0));
+    buf.resize(want);
+    size_t got = want ? fread(buf.data(), 1, want, fp) : 0;
+    fclose(fp);
+    Reader r{buf.data(), buf.data() + got};
+    auto bad = [&](const char *why) {
+        return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s' is truncated or corrupt (%s)", what, path, why);
+    };
+    if (r.get<int64_t>() != kVdbMagic || !r.ok)
+        return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s' is not a VDB file (bad magic number)", what, path);
+    uint32_t version = r.get<uint32_t>();
+    if (version < 222 || version > 1000) return bad("unsupported file format version");
+    r.get<uint32_t>(); /* library major */
+    r.get<uint32_t>(); /* library minor */
+    char has_offsets = r.get<char>();
+    r.skip(36);        /* UUID text */
+    int32_t nmeta = r.get<int32_t>();
+    if (nmeta < 0 || nmeta > 100000) return bad("file metadata count");
+    for (int32_t i = 0; i < nmeta && r.ok; i++) {
+        r.string();                /* name */
+        r.string();                /* type name */
+        r.skip(r.get<uint32_t>()); /* value */
+    }
+    if (!r.ok) return bad("file metadata runs past the end");
+    if (!has_offsets) return STRATA_OK; /* nothing more to check cheaply */
+    int32_t ngrids = r.get<int32_t>();
+    if (!r.ok || ngrids < 0 || ngrids > 100000) return bad("grid count");
+    for (int32_t i = 0; i < ngrids; i++) {
+        r.string(); /* unique name */
+        r.string(); /* grid type */
+        r.string(); /* instance parent */
+        int64_t grid_pos = r.get<int64_t>(), block_pos = r.get<int64_t>(), end_pos = r.get<int64_t>();
+        if (!r.ok) return bad("grid descriptors run past the end");
+        if (grid_pos <= 0 || block_pos < grid_pos || end_pos < block_pos || end_pos > size)
+            return bad("a grid lies outside the file");
+        /* descriptors of later grids follow this grid's data */
+        if (end_pos > (int64_t)got) break;
+        r.p = buf.data() + end_pos;
+    }
+    return STRATA_OK;
+}
+
 extern "C" {
 
 void strata_vdb_set_threads(int n) {
@@ -791,14 +865,9 @@ strata_status strata_volume_load(strata_context *ctx, const char *path, strata_v
     return guarded(ctx, what, [&]() -> strata_status {
         if (!path || !out) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: path or out is NULL", what);
         /* Check the file ourselves first: OpenVDB's messages for a missing or
-         * foreign file are less direct. */
-        FILE *fp = fopen(path, "rb");
-        if (!fp) return strata_fail(ctx, STRATA_ERR_IO, "%s: cannot open '%s': %s", what, path, std::strerror(errno));
-        int64_t magic = 0;
-        size_t got = fread(&magic, 1, sizeof magic, fp);
-        fclose(fp);
-        if (got != sizeof magic || magic != kVdbMagic)
-            return strata_fail(ctx, STRATA_ERR_PARSE, "%s: '%s' is not a VDB file (bad magic number)", what, path);
+         * foreign file are less direct, and it trusts sizes it reads. */
+        strata_status ls = check_vdb_layout(ctx, what, path);
+        if (ls != STRATA_OK) return ls;
 
         /* Anything OpenVDB throws while reading is a malformed file: say which. */
         try {

@@ -409,6 +409,18 @@ static void test_files(strata_context *ctx) {
         CHECK(strstr(strata_last_error(ctx), "truncated.vdb") != NULL);
         CHECK(w == NULL);
     }
+    /* Cut anywhere, a file must be refused (OpenVDB alone would trust the
+     * sizes it reads and copy gigabytes before failing). */
+    size_t whole_len = 0;
+    unsigned char *whole = test_slurp(path, &whole_len);
+    CHECK(whole != NULL && whole_len > 1000);
+    for (int k = 1; whole && k < 8; k++) {
+        const char *tp = test_write("cut.vdb", whole, whole_len * (size_t)k / 8);
+        CHECK(strata_volume_load(ctx, tp, &w) != STRATA_OK);
+        CHECK(strstr(strata_last_error(ctx), "cut.vdb") != NULL);
+        CHECK(w == NULL);
+    }
+    free(whole);
     /* Saving into a missing directory fails cleanly. */
     CHECK(strata_volume_save(ctx, v, "/nonexistent-dir/x.vdb") != STRATA_OK);
     strata_volume_release(v);
