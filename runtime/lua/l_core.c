@@ -206,9 +206,7 @@ static int l_hash(lua_State *L) {
     strata_hasher h;
     strata_hash_init(&h, 0);
     hash_value(L, &h, 1, 0);
-    char buf[32];
-    snprintf(buf, sizeof buf, "%016llx", (unsigned long long)strata_hash_final(&h));
-    lua_pushstring(L, buf);
+    strata_lua_push_hash(L, strata_hash_final(&h));
     return 1;
 }
 

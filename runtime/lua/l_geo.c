@@ -177,23 +177,17 @@ static int l_attributes(lua_State *L) {
     return 1;
 }
 
-static void push_vec3(lua_State *L, const float *v) {
-    lua_createtable(L, 3, 0);
-    for (int k = 0; k < 3; k++) { lua_pushnumber(L, v[k]); lua_rawseti(L, -2, k + 1); }
-}
-
 static int l_bounds(lua_State *L) {
     float mn[3], mx[3];
     strata_geo_bounds(strata_lua_check_geo(L, 1), mn, mx);
-    push_vec3(L, mn);
-    push_vec3(L, mx);
+    double lo[3] = {mn[0], mn[1], mn[2]}, hi[3] = {mx[0], mx[1], mx[2]};
+    strata_lua_push_vec3(L, lo);
+    strata_lua_push_vec3(L, hi);
     return 2;
 }
 
 static int l_hash(lua_State *L) {
-    char buf[32];
-    snprintf(buf, sizeof buf, "%016llx", (unsigned long long)strata_geo_hash(strata_lua_check_geo(L, 1)));
-    lua_pushstring(L, buf);
+    strata_lua_push_hash(L, strata_geo_hash(strata_lua_check_geo(L, 1)));
     return 1;
 }
 

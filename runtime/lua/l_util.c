@@ -139,3 +139,14 @@ void strata_lua_check_keys(lua_State *L, int idx, const char *what, const char *
         strata_lua_error(L, "%s: unknown option '%s' (known: %s)", what, unknown, lua_tostring(L, -1));
     }
 }
+
+void strata_lua_push_hash(lua_State *L, uint64_t h) {
+    char buf[32];
+    snprintf(buf, sizeof buf, "%016llx", (unsigned long long)h);
+    lua_pushstring(L, buf);
+}
+
+void strata_lua_push_vec3(lua_State *L, const double v[3]) {
+    lua_createtable(L, 3, 0);
+    for (int k = 0; k < 3; k++) { lua_pushnumber(L, v[k]); lua_rawseti(L, -2, k + 1); }
+}

@@ -103,17 +103,13 @@ static int l_memory(lua_State *L) { lua_pushinteger(L, (lua_Integer)strata_volum
 static int l_bounds(lua_State *L) {
     double mn[3], mx[3];
     strata_volume_bounds(check(L, 1), mn, mx);
-    for (int t = 0; t < 2; t++) {
-        lua_createtable(L, 3, 0);
-        for (int k = 0; k < 3; k++) { lua_pushnumber(L, t ? mx[k] : mn[k]); lua_rawseti(L, -2, k + 1); }
-    }
+    strata_lua_push_vec3(L, mn);
+    strata_lua_push_vec3(L, mx);
     return 2;
 }
 
 static int l_hash(lua_State *L) {
-    char buf[32];
-    snprintf(buf, sizeof buf, "%016llx", (unsigned long long)strata_volume_hash(check(L, 1)));
-    lua_pushstring(L, buf);
+    strata_lua_push_hash(L, strata_volume_hash(check(L, 1)));
     return 1;
 }
 

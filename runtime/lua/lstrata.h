@@ -38,6 +38,11 @@ int strata_lua_raise(lua_State *L);
 /* Pushes "file:line" of the innermost user frame (or "?"). */
 void strata_lua_where(lua_State *L);
 
+/* Pushes a 64-bit hash as 16 hex digits. */
+void strata_lua_push_hash(lua_State *L, uint64_t h);
+/* Pushes {x, y, z}. */
+void strata_lua_push_vec3(lua_State *L, const double v[3]);
+
 /* types */
 void strata_lua_open_geo(lua_State *L);     /* registers metatables, pushes nothing */
 void strata_lua_open_array(lua_State *L);
