@@ -296,6 +296,10 @@ int luaopen_strata_core(lua_State *L) {
     strata_lua_open_array(L);
     strata_lua_open_volume(L);
     luaL_newlib(L, fns);
+    /* each family of operations adds its functions to this table and its
+     * methods to the shared geometry methods (registry "strata.geo_methods") */
+    strata_lua_open_curve(L);
+    strata_lua_open_rays(L);
     lua_getfield(L, LUA_REGISTRYINDEX, "strata.geo_methods");
     lua_setfield(L, -2, "geo_methods");
     lua_pushliteral(L, STRATA_VERSION);

@@ -68,6 +68,12 @@ int strata_lua_opt_vec(lua_State *L, int idx, const char *name, double *out, int
 void strata_lua_check_keys(lua_State *L, int idx, const char *what, const char *const *known, int allow_list);
 #define STRATA_KEYS(...) ((const char *const[]){__VA_ARGS__, NULL})
 
+/* Families of operations (one l_<family>.c each). Called with the strata.core
+ * table on top of the stack; each sets its functions in it (lua_setfield(L, -2, ...))
+ * and its methods in the registry table "strata.geo_methods". */
+void strata_lua_open_curve(lua_State *L);  /* l_curve.c: curves, profiles, sweeps */
+void strata_lua_open_rays(lua_State *L);   /* l_rays.c: projection, stamping, distances */
+
 /* the raw C module "strata.core" */
 int luaopen_strata_core(lua_State *L);
 
