@@ -182,6 +182,7 @@ end
 -- geometry and volumes
 -- ---------------------------------------------------------------------------
 S.grid = core.grid
+S.heightmap = core.heightmap
 S.mesh = core.mesh
 S.points = core.points
 S.curve = core.curve

@@ -81,6 +81,16 @@ strata_status strata_png_write_rgb8(strata_context *ctx, const char *path, int w
 strata_status strata_png_read_grey(strata_context *ctx, const char *path, int *width, int *height,
                                    float **out);
 
+/* ---- heightmaps ---- */
+typedef struct strata_heightmap_opts {
+    float size[2];    /* metres in X and Z */
+    float height[2];  /* height of black and of white, metres */
+    float center[3];
+} strata_heightmap_opts;
+/* A grey PNG as a terrain grid: one point per pixel, row 0 at -Z, column 0 at -X. */
+strata_status strata_heightmap_png(strata_context *ctx, const char *path, const strata_heightmap_opts *o,
+                                   strata_geo **out);
+
 #ifdef __cplusplus
 }
 #endif

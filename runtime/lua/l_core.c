@@ -35,6 +35,25 @@ static int l_grid(lua_State *L) {
     return 1;
 }
 
+/* heightmap{path = "x.png", size = {x, z}, height = {low, high}, center = {x, y, z}} */
+static int l_heightmap(lua_State *L) {
+    luaL_checktype(L, 1, LUA_TTABLE);
+    strata_lua_check_keys(L, 1, "heightmap", STRATA_KEYS("path", "size", "height", "center"), 0);
+    lua_getfield(L, 1, "path");
+    const char *path = lua_tostring(L, -1);
+    if (!path) strata_lua_error(L, "heightmap: 'path' (a grey PNG file) is required");
+    double size[2] = {100, 100}, height[2] = {0, 10}, c[3] = {0, 0, 0};
+    strata_lua_opt_vec(L, 1, "size", size, 2);
+    strata_lua_opt_vec(L, 1, "height", height, 2);
+    strata_lua_opt_vec(L, 1, "center", c, 3);
+    strata_heightmap_opts o = {{(float)size[0], (float)size[1]}, {(float)height[0], (float)height[1]},
+                               {(float)c[0], (float)c[1], (float)c[2]}};
+    strata_geo *g = NULL;
+    if (strata_heightmap_png(strata_lua_ctx(L), path, &o, &g)) return strata_lua_raise(L);
+    strata_lua_push_geo(L, g);
+    return 1;
+}
+
 /* Reads a Lua list of {x, y, z} points at idx into a new geometry of a kind. */
 static strata_geo *points_from_table(lua_State *L, int idx, const char *key, strata_geo_kind kind) {
     lua_Integer n = luaL_len(L, idx);
@@ -287,7 +306,7 @@ static int l_warn(lua_State *L) {
 
 int luaopen_strata_core(lua_State *L) {
     static const luaL_Reg fns[] = {
-        {"grid", l_grid}, {"mesh", l_mesh}, {"points", l_points}, {"curve", l_curve}, {"load", l_load},
+        {"grid", l_grid}, {"heightmap", l_heightmap}, {"mesh", l_mesh}, {"points", l_points}, {"curve", l_curve}, {"load", l_load},
         {"array", strata_lua_array_new}, {"hash", l_hash}, {"rng", l_rng}, {"threads", l_threads},
         {"now", l_now}, {"preview", l_preview}, {"saved", l_saved}, {"where", l_where}, {"error", l_error},
         {"warn", l_warn}, {"run", l_run}, {"mkdirs", l_mkdirs}, {"volume_from_mesh", strata_lua_volume_from_mesh},
