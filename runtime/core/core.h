@@ -132,9 +132,10 @@ uint32_t strata_rng_u32(uint64_t seed, uint64_t stream, uint64_t index);
 uint64_t strata_rng_stream(const char *name);
 
 /* ---- parallel loop: [0, n) cut into fixed chunks of `grain` (independent of the
- * thread count), run on up to ctx threads. fn must only write to its own range.
- * Returns the first non-OK status any chunk returned (lowest chunk index wins,
- * so the reported error is deterministic). ---- */
+ * thread count), run on up to ctx threads. fn must only write to its own range
+ * and must not call strata_fail (chunks run concurrently on one context): it
+ * returns a status, and the caller words the message. Returns the status of the
+ * lowest failing chunk, so the result is deterministic. ---- */
 typedef strata_status (*strata_range_fn)(void *user, size_t begin, size_t end);
 strata_status strata_parallel_for(strata_context *ctx, size_t n, size_t grain,
                                   strata_range_fn fn, void *user);

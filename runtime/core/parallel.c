@@ -33,7 +33,7 @@ strata_status strata_parallel_for(strata_context *ctx, size_t n, size_t grain,
         for (size_t c = 0; c < nchunks; c++) {
             size_t b = c * grain, e = b + grain < n ? b + grain : n;
             strata_status s = fn(user, b, e);
-            if (s != STRATA_OK) return s;
+            if (s != STRATA_OK) return strata_fail(ctx, s, "parallel work failed: %s", strata_status_name(s));
         }
         return STRATA_OK;
     }
@@ -52,5 +52,7 @@ strata_status strata_parallel_for(strata_context *ctx, size_t n, size_t grain,
     for (size_t c = 0; c < nchunks; c++)
         if (st[c] != STRATA_OK) { result = st[c]; break; }
     strata_free(st);
+    if (result != STRATA_OK)
+        return strata_fail(ctx, result, "parallel work failed: %s", strata_status_name(result));
     return result;
 }

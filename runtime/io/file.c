@@ -49,12 +49,15 @@ void strata_outfile_abort(strata_outfile *f) {
 }
 
 strata_status strata_outfile_commit(strata_context *ctx, strata_outfile *f) {
-    int bad = ferror(f->fp) != 0;
-    bad |= fflush(f->fp) != 0;
-    int e = errno;
-    if (!bad) bad |= fsync(fileno(f->fp)) != 0 && errno != EINVAL;
-    bad |= fclose(f->fp) != 0;
+    /* errno is taken at the first call that fails, so the message names the
+     * real cause (an earlier fwrite error leaves only ferror set: EIO) */
+    int e = 0;
+    if (ferror(f->fp)) e = EIO;
+    if (fflush(f->fp) != 0 && !e) e = errno;
+    if (!e && fsync(fileno(f->fp)) != 0 && errno != EINVAL) e = errno;
+    if (fclose(f->fp) != 0 && !e) e = errno;
     f->fp = NULL;
+    int bad = e != 0;
     if (bad || rename(f->tmp_path, f->path) != 0) {
         if (!bad) e = errno;
         strata_status s = strata_fail(ctx, STRATA_ERR_IO, "%s: write failed: %s", f->path, strerror(e));

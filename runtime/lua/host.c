@@ -22,9 +22,10 @@ void strata_lua_set_ctx(lua_State *L, strata_context *ctx);
 static volatile sig_atomic_t interrupted;
 static lua_State *running_state;
 
+/* Stays armed: a recipe's pcall may catch the error, and the next instruction
+ * raises it again, so a signal always ends the run. */
 static void stop_hook(lua_State *L, lua_Debug *ar) {
     (void)ar;
-    lua_sethook(L, NULL, 0, 0);
     strata_lua_error(L, "interrupted by a signal; no outputs were written");
 }
 
@@ -304,6 +305,11 @@ int strata_host_run(const strata_host_opts *o) {
             }
         }
         running_state = NULL;
+        lua_sethook(L, NULL, 0, 0);
+        if (rc == LUA_OK && interrupted) { /* a pcall swallowed the stop: still no outputs */
+            lua_pushliteral(L, "interrupted by a signal; no outputs were written");
+            rc = LUA_ERRRUN;
+        }
         if (rc != LUA_OK) {
             const char *msg = lua_tostring(L, -1);
             print_message("strata: ", msg ? msg : "error", staging, out);

@@ -31,7 +31,8 @@ static float get(const larray *a, size_t i) {
 /* A new float array of n x comps (zeroed). */
 static larray *new_float(lua_State *L, size_t n, int comps) {
     size_t bytes;
-    if (strata_mul_overflow(n, (size_t)comps * 4, &bytes)) strata_lua_error(L, "array too large");
+    if (strata_mul_overflow(n, (size_t)comps * 4, &bytes) || bytes > strata_context_memory_cap(strata_lua_ctx(L)))
+        strata_lua_error(L, "array of %d x %d values is larger than the memory cap", (int)n, comps);
     strata_buffer *b = strata_buffer_new(bytes);
     if (!b) strata_lua_error(L, "out of memory for an array of %d bytes", (int)bytes);
     return strata_lua_push_array(L, b, n, comps, STRATA_FLOAT);
@@ -49,7 +50,9 @@ static void check_operand(lua_State *L, int idx, size_t n, int comps, operand *o
         if (luaL_len(L, idx) != comps) strata_lua_error(L, "vector operand needs %d numbers", comps);
         for (int k = 0; k < comps; k++) {
             lua_rawgeti(L, idx, k + 1);
-            o->v[k] = (float)luaL_checknumber(L, -1);
+            int ok;
+            o->v[k] = (float)lua_tonumberx(L, -1, &ok);
+            if (!ok) strata_lua_error(L, "vector operand: component %d is a %s, not a number", k + 1, luaL_typename(L, -1));
             lua_pop(L, 1);
         }
     } else {
@@ -280,10 +283,13 @@ static int l_newindex(lua_State *L) {
         v[0] = (float)luaL_checknumber(L, 3);
         for (int k = 1; k < a->comps; k++) v[k] = v[0];
     } else {
-        luaL_checktype(L, 3, LUA_TTABLE);
+        if (!lua_istable(L, 3)) strata_lua_error(L, "array element %d: expected a number or a table of %d numbers, got %s",
+                                                 (int)i + 1, a->comps, luaL_typename(L, 3));
         for (int k = 0; k < a->comps; k++) {
             lua_rawgeti(L, 3, k + 1);
-            v[k] = (float)luaL_checknumber(L, -1);
+            int ok;
+            v[k] = (float)lua_tonumberx(L, -1, &ok);
+            if (!ok) strata_lua_error(L, "array element %d: component %d is not a number", (int)i + 1, k + 1);
             lua_pop(L, 1);
         }
     }

@@ -24,6 +24,8 @@ static int l_grid(lua_State *L) {
     strata_lua_opt_vec(L, 1, "size", size, 2);
     strata_lua_opt_vec(L, 1, "cells", cells, 2);
     strata_lua_opt_vec(L, 1, "center", c, 3);
+    for (int k = 0; k < 3; k++)
+        if (!isfinite(c[k])) strata_lua_error(L, "grid: center must be finite");
     for (int k = 0; k < 2; k++)
         if (cells[k] != floor(cells[k]) || !(cells[k] >= 1) || cells[k] > 65535)
             strata_lua_error(L, "grid: cells must be whole numbers from 1 to 65535 (got %f)", cells[k]);
@@ -85,11 +87,13 @@ static int l_mesh(lua_State *L) {
     strata_lua_push_geo(L, g); /* owned by Lua from here: errors below cannot leak it */
     if (lua_getfield(L, 1, "faces") != LUA_TTABLE) strata_lua_error(L, "mesh: 'faces' must be a list of point lists");
     int ft = lua_gettop(L);
-    lua_Integer nf = luaL_len(L, ft);
+    /* raw lengths: a __len metamethod must not change a face between the
+     * counting pass and the filling pass */
+    lua_Integer nf = (lua_Integer)lua_rawlen(L, ft);
     size_t nc = 0;
     for (lua_Integer f = 1; f <= nf; f++) {
         if (lua_rawgeti(L, ft, f) != LUA_TTABLE) strata_lua_error(L, "mesh: face %d must be a list of point numbers", (int)f);
-        lua_Integer m = luaL_len(L, -1);
+        lua_Integer m = (lua_Integer)lua_rawlen(L, -1);
         if (m < 3) strata_lua_error(L, "mesh: face %d has %d corners (3 or more needed)", (int)f, (int)m);
         nc += (size_t)m;
         lua_pop(L, 1);
@@ -100,7 +104,8 @@ static int l_mesh(lua_State *L) {
     fs[0] = 0;
     for (lua_Integer f = 1; f <= nf; f++) {
         lua_rawgeti(L, ft, f);
-        lua_Integer m = luaL_len(L, -1);
+        lua_Integer m = (lua_Integer)lua_rawlen(L, -1);
+        if (c + (size_t)m > nc) strata_lua_error(L, "mesh: face %d changed while it was read", (int)f);
         for (lua_Integer k = 1; k <= m; k++) {
             lua_rawgeti(L, -1, k);
             int ok;
@@ -114,6 +119,7 @@ static int l_mesh(lua_State *L) {
         fs[f] = (uint32_t)c;
         lua_pop(L, 1);
     }
+    if (c != nc) strata_lua_error(L, "mesh: faces changed while they were read");
     if (strata_geo_set_faces(strata_lua_ctx(L), g, (size_t)nf, fs, cp, nc)) return strata_lua_raise(L);
     lua_pop(L, 3);
     return 1;
@@ -130,8 +136,9 @@ static int l_points(lua_State *L) {
 static int l_curve(lua_State *L) {
     luaL_checktype(L, 1, LUA_TTABLE);
     strata_lua_check_keys(L, 1, "curve", STRATA_KEYS("closed"), 1);
+    int closed = strata_lua_opt_bool(L, 1, "closed", 0); /* before the geometry exists: may raise */
     strata_geo *g = points_from_table(L, 1, "curve", STRATA_CURVE);
-    g->closed = strata_lua_opt_bool(L, 1, "closed", 0);
+    g->closed = closed;
     strata_lua_push_geo(L, g);
     return 1;
 }
@@ -157,6 +164,8 @@ static int key_less(lua_State *L, int a, int b) {
 static void hash_value(lua_State *L, strata_hasher *h, int idx, int depth) {
     idx = lua_absindex(L, idx);
     if (depth > 64) strata_lua_error(L, "hash: value nested deeper than 64 levels (a cycle?)");
+    /* each level holds a keys table, a key and a value on the stack */
+    luaL_checkstack(L, 6, "hash: value nested too deeply");
     int t = lua_type(L, idx);
     strata_hash_u64(h, (uint64_t)t);
     switch (t) {
@@ -209,6 +218,7 @@ static void hash_value(lua_State *L, strata_hasher *h, int idx, int depth) {
         if (luaL_testudata(L, idx, STRATA_ARRAY_MT)) {
             larray *a = strata_lua_check_array(L, idx);
             strata_hash_u64(h, a->n * 8 + (uint64_t)a->comps);
+            strata_hash_u64(h, (uint64_t)a->type); /* int and float zeros differ */
             strata_hash_update(h, a->buf->data, a->buf->bytes);
         } else if (luaL_testudata(L, idx, STRATA_VOLUME_MT)) {
             strata_hash_u64(h, strata_volume_hash(((lvolume *)lua_touserdata(L, idx))->v));
@@ -250,6 +260,8 @@ static int l_preview(lua_State *L) {
     const strata_geo *meshes[1024];
     for (lua_Integer i = 1; i <= n; i++) {
         lua_rawgeti(L, 2, i);
+        if (!luaL_testudata(L, -1, STRATA_MESH_MT))
+            strata_lua_error(L, "preview: item %d is a %s, not a strata.Mesh", (int)i, luaL_typename(L, -1));
         meshes[i - 1] = strata_lua_check_geo(L, -1);
         lua_pop(L, 1); /* still referenced by the table */
     }
@@ -277,6 +289,7 @@ static int l_run(lua_State *L) {
 static int l_mkdirs(lua_State *L) {
     char buf[4096];
     const char *path = luaL_checkstring(L, 1);
+    if (!*path) strata_lua_error(L, "mkdirs: empty path");
     if (snprintf(buf, sizeof buf, "%s", path) >= (int)sizeof buf) strata_lua_error(L, "path too long: %s", path);
     for (char *p = buf + 1; ; p++) {
         if (*p == '/' || !*p) {

@@ -123,6 +123,7 @@ static int l_set(lua_State *L) {
         float *d = strata_geo_add(ctx, c, cls, name, STRATA_FLOAT, comps);
         if (!d) { strata_geo_release(c); return strata_lua_raise(L); }
         float v = (float)lua_tonumber(L, 3);
+        if (!isfinite(v)) { strata_geo_release(c); strata_lua_error(L, "set '%s': the value is not finite", name); }
         size_t m = strata_geo_count(c, cls) * (size_t)comps;
         for (size_t i = 0; i < m; i++) d[i] = v;
         strata_lua_push_geo(L, c);
@@ -254,7 +255,9 @@ static int l_displace_noise(lua_State *L) {
     strata_lua_check_keys(L, 2, "displace_noise",
                           STRATA_KEYS("kind", "amplitude", "frequency", "octaves", "lacunarity", "gain", "seed", "offset"), 0);
     lua_getfield(L, 2, "kind");
-    const char *kind = luaL_optstring(L, -1, "fbm");
+    if (!lua_isnil(L, -1) && lua_type(L, -1) != LUA_TSTRING)
+        strata_lua_error(L, "displace_noise: option 'kind' must be a string, got %s", luaL_typename(L, -1));
+    const char *kind = lua_isnil(L, -1) ? "fbm" : lua_tostring(L, -1);
     if (strcmp(kind, "fbm") != 0 && strcmp(kind, "perlin") != 0)
         strata_lua_error(L, "displace_noise: unknown kind '%s' (fbm, perlin)", kind);
     int single = strcmp(kind, "perlin") == 0;
@@ -268,10 +271,16 @@ static int l_displace_noise(lua_State *L) {
     o.gain = (float)strata_lua_opt_number(L, 2, "gain", 0.5);
     double amp = strata_lua_opt_number(L, 2, "amplitude", 1), offset = strata_lua_opt_number(L, 2, "offset", 0);
     lua_getfield(L, 2, "seed");
-    o.seed = (uint64_t)luaL_optinteger(L, -1, 0);
+    if (!lua_isnil(L, -1)) {
+        int ok;
+        o.seed = (uint64_t)lua_tointegerx(L, -1, &ok);
+        if (!ok) strata_lua_error(L, "displace_noise: option 'seed' must be a whole number, got %s", luaL_tolstring(L, -1, NULL));
+    }
     lua_pop(L, 1);
     if (o.octaves < 1 || o.octaves > 16) strata_lua_error(L, "displace_noise: octaves must be 1 to 16 (got %d)", o.octaves);
-    if (!isfinite(amp) || !isfinite(offset) || !(o.lacunarity > 0) || !(o.gain > 0))
+    /* checked after the cast to float: 1e39 is finite as a double, not as a float */
+    if (!isfinite(amp) || !isfinite(offset) || !(o.lacunarity > 0) || !(o.gain > 0) || !isfinite(o.lacunarity) ||
+        !isfinite(o.gain) || !isfinite((float)amp) || !isfinite((float)offset))
         strata_lua_error(L, "displace_noise: amplitude, offset, lacunarity and gain must be finite (and the last two > 0)");
     for (int k = 0; k < 3; k++)
         if (!isfinite(freq[k]) || freq[k] < 0) strata_lua_error(L, "displace_noise: frequency must be finite and >= 0");

@@ -107,6 +107,24 @@ local V = S.array(2, 3, 0)
 V[1] = 5
 T.check(V[1][1] == 5 and V[1][3] == 5, "scalar fills a vector element")
 
+-- hostile values from Lua (found in review): never a crash, NaN or a vague message
+local deep = {}
+local node = deep
+for _ = 1, 60 do node.x = {}; node = node.x end
+T.check(type(S.hash(deep)) == "string", "deeply nested tables hash without overflowing the stack")
+T.raises(function() local d = {}; local n = d; for _ = 1, 80 do n.x = {}; n = n.x end; S.hash(d) end, "nested deeper than 64")
+local sneaky = setmetatable({1, 2, 3}, { __len = function() return 50 end })
+local m2 = S.mesh { points = { {0,0,0}, {1,0,0}, {0,0,1} }, faces = { sneaky } }
+T.check(m2:face_count() == 1 and m2:corner_count() == 3, "a __len metamethod cannot overrun a face")
+T.raises(function() S.curve { {0,0,0}, {1,0,0}, closed = "yes" } end, "option 'closed' must be a boolean")
+T.raises(function() g:displace_noise { gain = 1e39 } end, "must be finite")
+T.raises(function() g:displace_noise { seed = 1.5 } end, "option 'seed' must be a whole number")
+T.raises(function() g:displace_noise { kind = 3 } end, "option 'kind' must be a string")
+T.raises(function() S.grid { center = {0, 0 / 0, 0} } end, "center must be finite")
+T.raises(function() g:set("w", 1 / 0) end, "not finite")
+T.raises(function() S.array(1 << 32, 4) end, "larger than the memory cap")
+T.raises(function() return P * {1, "a", 2} end, "component 2 is a string")
+
 -- counter RNG: same key, same number
 T.check(S.rng(1, "trees", 5) == S.rng(1, "trees", 5) and S.rng(1, "trees", 5) ~= S.rng(1, "trees", 6))
 

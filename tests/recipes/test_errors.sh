@@ -64,6 +64,12 @@ printf 'local S = require "strata"\nS.grid { size = {1, 1}, cells = {1, 1} }:sav
 sleep 1; kill -TERM $pid; wait $pid; rc=$?
 check "SIGTERM exits non-zero" test "$rc" -ne 0
 check "SIGTERM leaves no staging folder" bash -c "[ -z \"\$(ls -A '$tmp/keep' | grep -v '^a.obj$')\" ]"
+# a recipe that catches the stop with pcall still stops, with no outputs
+printf 'local S = require "strata"\nS.grid { size = {1, 1}, cells = {1, 1} }:save(S.out "c.obj")\nfor i = 1, 1e12 do pcall(function() for j = 1, 1e6 do end end) end\n' > "$tmp/swallow.lua"
+"$bin" run "$tmp/swallow.lua" --out "$tmp/keep" --quiet 2>/dev/null & pid=$!
+sleep 1; kill -INT $pid; wait $pid; rc=$?
+check "a swallowed signal still fails the run" test "$rc" -ne 0
+check "a swallowed signal writes no outputs" test ! -e "$tmp/keep/c.obj"
 # leftovers of a run killed outright (dead pid) are removed by the next run
 mkdir -p "$tmp/keep/.staging-999999999" && touch "$tmp/keep/.staging-999999999/x" "$tmp/keep/.a.obj.tmp.999999999.1"
 check "next run" "$bin" run "$tmp/good.lua" --out "$tmp/keep" --quiet
