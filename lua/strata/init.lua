@@ -183,6 +183,7 @@ end
 -- ---------------------------------------------------------------------------
 S.grid = core.grid
 S.heightmap = core.heightmap
+S.stamp = core.stamp
 S.mesh = core.mesh
 S.points = core.points
 S.curve = core.curve
