@@ -184,6 +184,12 @@ end
 S.grid = core.grid
 S.heightmap = core.heightmap
 S.stamp = core.stamp
+S.profile = {
+  flat = core.profile_flat,
+  u = core.profile_u,
+  circle = core.profile_circle,
+  arch = core.profile_arch,
+}
 S.mesh = core.mesh
 S.points = core.points
 S.curve = core.curve
