@@ -6,6 +6,7 @@
 #include "lua/host.h"
 #include "lua/lstrata.h"
 #include "bridge/vdb.h"
+#include "io/io.h"
 #include <lualib.h>
 #include <dirent.h>
 #include <errno.h>
@@ -173,6 +174,86 @@ static void on_warn_paths(void *user, const char *msg) {
     print_message("strata: warning: ", msg, w->staging, w->out);
 }
 
+/* ---- the output manifest: out/.strata-outputs lists the files the last
+ * successful run wrote, so the next run can remove the ones it no longer
+ * writes (a renamed output must not leave the old file behind to be picked up
+ * by a build pipeline). Only files strata itself wrote are ever removed. ---- */
+typedef struct name_list { char **v; size_t n, cap; } name_list;
+
+static void list_add(name_list *l, const char *s) {
+    if (l->n == l->cap) {
+        l->cap = l->cap ? 2 * l->cap : 32;
+        l->v = realloc(l->v, l->cap * sizeof *l->v);
+    }
+    l->v[l->n++] = strdup(s);
+}
+
+static void list_free(name_list *l) {
+    for (size_t i = 0; i < l->n; i++) free(l->v[i]);
+    free(l->v);
+}
+
+static int list_has(const name_list *l, const char *s) {
+    for (size_t i = 0; i < l->n; i++)
+        if (!strcmp(l->v[i], s)) return 1;
+    return 0;
+}
+
+static void collect_files(const char *root, const char *rel, name_list *out) {
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s%s%s", root, *rel ? "/" : "", rel);
+    DIR *d = opendir(dir);
+    if (!d) return;
+    struct dirent *e;
+    while ((e = readdir(d))) {
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
+        char r[4096], full[8200];
+        snprintf(r, sizeof r, "%s%s%s", rel, *rel ? "/" : "", e->d_name);
+        snprintf(full, sizeof full, "%s/%s", root, r);
+        struct stat st;
+        if (lstat(full, &st) != 0) continue;
+        if (S_ISDIR(st.st_mode)) collect_files(root, r, out);
+        else list_add(out, r);
+    }
+    closedir(d);
+}
+
+static int name_cmp(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
+
+#define MANIFEST ".strata-outputs"
+
+/* Removes files of the previous run's manifest that this run did not write,
+ * then records this run's files. */
+static void update_manifest(strata_context *ctx, const char *out, name_list *now) {
+    qsort(now->v, now->n, sizeof *now->v, name_cmp);
+    char path[4200];
+    snprintf(path, sizeof path, "%s/" MANIFEST, out);
+    FILE *f = fopen(path, "r");
+    if (f) {
+        char line[4096];
+        while (fgets(line, sizeof line, f)) {
+            line[strcspn(line, "\n")] = 0;
+            if (!*line || strstr(line, "..") || line[0] == '/' || list_has(now, line)) continue;
+            char old[8200];
+            snprintf(old, sizeof old, "%s/%s", out, line);
+            struct stat st;
+            if (lstat(old, &st) == 0 && S_ISREG(st.st_mode)) remove(old);
+            for (char *slash = strrchr(old, '/'); slash && slash > old + strlen(out); slash = strrchr(old, '/')) {
+                *slash = 0;
+                if (rmdir(old) != 0) break; /* stops at the first folder that is not empty */
+            }
+        }
+        fclose(f);
+    }
+    size_t len = 0;
+    for (size_t i = 0; i < now->n; i++) len += strlen(now->v[i]) + 1;
+    char *text = malloc(len + 1), *p = text;
+    for (size_t i = 0; i < now->n; i++) p += sprintf(p, "%s\n", now->v[i]);
+    if (strata_write_file_atomic(ctx, path, text, (size_t)(p - text)) != STRATA_OK)
+        fprintf(stderr, "strata: warning: %s\n", strata_last_error(ctx));
+    free(text);
+}
+
 static char *recipe_name(const char *recipe) {
     const char *b = strrchr(recipe, '/');
     b = b ? b + 1 : recipe;
@@ -318,7 +399,12 @@ int strata_host_run(const strata_host_opts *o) {
     }
     lua_close(L); /* finalizers run: every object is released before files move */
     if (status == 0) {
-        if (move_tree(staging, out) != 0) {
+        name_list written = {0};
+        collect_files(staging, "", &written);
+        int moved = move_tree(staging, out);
+        if (moved == 0) update_manifest(ctx, out, &written);
+        list_free(&written);
+        if (moved != 0) {
             fprintf(stderr, "strata: could not move every output into %s\n", out);
             status = 1;
         } else if (!o->quiet) {

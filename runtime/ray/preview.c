@@ -405,8 +405,8 @@ strata_status strata_render_preview(strata_context *ctx, const strata_geo *const
                         (uint64_t)meshes[i]->npoints * 16;
     uint64_t cap = strata_context_memory_cap(ctx);
     if (estimate > cap)
-        return strata_fail(ctx, STRATA_ERR_LIMIT, "preview: about %llu bytes needed, over the %llu byte memory cap",
-                           (unsigned long long)estimate, (unsigned long long)cap);
+        return strata_fail(ctx, STRATA_ERR_LIMIT, "preview: about %.2f GiB needed, over the memory cap of %.2f GiB",
+                           (double)estimate / 1073741824.0, (double)cap / 1073741824.0);
 
     strata_status s = strata_progress(ctx, "preview", 0.0);
     if (s) return s;

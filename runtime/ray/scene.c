@@ -104,8 +104,8 @@ strata_status strata_ray_scene_new(strata_context *ctx, const strata_geo *const 
     }
     uint64_t cap = strata_context_memory_cap(ctx);
     if (estimate > cap)
-        return strata_fail(ctx, STRATA_ERR_LIMIT, "%s: about %llu bytes needed for the ray scene, over the %llu byte memory cap",
-                           who, (unsigned long long)estimate, (unsigned long long)cap);
+        return strata_fail(ctx, STRATA_ERR_LIMIT, "%s: the ray scene needs about %.3f GiB, over the memory cap of %.3f GiB",
+                           who, (double)estimate / 1073741824.0, (double)cap / 1073741824.0);
 
     strata_ray_scene *s = strata_calloc(1, sizeof *s);
     if (!s) return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", who);

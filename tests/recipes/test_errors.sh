@@ -41,7 +41,7 @@ printf 'local S = require "strata"\nS.grid { size = {2, 2}, cells = {3, 3} }:sav
 expect_fail "failing run" "fails.lua:4: stop here" -- "$bin" run "$tmp/fails.lua" --out "$tmp/keep"
 check "old output kept" test "$(sha256sum "$tmp/keep/a.obj")" = "$before"
 check "no new output from a failed run" test ! -e "$tmp/keep/b.obj"
-check "no temporary files left" bash -c "[ -z \"\$(ls -A '$tmp/keep' | grep -v '^a.obj$')\" ]"
+check "no temporary files left" bash -c "[ -z \"\$(ls -A '$tmp/keep' | grep -v -e '^a.obj$' -e '^.strata-outputs$')\" ]"
 # parameters: list elements by index, a params file, -p over the file
 printf 'local S = require "strata"\nlocal P = S.params { list = {1, 2, 3}, flag = false, n = 2 }\nassert(P.list[2] == 9 and P.flag == true and P.n == 5, "got " .. P.list[2] .. " " .. tostring(P.flag) .. " " .. P.n)\n' > "$tmp/params.lua"
 printf '# look\nflag = yes\nn = 4\n' > "$tmp/look.txt"
@@ -63,7 +63,7 @@ printf 'local S = require "strata"\nS.grid { size = {1, 1}, cells = {1, 1} }:sav
 "$bin" run "$tmp/spin.lua" --out "$tmp/keep" --quiet 2>/dev/null & pid=$!
 sleep 1; kill -TERM $pid; wait $pid; rc=$?
 check "SIGTERM exits non-zero" test "$rc" -ne 0
-check "SIGTERM leaves no staging folder" bash -c "[ -z \"\$(ls -A '$tmp/keep' | grep -v '^a.obj$')\" ]"
+check "SIGTERM leaves no staging folder" bash -c "[ -z \"\$(ls -A '$tmp/keep' | grep -v -e '^a.obj$' -e '^.strata-outputs$')\" ]"
 # a recipe that catches the stop with pcall still stops, with no outputs
 printf 'local S = require "strata"\nS.grid { size = {1, 1}, cells = {1, 1} }:save(S.out "c.obj")\nfor i = 1, 1e12 do pcall(function() for j = 1, 1e6 do end end) end\n' > "$tmp/swallow.lua"
 "$bin" run "$tmp/swallow.lua" --out "$tmp/keep" --quiet 2>/dev/null & pid=$!
@@ -75,4 +75,15 @@ mkdir -p "$tmp/keep/.staging-999999999" && touch "$tmp/keep/.staging-999999999/x
 check "next run" "$bin" run "$tmp/good.lua" --out "$tmp/keep" --quiet
 check "stale staging removed" test ! -e "$tmp/keep/.staging-999999999"
 check "stale temp file removed" test ! -e "$tmp/keep/.a.obj.tmp.999999999.1"
+# outputs a run no longer writes are removed; files strata did not write stay
+mkdir -p "$tmp/man" && echo mine > "$tmp/man/notes.txt"
+printf 'local S = require "strata"\nlocal g = S.grid { size = {1, 1}, cells = {1, 1} }\ng:save(S.out "a.obj")\ng:save(S.out "sub/b.obj")\n' > "$tmp/two.lua"
+printf 'local S = require "strata"\nS.grid { size = {1, 1}, cells = {1, 1} }:save(S.out "a.obj")\n' > "$tmp/one.lua"
+check "two outputs" "$bin" run "$tmp/two.lua" --out "$tmp/man" --quiet
+check "both written" test -e "$tmp/man/sub/b.obj"
+check "one output" "$bin" run "$tmp/one.lua" --out "$tmp/man" --quiet
+check "the output no longer written is removed" test ! -e "$tmp/man/sub/b.obj"
+check "its emptied folder too" test ! -e "$tmp/man/sub"
+check "the kept output stays" test -e "$tmp/man/a.obj"
+check "a file strata did not write stays" test -e "$tmp/man/notes.txt"
 finish
