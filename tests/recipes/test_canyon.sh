@@ -12,6 +12,13 @@ for f in terrain.glb terrain.obj preview.png; do check "default writes $f" test 
 check "no staging folder left" bash -c "! ls -a '$tmp/default' | grep -q staging"
 check "glb closed, no NaN" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.glb" -p min_triangles=10000
 check "obj closed, no NaN" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.obj" -p min_triangles=10000
+# the layout's solids are closed, ready for the volume stage; the paths exist
+for f in tunnel arch; do
+  check "$f solid closed" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/inputs/$f.obj" -p min_triangles=100
+done
+for f in path_1 path_2; do
+  check "$f surface written" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/inputs/$f.obj" -p closed=false
+done
 if [ -f tools/node_modules/gltf-validator/package.json ]; then
   check "glTF validator: zero errors" node tools/validate-gltf.mjs "$tmp/default/terrain.glb"
 else
