@@ -14,6 +14,7 @@
 #include "bridge/vdb.h"
 #include "geo/geo.h"
 #include "io/io.h"
+#include "bench_util.h"
 #include "ray/ray.h"
 #include <math.h>
 #include <stdio.h>
@@ -48,15 +49,6 @@ static strata_geo *terrain_solid(strata_context *ctx) {
     return solid;
 }
 
-static int cmp_double(const void *a, const void *b) {
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
-static double median(double *v, int n) {
-    qsort(v, (size_t)n, sizeof *v, cmp_double);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 static int fail(strata_context *ctx, const char *stage) {
     fprintf(stderr, "bench_foundation: %s: %s\n", stage, strata_last_error(ctx));
@@ -160,7 +152,7 @@ int main(int argc, char **argv) {
     printf("{\"bench\":\"foundation\",\"threads\":%d,\"voxel\":%g,\"input_triangles\":%zu,\"repeats\":%d,\"stages\":[",
            threads, voxel, solid->nfaces, REPEATS);
     for (int k = 0; k < NSTAGES; k++) {
-        double sec = median(st[k].seconds, REPEATS), rate = sec > 0 ? st[k].amount / sec : 0;
+        double sec = bench_median(st[k].seconds, REPEATS), rate = sec > 0 ? st[k].amount / sec : 0;
         printf("%s{\"stage\":\"%s\",\"seconds\":%.4f,\"%s\":%.0f,", k ? "," : "", st[k].name, sec, st[k].unit, st[k].amount);
         if (st[k].mb) printf("\"mb_per_s\":%.1f}", rate / 1e6);
         else printf("\"%s_per_s\":%.0f}", st[k].unit, rate);

@@ -13,6 +13,7 @@
 #include "ray/scene.h"
 #include "ray/boundary.h"
 #include <math.h>
+#include "bench_util.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,14 +25,6 @@
 
 static const double PI = 3.14159265358979323846;
 
-static int cmp_double(const void *a, const void *b) {
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-static double median(double *v, int n) {
-    qsort(v, (size_t)n, sizeof *v, cmp_double);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 /* Centre line point at arc length s of the serpentine: runs along X at
  * z = -450 + 100 k, x in [-430, 430], joined by half circles of radius 50
@@ -134,7 +127,7 @@ int main(int argc, char **argv) {
         hash = strata_geo_hash(out);
         strata_geo_release(out);
     }
-    double b = median(build, REPEATS), t = median(total, REPEATS);
+    double b = bench_median(build, REPEATS), t = bench_median(total, REPEATS);
     printf("{\"bench\":\"stamp\",\"threads\":%d,\"terrain_points\":%zu,\"path_triangles\":%zu,\"path_length_m\":%.0f,"
            "\"blend_m\":%.1f,\"build_seconds\":%.4f,\"stamp_seconds\":%.4f,\"points_per_second\":%.0f,"
            "\"moved\":%zu,\"blended\":%zu,\"overlapping\":%zu,\"hash\":\"%016llx\"}\n",

@@ -181,27 +181,12 @@ end
 -- ---------------------------------------------------------------------------
 -- geometry and volumes
 -- ---------------------------------------------------------------------------
-S.grid = core.grid
-S.heightmap = core.heightmap
-S.stamp = core.stamp
-S.profile = {
-  flat = core.profile_flat,
-  u = core.profile_u,
-  circle = core.profile_circle,
-  arch = core.profile_arch,
-}
-S.mesh = core.mesh
-S.points = core.points
-S.curve = core.curve
-S.load = core.load
-S.array = core.array
-S.hash = core.hash
-S.rng = core.rng
-S.threads = core.threads
-S.volume = {
-  from_mesh = core.volume_from_mesh,
-  load = core.volume_load,
-  estimate = core.volume_estimate,
-}
+-- the raw functions keep their names, grouped where a prefix groups them
+for _, name in ipairs { "grid", "heightmap", "stamp", "mesh", "points", "curve", "load", "array", "hash", "rng",
+                        "threads" } do
+  S[name] = core[name]
+end
+S.profile = { flat = core.profile_flat, u = core.profile_u, circle = core.profile_circle, arch = core.profile_arch }
+S.volume = { from_mesh = core.volume_from_mesh, load = core.volume_load, estimate = core.volume_estimate }
 
 return S
