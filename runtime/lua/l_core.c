@@ -332,6 +332,7 @@ int luaopen_strata_core(lua_State *L) {
      * methods to the shared geometry methods (registry "strata.geo_methods") */
     strata_lua_open_curve(L);
     strata_lua_open_rays(L);
+    strata_lua_open_surface(L);
     lua_getfield(L, LUA_REGISTRYINDEX, "strata.geo_methods");
     lua_setfield(L, -2, "geo_methods");
     lua_pushliteral(L, STRATA_VERSION);
