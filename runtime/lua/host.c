@@ -225,7 +225,7 @@ static int name_cmp(const void *a, const void *b) { return strcmp(*(char *const 
 /* Removes files of the previous run's manifest that this run did not write,
  * then records this run's files. */
 static void update_manifest(strata_context *ctx, const char *out, name_list *now) {
-    qsort(now->v, now->n, sizeof *now->v, name_cmp);
+    if (now->n) qsort(now->v, now->n, sizeof *now->v, name_cmp); /* v is NULL when nothing was written */
     char path[4200];
     snprintf(path, sizeof path, "%s/" MANIFEST, out);
     FILE *f = fopen(path, "r");

@@ -80,7 +80,9 @@ int main(void) {
     /* allocation failure injection */
     strata_alloc_fail_after(1);
     CHECK(strata_buffer_new(10) == NULL);
-    CHECK(strata_buffer_new(10) != NULL || 1);
+    strata_buffer *after = strata_buffer_new(10); /* the switch fires once */
+    CHECK(after != NULL);
+    strata_buffer_release(after);
     strata_alloc_fail_after(0);
     size_t out;
     CHECK(strata_mul_overflow((size_t)1 << 40, (size_t)1 << 40, &out) == -1);
