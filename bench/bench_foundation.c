@@ -2,6 +2,9 @@
  * on a fixed scene built here (no files, no randomness):
  *   mesh_to_volume  closed terrain solid -> narrow-band level set (OpenVDB)
  *   volume_to_mesh  level set -> triangle mesh
+ *   csg             smooth subtract (r = 1 m) of a 6 m x 8 m tunnel (a box
+ *                   through the whole terrain along X) from that level set;
+ *                   voxels/s counts the result's active voxels
  *   glb_write       that mesh -> .glb
  *   obj_write       that mesh -> .obj (text: float formatting dominates)
  *   glb_read        the .glb back into a mesh
@@ -50,6 +53,24 @@ static strata_geo *terrain_solid(strata_context *ctx) {
 }
 
 
+/* The tunnel: an axis-aligned box as 6 outward quads (closed). */
+static strata_geo *box_mesh(strata_context *ctx, const double lo[3], const double hi[3]) {
+    strata_geo *g = strata_geo_new(STRATA_MESH, 8);
+    if (!g) return NULL;
+    float *P = strata_geo_P_write(g);
+    for (int i = 0; i < 8; i++) {
+        P[3 * i] = (float)((i & 1) ? hi[0] : lo[0]);
+        P[3 * i + 1] = (float)((i & 2) ? hi[1] : lo[1]);
+        P[3 * i + 2] = (float)((i & 4) ? hi[2] : lo[2]);
+    }
+    static const uint32_t quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                         {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    uint32_t fs[7];
+    for (int f = 0; f <= 6; f++) fs[f] = (uint32_t)(4 * f);
+    if (strata_geo_set_faces(ctx, g, 6, fs, &quads[0][0], 24) != STRATA_OK) { strata_geo_release(g); return NULL; }
+    return g;
+}
+
 static int fail(strata_context *ctx, const char *stage) {
     fprintf(stderr, "bench_foundation: %s: %s\n", stage, strata_last_error(ctx));
     return 1;
@@ -97,8 +118,18 @@ int main(int argc, char **argv) {
         return 1;
     }
 
-    enum { VOL, MESH, GLB, OBJ, GLBREAD, PREVIEW, NSTAGES };
+    /* the tunnel volume, built once at the bench's voxel size */
+    const double tlo[3] = {-SIZE_M / 2 - 10, -14, -4}, thi[3] = {SIZE_M / 2 + 10, -8, 4};
+    strata_geo *tunnel_mesh = box_mesh(ctx, tlo, thi);
+    if (!tunnel_mesh) return fail(ctx, "tunnel");
+    strata_volume *tunnel = NULL;
+    strata_volume_opts tvo = {voxel, 0, 0};
+    if (strata_volume_from_mesh(ctx, tunnel_mesh, &tvo, &tunnel) != STRATA_OK) return fail(ctx, "tunnel");
+    strata_geo_release(tunnel_mesh);
+
+    enum { VOL, MESH, CSG, GLB, OBJ, GLBREAD, PREVIEW, NSTAGES };
     stage st[NSTAGES] = {{.name = "mesh_to_volume", .unit = "voxels"}, {.name = "volume_to_mesh", .unit = "triangles"},
+                         {.name = "csg", .unit = "voxels"},
                          {.name = "glb_write", .unit = "bytes", .mb = 1}, {.name = "obj_write", .unit = "bytes", .mb = 1},
                          {.name = "glb_read", .unit = "bytes", .mb = 1}, {.name = "preview", .unit = "pixels"}};
     char glb_path[1024], obj_path[1024], png_path[1024];
@@ -115,11 +146,18 @@ int main(int argc, char **argv) {
         st[VOL].amount = (double)strata_volume_voxel_count(v);
 
         strata_geo *m = NULL, *back = NULL;
-        strata_to_mesh_opts mo = {0, 0};
+        strata_to_mesh_opts mo = {0, 0, 1};
         t0 = strata_now();
         if (strata_volume_to_mesh(ctx, v, &mo, &m) != STRATA_OK) return fail(ctx, "volume_to_mesh");
         st[MESH].seconds[r] = strata_now() - t0;
         st[MESH].amount = (double)m->nfaces;
+
+        strata_volume *carved = NULL;
+        t0 = strata_now();
+        if (strata_volume_csg(ctx, v, tunnel, STRATA_CSG_SUBTRACT, 1.0, &carved) != STRATA_OK) return fail(ctx, "csg");
+        st[CSG].seconds[r] = strata_now() - t0;
+        st[CSG].amount = (double)strata_volume_voxel_count(carved);
+        strata_volume_release(carved);
         strata_volume_release(v);
 
         t0 = strata_now();
@@ -158,6 +196,7 @@ int main(int argc, char **argv) {
         else printf("\"%s_per_s\":%.0f}", st[k].unit, rate);
     }
     printf("]}\n");
+    strata_volume_release(tunnel);
     strata_geo_release(solid);
     strata_context_release(ctx);
     return 0;

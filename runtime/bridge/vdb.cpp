@@ -18,11 +18,13 @@
  * counts do not fight over one process-wide setting.
  */
 #include "bridge/vdb.h"
+#include "bridge/vdb_internal.hpp"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/io/File.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/VolumeToMesh.h>
+#include <openvdb/tools/ValueTransformer.h>
 #include <openvdb/util/NullInterrupter.h>
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
@@ -43,20 +45,8 @@
 
 #include <unistd.h>
 
-/* The volume handle. Volumes are values: the grid is never modified after
- * creation, so the cached numbers below stay valid and the handle can be
- * shared between threads. */
-struct strata_volume {
-    std::atomic<long> refcount{1};
-    openvdb::FloatGrid::Ptr grid;
-    double voxel_size = 0;
-    double band = 0;              /* half-width in voxels */
-    uint64_t voxels = 0;          /* cached activeVoxelCount() */
-    openvdb::CoordBBox bbox;      /* cached active voxel bounds (index space) */
-    uint64_t memory = 0;          /* cached memUsage() */
-    std::once_flag hash_once;
-    uint64_t hash = 0;            /* computed on first request */
-};
+
+using namespace strata_vdb;
 
 namespace {
 
@@ -66,41 +56,10 @@ using openvdb::Vec3s;
 using openvdb::Vec4I;
 
 constexpr double kDefaultBand = 3.0;
-constexpr double kGiB = 1024.0 * 1024.0 * 1024.0;
 /* Grid metadata holding the band half-width (voxels), so a loaded volume
  * reports the same band as the one saved. */
 const char *const kBandMeta = "strata_band";
 const char *const kGridName = "surface";
-
-void ensure_initialized() {
-    static std::once_flag once;
-    std::call_once(once, [] { openvdb::initialize(); });
-}
-
-/* Runs f and converts every escaping exception into a status. The message
- * names the operation so a user knows which call failed. */
-template <class F> strata_status guarded(strata_context *ctx, const char *what, F &&f) {
-    try {
-        ensure_initialized();
-        return f();
-    } catch (const std::bad_alloc &) {
-        return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", what);
-    } catch (const openvdb::IoError &e) {
-        return strata_fail(ctx, STRATA_ERR_IO, "%s: %s", what, e.what());
-    } catch (const std::exception &e) {
-        return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: %s", what, e.what());
-    } catch (...) {
-        return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: unknown C++ exception", what);
-    }
-}
-
-/* Runs f inside an arena of the context's thread count. task_arena::execute
- * runs f on the calling thread and rethrows exceptions thrown inside it. */
-template <class F> auto in_arena(int threads, F &&f) -> decltype(f()) {
-    if (threads < 1) threads = 1;
-    tbb::task_arena arena(threads);
-    return arena.execute(std::forward<F>(f));
-}
 
 /* Process-wide cap set by strata_vdb_set_threads (on top of the per-call arenas). */
 std::mutex g_control_mutex;
@@ -216,7 +175,7 @@ strata_status check_opts(strata_context *ctx, const char *what, const strata_vol
  * side) is ~34 KiB and a 32^3 node (4096 voxels a side) ~264 KiB, whether
  * one voxel or all are active; and 8 MiB for TBB and the allocator.
  */
-constexpr double kBytesPerVoxel = 48.0;
+/* kBytesPerVoxel = 48 (vdb_internal.hpp). */
 
 double estimate_bytes(const MeshInfo &info, const VolumeParams &p, double h, double voxels) {
     const double pad = p.pad > 0 ? p.pad : p.band * h;
@@ -264,54 +223,6 @@ double smallest_fitting_voxel(const MeshInfo &info, const VolumeParams &p, doubl
     return hi;
 }
 
-/* Interrupter: OpenVDB calls wasInterrupted() from every worker thread, often
- * without a percentage. The user's progress callback is only ever called from
- * the thread that made the strata call (callbacks are not required to be
- * thread-safe); the others just read the stop flag. Calls without a
- * percentage are throttled to one callback per 50 ms. */
-struct ProgressInterrupter final : openvdb::util::NullInterrupter {
-    ProgressInterrupter(strata_context *c, const char *w) : ctx(c), what(w), owner(std::this_thread::get_id()) {}
-    bool wasInterrupted(int percent = -1) override {
-        if (stop.load(std::memory_order_relaxed)) return true;
-        if (std::this_thread::get_id() != owner) return false;
-        if (percent >= 0) {
-            fraction = std::max(fraction, std::min(1.0, percent / 100.0));
-        } else {
-            if ((++calls & 255u) != 0) return false;
-            double t = strata_now();
-            if (t - last_report < 0.05) return false;
-            last_report = t;
-        }
-        if (strata_progress(ctx, what, fraction) != STRATA_OK) {
-            stop.store(true, std::memory_order_relaxed);
-            return true;
-        }
-        return false;
-    }
-    strata_context *ctx;
-    const char *what;
-    std::thread::id owner;
-    std::atomic<bool> stop{false};
-    double fraction = 0;
-    unsigned calls = 0;
-    double last_report = 0;
-};
-
-strata_volume *new_volume(FloatGrid::Ptr grid, double band) {
-    void *mem = strata_malloc(sizeof(strata_volume));
-    if (!mem) throw std::bad_alloc();
-    strata_volume *v = new (mem) strata_volume();
-    v->grid = std::move(grid);
-    v->voxel_size = v->grid->voxelSize()[0];
-    v->band = band;
-    /* activeVoxelCount / evalActiveVoxelBoundingBox / memUsage run TBB
-     * reductions; they are computed here, inside the caller's arena, so the
-     * context-free accessors never start threads of their own. */
-    v->voxels = v->grid->activeVoxelCount();
-    v->bbox = v->grid->evalActiveVoxelBoundingBox();
-    v->memory = v->grid->memUsage();
-    return v;
-}
 
 /* Content hash of a grid, independent of how it was built: voxel size,
  * background, then every tile above the leaf level and every leaf, in the
@@ -534,6 +445,23 @@ static strata_status check_vdb_layout(strata_context *ctx, const char *what, con
     return STRATA_OK;
 }
 
+/* Defined outside the anonymous namespace: vdb_ops.cpp makes volumes too. */
+strata_volume *strata_vdb::new_volume(FloatGrid::Ptr grid, double band) {
+    void *mem = strata_malloc(sizeof(strata_volume));
+    if (!mem) throw std::bad_alloc();
+    strata_volume *v = new (mem) strata_volume();
+    v->grid = std::move(grid);
+    v->voxel_size = v->grid->voxelSize()[0];
+    v->band = band;
+    /* activeVoxelCount / evalActiveVoxelBoundingBox / memUsage run TBB
+     * reductions; they are computed here, inside the caller's arena, so the
+     * context-free accessors never start threads of their own. */
+    v->voxels = v->grid->activeVoxelCount();
+    v->bbox = v->grid->evalActiveVoxelBoundingBox();
+    v->memory = v->grid->memUsage();
+    return v;
+}
+
 extern "C" {
 
 void strata_vdb_set_threads(int n) {
@@ -731,21 +659,64 @@ strata_status strata_volume_to_mesh(strata_context *ctx, const strata_volume *v,
         if (!std::isfinite(adaptivity) || adaptivity < 0 || adaptivity > 1)
             return strata_fail(ctx, STRATA_ERR_INVALID, "%s: adaptivity must be in [0, 1], got %g", what,
                                adaptivity);
+        double k = o ? o->resolution : 0.0;
+        if (k == 0) k = 1;
+        if (!std::isfinite(k) || k < 0.125 || k > 16)
+            return strata_fail(ctx, STRATA_ERR_INVALID,
+                               "%s: resolution must be a factor in [0.125, 16] of the volume's voxel density "
+                               "(0 or 1 = as is), got %g", what, o ? o->resolution : 0.0);
         /* Output estimate before meshing: the band is 2 * band voxels thick, so
          * about voxels / (2 * band) cells straddle the surface; each gives one
          * point and one quad (two triangles). Per cell: OpenVDB's arrays (12 B
          * point + 16 B quad), the strata mesh (12 B P + 12 B N + 24 B of double
          * normal sums + 2 x 12 B corners) = about 100 B; 128 B with slack. */
-        double cells = (double)v->voxels / (2.0 * (v->band > 0 ? v->band : 3.0));
-        double need = cells * 128.0;
+        /* At resolution k the grid is first rebuilt at voxel h/k with the same
+         * band in voxels: the band is a shell of fixed thickness in voxels
+         * around a surface of fixed area, so its voxel count and the surface
+         * cells grow by k^2 (not k^3: only a solid fill would), and the
+         * rebuild holds the fine grid (48 B/voxel, as from_mesh) while the
+         * mesh is made. The coarse surface mesh the rebuild makes first is
+         * smaller than the fine one and freed before it. */
+        double cells = (double)v->voxels / (2.0 * (v->band > 0 ? v->band : 3.0)) * k * k;
+        double fine_voxels = k == 1 ? 0.0 : (double)v->voxels * k * k;
+        double need = cells * 128.0 + fine_voxels * kBytesPerVoxel;
         if (need > (double)strata_context_memory_cap(ctx))
             return strata_fail(ctx, STRATA_ERR_LIMIT,
-                               "%s: the surface would have about %.3g triangles and need about %.2f GiB, over the "
-                               "memory cap of %.2f GiB; use a larger voxel size",
-                               what, 2.0 * cells, need / 1073741824.0,
-                               (double)strata_context_memory_cap(ctx) / 1073741824.0);
+                               "%s: at resolution %g the surface would have about %.3g triangles (%.3g voxels) and "
+                               "need about %.2f GiB, over the memory cap of %.2f GiB; use a larger voxel size or a "
+                               "lower resolution",
+                               what, k, 2.0 * cells, fine_voxels, need / kGiB,
+                               (double)strata_context_memory_cap(ctx) / kGiB);
         strata_status s = strata_progress(ctx, what, 0.0);
         if (s != STRATA_OK) return s;
+
+        /* Resolution k != 1: mesh a level set of the iso-surface rebuilt at
+         * voxel h/k (levelSetRebuild, LevelSetRebuild.h; resampleToMatch does
+         * the same for level sets). The rebuilt grid's zero is the requested
+         * iso-surface, so it is meshed at 0. */
+        const FloatGrid *mesh_grid = v->grid.get();
+        FloatGrid::Ptr fine;
+        if (k != 1) {
+            ProgressInterrupter interrupter(ctx, what);
+            in_arena(strata_context_threads(ctx), [&] {
+                FloatGrid::Ptr shifted;
+                const FloatGrid *src = v->grid.get();
+                if (iso != 0) {
+                    /* rebuild the iso-surface: shift values so it is the zero */
+                    shifted = v->grid->deepCopy();
+                    openvdb::tools::foreach(shifted->beginValueAll(),
+                                            [iso](const FloatGrid::ValueAllIter &it) {
+                                                it.setValue(*it - (float)iso);
+                                            });
+                    src = shifted.get();
+                }
+                fine = rebuild_level_set(*src, v->voxel_size / k, v->band, &interrupter);
+            });
+            if (interrupter.stop.load()) return STRATA_ERR_INTERRUPTED;
+            if (!fine) return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no resampled grid", what);
+            mesh_grid = fine.get();
+            iso = 0;
+        }
 
         std::vector<Vec3s> points;
         std::vector<Vec3I> triangles;
@@ -756,8 +727,9 @@ strata_status strata_volume_to_mesh(strata_context *ctx, const strata_volume *v,
          * leaf order, so 1 and N threads give the same arrays
          * (VolumeToMesh.h, VolumeToMesh::operator()); test_volume checks it. */
         in_arena(strata_context_threads(ctx), [&] {
-            openvdb::tools::volumeToMesh(*v->grid, points, triangles, quads, iso, adaptivity, true);
+            openvdb::tools::volumeToMesh(*mesh_grid, points, triangles, quads, iso, adaptivity, true);
         });
+        fine.reset(); /* the mesh arrays are made; the fine grid is no longer needed */
 
         size_t ntris = triangles.size() + 2 * quads.size();
         if (points.size() > (size_t)UINT32_MAX || ntris > (size_t)UINT32_MAX / 3)

@@ -43,10 +43,52 @@ uint64_t strata_volume_hash(const strata_volume *v);
 typedef struct strata_to_mesh_opts {
     double isovalue;     /* metres; 0 = surface */
     double adaptivity;   /* 0..1 */
+    double resolution;   /* mesh at k times the volume's voxel density (voxel / k), k in
+                            [0.125, 16]; 0 or 1 = as is. The grid is rebuilt at the finer
+                            voxel first (k^2 more voxels and triangles, checked against the cap). */
 } strata_to_mesh_opts;
 /* Level set -> triangle mesh (quads split deterministically). */
 strata_status strata_volume_to_mesh(strata_context *ctx, const strata_volume *v,
                                     const strata_to_mesh_opts *o, strata_geo **out);
+
+/* ---- operations (runtime/bridge/vdb_ops.cpp). Volumes are values: every
+ * operation returns a new volume and leaves its inputs unchanged. ---- */
+
+typedef enum strata_csg_op {
+    STRATA_CSG_UNION = 0,     /* a or b */
+    STRATA_CSG_SUBTRACT = 1,  /* a and not b */
+    STRATA_CSG_INTERSECT = 2  /* a and b */
+} strata_csg_op;
+
+/* CSG of two level sets of the same voxel size (different sizes are refused:
+ * build both at one voxel size). smooth_radius_m = 0: OpenVDB's exact boolean
+ * (csg*Copy). > 0: polynomial smooth minimum of that radius on the signed
+ * distances (Quilez); inputs whose band is too narrow for the radius are
+ * widened first (a warning says so), and the result is rebuilt as a level set
+ * with the wider of the two inputs' bands. The result estimate is checked
+ * against the memory cap before anything is allocated. Deterministic for any
+ * thread count. */
+strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, const strata_volume *b,
+                                strata_csg_op op, double smooth_radius_m, strata_volume **out);
+
+/* Offsets the surface by metres along its normal: > 0 grows (dilates), < 0
+ * shrinks (erodes). OpenVDB LevelSetFilter::offset (steps of half a voxel,
+ * re-normalised after each). */
+strata_status strata_volume_offset(strata_context *ctx, const strata_volume *v, double metres,
+                                   strata_volume **out);
+
+typedef enum strata_volume_smooth_method {
+    STRATA_VOLUME_SMOOTH_MEAN_CURVATURE = 0, /* mean-curvature flow: removes bumps, keeps flat areas */
+    STRATA_VOLUME_SMOOTH_GAUSSIAN = 1        /* Gaussian-like (box) filter of the distance field */
+} strata_volume_smooth_method;
+
+typedef struct strata_volume_smooth_opts {
+    strata_volume_smooth_method method;
+    int iterations;   /* >= 1; 0 = 1 */
+    int width;        /* Gaussian kernel half-width in voxels, >= 1; 0 = 1 (unused by mean curvature) */
+} strata_volume_smooth_opts;
+strata_status strata_volume_smooth(strata_context *ctx, const strata_volume *v, const strata_volume_smooth_opts *o,
+                                   strata_volume **out);
 
 strata_status strata_volume_save(strata_context *ctx, const strata_volume *v, const char *path);
 strata_status strata_volume_load(strata_context *ctx, const char *path, strata_volume **out);

@@ -2,6 +2,7 @@
 #include "lua/lstrata.h"
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 void strata_lua_push_volume(lua_State *L, strata_volume *v) {
     lvolume *u = lua_newuserdatauv(L, sizeof *u, 0);
@@ -81,17 +82,90 @@ int strata_lua_volume_load(lua_State *L) {
     return 1;
 }
 
-/* to_mesh{offset = metres, adaptivity = 0..1} */
+/* to_mesh{resolution = k, offset = metres, adaptivity = 0..1} */
 static int l_to_mesh(lua_State *L) {
     strata_volume *v = check(L, 1);
-    strata_lua_check_keys(L, 2, "to_mesh", STRATA_KEYS("offset", "adaptivity"), 0);
-    strata_to_mesh_opts o = {strata_lua_opt_number(L, 2, "offset", 0), strata_lua_opt_number(L, 2, "adaptivity", 0)};
+    strata_lua_check_keys(L, 2, "to_mesh", STRATA_KEYS("resolution", "offset", "adaptivity"), 0);
+    strata_to_mesh_opts o = {strata_lua_opt_number(L, 2, "offset", 0), strata_lua_opt_number(L, 2, "adaptivity", 0),
+                             strata_lua_opt_number(L, 2, "resolution", 1)};
     if (o.adaptivity < 0 || o.adaptivity > 1) strata_lua_error(L, "to_mesh: adaptivity must be in [0, 1] (got %f)", o.adaptivity);
     strata_geo *g = NULL;
     strata_context *ctx = strata_lua_ctx(L);
     strata_vdb_set_threads(strata_context_threads(ctx));
     if (strata_volume_to_mesh(ctx, v, &o, &g)) return strata_lua_raise(L);
     strata_lua_push_geo(L, g);
+    return 1;
+}
+
+/* v:union(other, {smooth = r}), v:subtract(...), v:intersect(...): a new volume. */
+static int csg(lua_State *L, strata_csg_op op, const char *what) {
+    strata_volume *a = check(L, 1), *b = check(L, 2);
+    strata_lua_check_keys(L, 3, what, STRATA_KEYS("smooth"), 0);
+    double r = strata_lua_opt_number(L, 3, "smooth", 0);
+    strata_volume *v = NULL;
+    strata_context *ctx = strata_lua_ctx(L);
+    strata_vdb_set_threads(strata_context_threads(ctx));
+    if (strata_volume_csg(ctx, a, b, op, r, &v)) return strata_lua_raise(L);
+    strata_lua_push_volume(L, v);
+    return 1;
+}
+static int l_union(lua_State *L) { return csg(L, STRATA_CSG_UNION, "union"); }
+static int l_subtract(lua_State *L) { return csg(L, STRATA_CSG_SUBTRACT, "subtract"); }
+static int l_intersect(lua_State *L) { return csg(L, STRATA_CSG_INTERSECT, "intersect"); }
+
+/* v:offset(metres) or v:offset{distance = metres}: > 0 grows the solid. */
+static int l_offset(lua_State *L) {
+    strata_volume *v = check(L, 1);
+    double d;
+    if (lua_istable(L, 2)) {
+        strata_lua_check_keys(L, 2, "offset", STRATA_KEYS("distance"), 0);
+        lua_getfield(L, 2, "distance");
+        int missing = lua_isnil(L, -1);
+        lua_pop(L, 1);
+        if (missing) strata_lua_error(L, "offset: 'distance' (metres, > 0 grows) is required");
+        d = strata_lua_opt_number(L, 2, "distance", 0);
+    } else if (lua_type(L, 2) == LUA_TNUMBER) {
+        d = lua_tonumber(L, 2);
+    } else {
+        return strata_lua_error(L, "offset: expected a distance in metres or {distance = metres}, got %s",
+                                luaL_typename(L, 2));
+    }
+    strata_volume *r = NULL;
+    strata_context *ctx = strata_lua_ctx(L);
+    strata_vdb_set_threads(strata_context_threads(ctx));
+    if (strata_volume_offset(ctx, v, d, &r)) return strata_lua_raise(L);
+    strata_lua_push_volume(L, r);
+    return 1;
+}
+
+/* v:smooth{method = "mean" | "gaussian", iterations = 1, width = 1} */
+static int l_smooth(lua_State *L) {
+    strata_volume *v = check(L, 1);
+    strata_lua_check_keys(L, 2, "smooth", STRATA_KEYS("method", "iterations", "width"), 0);
+    strata_volume_smooth_opts o = {STRATA_VOLUME_SMOOTH_MEAN_CURVATURE, 1, 1};
+    if (lua_istable(L, 2)) {
+        lua_getfield(L, 2, "method");
+        if (!lua_isnil(L, -1)) {
+            const char *m = lua_tostring(L, -1);
+            if (lua_type(L, -1) != LUA_TSTRING) strata_lua_error(L, "smooth: 'method' must be \"mean\" or \"gaussian\"");
+            else if (!strcmp(m, "mean")) o.method = STRATA_VOLUME_SMOOTH_MEAN_CURVATURE;
+            else if (!strcmp(m, "gaussian")) o.method = STRATA_VOLUME_SMOOTH_GAUSSIAN;
+            else strata_lua_error(L, "smooth: unknown method '%s' (use \"mean\" or \"gaussian\")", m);
+        }
+        lua_pop(L, 1);
+        double it = strata_lua_opt_number(L, 2, "iterations", 1), w = strata_lua_opt_number(L, 2, "width", 1);
+        if (!(it >= 1 && it <= 1000 && it == floor(it)))
+            strata_lua_error(L, "smooth: 'iterations' must be a whole number in [1, 1000] (got %f)", it);
+        if (!(w >= 1 && w <= 1000 && w == floor(w)))
+            strata_lua_error(L, "smooth: 'width' must be a whole number of voxels >= 1 (got %f)", w);
+        o.iterations = (int)it;
+        o.width = (int)w;
+    }
+    strata_volume *r = NULL;
+    strata_context *ctx = strata_lua_ctx(L);
+    strata_vdb_set_threads(strata_context_threads(ctx));
+    if (strata_volume_smooth(ctx, v, &o, &r)) return strata_lua_raise(L);
+    strata_lua_push_volume(L, r);
     return 1;
 }
 
@@ -121,7 +195,8 @@ static int l_save(lua_State *L) {
 
 void strata_lua_open_volume(lua_State *L) {
     static const luaL_Reg methods[] = {
-        {"to_mesh", l_to_mesh}, {"voxel_count", l_voxel_count}, {"voxel_size", l_voxel_size}, {"band", l_band},
+        {"to_mesh", l_to_mesh}, {"union", l_union}, {"subtract", l_subtract}, {"intersect", l_intersect},
+        {"offset", l_offset}, {"smooth", l_smooth}, {"voxel_count", l_voxel_count}, {"voxel_size", l_voxel_size}, {"band", l_band},
         {"memory", l_memory}, {"bounds", l_bounds}, {"hash", l_hash}, {"save", l_save}, {NULL, NULL}};
     luaL_newmetatable(L, STRATA_VOLUME_MT);
     luaL_newlib(L, methods);

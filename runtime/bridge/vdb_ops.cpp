@@ -1,0 +1,339 @@
+/*
+ * strata volumes, part 2: operations on level sets (runtime/bridge/vdb.h).
+ *
+ *  - CSG: exact booleans with openvdb::tools::csg{Union,Difference,
+ *    Intersection}Copy (Composite.h; inputs are not touched); smooth booleans
+ *    with the polynomial smooth minimum of I. Quilez ("smooth minimum",
+ *    https://iquilezles.org/articles/smin/) evaluated on the signed distances,
+ *    then rebuilt as a level set (tools::levelSetRebuild, LevelSetRebuild.h).
+ *  - filters: tools::LevelSetFilter (offset, mean curvature, Gaussian; each
+ *    step re-normalised by its LevelSetTracker, LevelSetFilter.h).
+ *  - rebuild_level_set: the shared "same surface at another voxel size"
+ *    used by to_mesh{resolution = k} (vdb.cpp).
+ *
+ * In a translation unit of its own so it compiles in parallel with vdb.cpp.
+ * Same rules as vdb.cpp: every entry point runs inside guarded() (no
+ * exception crosses the C ABI) and every TBB call inside in_arena() (the
+ * context's thread count).
+ */
+#include "bridge/vdb_internal.hpp"
+
+#include <openvdb/tools/Composite.h>
+#include <openvdb/tools/LevelSetFilter.h>
+#include <openvdb/tools/LevelSetRebuild.h>
+#include <openvdb/tree/LeafManager.h>
+
+#include <algorithm>
+#include <cmath>
+
+using namespace strata_vdb;
+
+FloatGrid::Ptr strata_vdb::rebuild_level_set(const FloatGrid &grid, double voxel, double band,
+                                             ProgressInterrupter *interrupter) {
+    /* from_mesh makes its transforms the same way, so a rebuild at the
+     * volume's own voxel size keeps the index space (and CSG partners match). */
+    auto xf = openvdb::math::Transform::createLinearTransform(voxel);
+    FloatGrid::Ptr g = openvdb::tools::levelSetRebuild(grid, 0.0f, (float)band, (float)band, xf.get(), interrupter);
+    if (g) {
+        g->setGridClass(openvdb::GRID_LEVEL_SET);
+        g->setName("surface");
+    }
+    return g;
+}
+
+namespace {
+
+const char *csg_name(strata_csg_op op) {
+    switch (op) {
+    case STRATA_CSG_UNION: return "volume.union";
+    case STRATA_CSG_SUBTRACT: return "volume.subtract";
+    case STRATA_CSG_INTERSECT: return "volume.intersect";
+    }
+    return "volume.csg";
+}
+
+/* Quilez's polynomial smooth minimum with k = the blend radius:
+ *   h = clamp(0.5 + 0.5 (b - a) / k, 0, 1),  smin = mix(b, a, h) - k h (1 - h).
+ * It equals min(a, b) when |a - b| >= k and lies in [min - k/4, min]
+ * otherwise. smax(a, b) = -smin(-a, -b). Double precision, and the build's
+ * -ffp-contract=off, keep it bit-identical however the voxels are split
+ * between threads. */
+inline double smin(double a, double b, double k) {
+    double h = std::min(1.0, std::max(0.0, 0.5 + 0.5 * (b - a) / k));
+    return b * (1 - h) + a * h - k * h * (1 - h);
+}
+
+inline float smooth_op(strata_csg_op op, float a, float b, double k) {
+    switch (op) {
+    case STRATA_CSG_UNION: return (float)smin(a, b, k);
+    case STRATA_CSG_SUBTRACT: return (float)-smin(-(double)a, b, k);             /* smax(a, -b) */
+    case STRATA_CSG_INTERSECT: return (float)-smin(-(double)a, -(double)b, k);  /* smax(a, b) */
+    }
+    return a;
+}
+
+strata_status check_volume(strata_context *ctx, const char *what, const strata_volume *v, const char *name) {
+    if (!v || !v->grid) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: %s is NULL", what, name);
+    return STRATA_OK;
+}
+
+/* Refuses, with the estimate, an operation whose peak would pass the cap. */
+strata_status check_cap(strata_context *ctx, const char *what, double voxels, double bytes, const char *hint) {
+    uint64_t cap = strata_context_memory_cap(ctx);
+    if (bytes > (double)cap)
+        return strata_fail(ctx, STRATA_ERR_LIMIT,
+                           "%s: needs an estimated %.3g voxels (%.2f GiB), over the memory cap of %.2f GiB; %s",
+                           what, voxels, bytes / kGiB, (double)cap / kGiB, hint);
+    return STRATA_OK;
+}
+
+/* Smallest world extent of a volume's active voxels (m), for growth estimates. */
+double min_extent(const strata_volume *v) {
+    if (v->voxels == 0 || v->bbox.empty()) return 0;
+    openvdb::Coord d = v->bbox.dim();
+    return std::max(1, std::min(d.x(), std::min(d.y(), d.z()))) * v->voxel_size;
+}
+
+/* The smooth CSG proper (inside the arena). A and B share one transform and
+ * have a half-width of at least `band_in` voxels.
+ *
+ * 1. base = the exact boolean (csg*Copy): right everywhere, tiles included
+ *    (deep inside b but far from a's band, say, is inside the union).
+ * 2. Give base a leaf wherever A or B has one (topologyUnion): new leaves are
+ *    filled with base's tile value, i.e. the exact boolean.
+ * 3. Overwrite every voxel of every leaf with the smooth operator of A's and
+ *    B's values there. Where an input is a tile its value is its
+ *    background (+-band_in * h); the band_in >= band_out + 1.25 r/h rule
+ *    (strata_volume_csg) makes this exact wherever the result is within its
+ *    band: the smooth op differs from min/max only where |a - b| < r, and
+ *    moves the value by at most r/4.
+ * 4. The blend is not a distance (its gradient is < 1 in the fillet), so the
+ *    result is rebuilt as a true signed distance of its zero crossing
+ *    (levelSetRebuild) with band_out voxels. */
+FloatGrid::Ptr smooth_csg(const FloatGrid &A, const FloatGrid &B, strata_csg_op op, double r, double band_out,
+                          ProgressInterrupter *interrupter) {
+    namespace vt = openvdb::tools;
+    FloatGrid::Ptr base = op == STRATA_CSG_UNION      ? vt::csgUnionCopy(A, B)
+                          : op == STRATA_CSG_SUBTRACT ? vt::csgDifferenceCopy(A, B)
+                                                      : vt::csgIntersectionCopy(A, B);
+    base->tree().topologyUnion(A.tree());
+    base->tree().topologyUnion(B.tree());
+    if (interrupter->wasInterrupted()) return nullptr;
+
+    using TreeT = FloatGrid::TreeType;
+    using LeafT = TreeT::LeafNodeType;
+    openvdb::tree::LeafManager<TreeT> leaves(base->tree());
+    const TreeT &ta = A.tree(), &tb = B.tree();
+    /* Unsafe (unregistered) accessors: the input trees are not modified
+     * while this runs, and registering one accessor per leaf would serialise
+     * on the tree's accessor registry. Each voxel's value depends only on
+     * A and B at that voxel: the split between threads cannot change it. */
+    leaves.foreach([&](LeafT &leaf, size_t) {
+        openvdb::tree::ValueAccessor<const TreeT, false> aa(ta), ab(tb);
+        for (openvdb::Index i = 0; i < LeafT::SIZE; ++i) {
+            openvdb::Coord c = leaf.offsetToGlobalCoord(i);
+            leaf.setValueOnly(i, smooth_op(op, aa.getValue(c), ab.getValue(c), r));
+        }
+    });
+    if (interrupter->wasInterrupted()) return nullptr;
+    return rebuild_level_set(*base, A.voxelSize()[0], band_out, interrupter);
+}
+
+/* Filters share this: copy, run f on a LevelSetFilter of the copy, wrap. */
+template <class F>
+strata_status run_filter(strata_context *ctx, const char *what, const strata_volume *v, double est_voxels, F &&f,
+                         strata_volume **out) {
+    /* The copy plus the filter's auxiliary leaf buffers (one or two per
+     * leaf while a step runs): twice the grid, at the from_mesh rate. */
+    strata_status s = check_cap(ctx, what, est_voxels, 2 * est_voxels * kBytesPerVoxel + 8.0 * 1024 * 1024,
+                                "use a larger voxel size");
+    if (s != STRATA_OK) return s;
+    s = strata_progress(ctx, what, 0.0);
+    if (s != STRATA_OK) return s;
+    ProgressInterrupter interrupter(ctx, what);
+    strata_volume *result = nullptr;
+    in_arena(strata_context_threads(ctx), [&] {
+        FloatGrid::Ptr copy = v->grid->deepCopy();
+        openvdb::tools::LevelSetFilter<FloatGrid, FloatGrid, ProgressInterrupter> filter(*copy, &interrupter);
+        f(filter);
+        if (interrupter.stop.load()) return;
+        copy->setGridClass(openvdb::GRID_LEVEL_SET);
+        /* The tracker keeps the band's half-width (background / voxel). */
+        result = new_volume(copy, v->band);
+    });
+    if (interrupter.stop.load() || !result) {
+        strata_volume_release(result);
+        if (interrupter.stop.load()) return STRATA_ERR_INTERRUPTED;
+        return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no grid", what);
+    }
+    s = strata_progress(ctx, what, 1.0);
+    if (s != STRATA_OK) {
+        strata_volume_release(result);
+        return s;
+    }
+    *out = result;
+    return STRATA_OK;
+}
+
+} // namespace
+
+extern "C" {
+
+strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, const strata_volume *b, strata_csg_op op,
+                                double r, strata_volume **out) {
+    const char *what = csg_name(op);
+    if (out) *out = nullptr;
+    return guarded(ctx, what, [&]() -> strata_status {
+        if (!out) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: out is NULL", what);
+        strata_status s = check_volume(ctx, what, a, "the volume");
+        if (s == STRATA_OK) s = check_volume(ctx, what, b, "the other volume");
+        if (s != STRATA_OK) return s;
+        if (op != STRATA_CSG_UNION && op != STRATA_CSG_SUBTRACT && op != STRATA_CSG_INTERSECT)
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: unknown CSG operation %d", what, (int)op);
+        if (!std::isfinite(r))
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: smooth radius must be a finite number of metres, got %g",
+                               what, r);
+        if (r < 0)
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: smooth radius must be >= 0 m, got %g", what, r);
+        /* Resampling one grid onto the other's voxels would blur it and hide a
+         * recipe mistake; both volumes are made by from_mesh, so asking for
+         * one voxel size is cheap and exact. */
+        const double h = a->voxel_size;
+        if (std::fabs(a->voxel_size - b->voxel_size) > 1e-9 * h)
+            return strata_fail(ctx, STRATA_ERR_INVALID,
+                               "%s: the volumes have different voxel sizes (%g m and %g m); make both with one "
+                               "voxel size", what, a->voxel_size, b->voxel_size);
+        if (a->grid->transform() != b->grid->transform())
+            return strata_fail(ctx, STRATA_ERR_INVALID,
+                               "%s: the volumes' voxel grids are not aligned (different transforms)", what);
+
+        const double band_out = std::max(a->band, b->band);
+        /* Band needed for the smooth op to be exact within the result's band
+         * (see smooth_csg): band_out + 1.25 r / h, rounded up. */
+        double band_in = r > 0 ? std::ceil(band_out + 1.25 * r / h - 1e-9) : 0;
+        if (band_in > 1000)
+            return strata_fail(ctx, STRATA_ERR_LIMIT,
+                               "%s: smooth radius %g m needs a band of %.0f voxels at voxel %g m (at most 1000); "
+                               "use a larger voxel size or a smaller radius", what, r, band_in, h);
+        const bool widen_a = r > 0 && a->band < band_in, widen_b = r > 0 && b->band < band_in;
+
+        /* Estimate before allocating. Band voxels scale with the band's
+         * width, so a widened input has voxels * band_in / band. Peak: the
+         * (widened) inputs, the exact boolean with the union of their leaves
+         * (at most the sum), and the rebuilt result (from_mesh's rate). */
+        double va = (double)a->voxels * (widen_a ? band_in / a->band : 1.0);
+        double vb = (double)b->voxels * (widen_b ? band_in / b->band : 1.0);
+        double base_voxels = va + vb;
+        double out_voxels = r > 0 ? ((double)a->voxels / a->band + (double)b->voxels / b->band) * band_out : 0;
+        double est_voxels = (widen_a ? va : 0) + (widen_b ? vb : 0) + base_voxels + out_voxels;
+        s = check_cap(ctx, what, est_voxels, est_voxels * kBytesPerVoxel + 8.0 * 1024 * 1024,
+                      "use a larger voxel size or a smaller smooth radius");
+        if (s != STRATA_OK) return s;
+
+        if (widen_a || widen_b)
+            strata_warn(ctx, "%s: smooth radius %g m needs a band of %.0f voxels; widened from %g", what, r, band_in,
+                        widen_a && widen_b ? std::min(a->band, b->band) : widen_a ? a->band : b->band);
+
+        s = strata_progress(ctx, what, 0.0);
+        if (s != STRATA_OK) return s;
+        ProgressInterrupter interrupter(ctx, what);
+        strata_volume *v = nullptr;
+        in_arena(strata_context_threads(ctx), [&] {
+            namespace vt = openvdb::tools;
+            FloatGrid::Ptr g;
+            double band = std::min(a->band, b->band);
+            if (r == 0) {
+                /* Exact boolean. Its values are the inputs' own, so the band
+                 * guaranteed everywhere is the narrower input's. */
+                g = op == STRATA_CSG_UNION      ? vt::csgUnionCopy(*a->grid, *b->grid)
+                    : op == STRATA_CSG_SUBTRACT ? vt::csgDifferenceCopy(*a->grid, *b->grid)
+                                                : vt::csgIntersectionCopy(*a->grid, *b->grid);
+            } else {
+                FloatGrid::ConstPtr A = a->grid, B = b->grid;
+                if (widen_a) A = rebuild_level_set(*a->grid, h, band_in, &interrupter);
+                if (!interrupter.stop.load() && widen_b) B = rebuild_level_set(*b->grid, h, band_in, &interrupter);
+                if (interrupter.stop.load() || !A || !B) return;
+                g = smooth_csg(*A, *B, op, r, band_out, &interrupter);
+                band = band_out;
+            }
+            if (interrupter.stop.load() || !g) return;
+            g->setGridClass(openvdb::GRID_LEVEL_SET);
+            g->setName("surface");
+            v = new_volume(g, band);
+        });
+        if (interrupter.stop.load() || !v) {
+            strata_volume_release(v);
+            if (interrupter.stop.load()) return STRATA_ERR_INTERRUPTED;
+            return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no grid", what);
+        }
+        s = strata_progress(ctx, what, 1.0);
+        if (s != STRATA_OK) {
+            strata_volume_release(v);
+            return s;
+        }
+        *out = v;
+        return STRATA_OK;
+    });
+}
+
+strata_status strata_volume_offset(strata_context *ctx, const strata_volume *v, double metres, strata_volume **out) {
+    const char *what = "volume.offset";
+    if (out) *out = nullptr;
+    return guarded(ctx, what, [&]() -> strata_status {
+        if (!out) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: out is NULL", what);
+        strata_status s = check_volume(ctx, what, v, "the volume");
+        if (s != STRATA_OK) return s;
+        if (!std::isfinite(metres))
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: distance must be a finite number of metres, got %g", what,
+                               metres);
+        /* Each step moves the surface half a voxel (the CFL limit in
+         * LevelSetFilter::offset) and re-normalises: cost grows with
+         * |metres| / h, so refuse absurd step counts instead of running for hours. */
+        if (std::fabs(metres) / v->voxel_size > 20000)
+            return strata_fail(ctx, STRATA_ERR_LIMIT,
+                               "%s: %g m is %.0f voxels; at most 20000 voxels per offset", what, metres,
+                               std::fabs(metres) / v->voxel_size);
+        /* Growing by d scales the surface area (and the band voxels) by at
+         * most ((E + 2d) / E)^2 for the smallest extent E (exact for a ball). */
+        double e = min_extent(v), grow = 1;
+        if (metres > 0 && e > 0) grow = std::pow((e + 2 * metres) / e, 2);
+        double est = (double)v->voxels * grow;
+        /* LevelSetFilter::offset adds the offset to the distance (offsetImpl):
+         * a positive value moves the zero crossing inwards. Positive metres
+         * here mean "grow", hence the minus. */
+        return run_filter(ctx, what, v, est, [&](auto &filter) { filter.offset((float)-metres); }, out);
+    });
+}
+
+strata_status strata_volume_smooth(strata_context *ctx, const strata_volume *v, const strata_volume_smooth_opts *o,
+                                   strata_volume **out) {
+    const char *what = "volume.smooth";
+    if (out) *out = nullptr;
+    return guarded(ctx, what, [&]() -> strata_status {
+        if (!out) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: out is NULL", what);
+        strata_status s = check_volume(ctx, what, v, "the volume");
+        if (s != STRATA_OK) return s;
+        strata_volume_smooth_method method = o ? o->method : STRATA_VOLUME_SMOOTH_MEAN_CURVATURE;
+        int iterations = o && o->iterations ? o->iterations : 1;
+        int width = o && o->width ? o->width : 1;
+        if (method != STRATA_VOLUME_SMOOTH_MEAN_CURVATURE && method != STRATA_VOLUME_SMOOTH_GAUSSIAN)
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: unknown method %d", what, (int)method);
+        if (iterations < 1 || iterations > 1000)
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: iterations must be in [1, 1000], got %d", what,
+                               iterations);
+        /* The kernel must fit in the band, or it averages clamped background values. */
+        if (width < 1 || width > std::max(1, (int)std::floor(v->band)))
+            return strata_fail(ctx, STRATA_ERR_INVALID,
+                               "%s: width must be in [1, %d] voxels (the band's half-width), got %d", what,
+                               std::max(1, (int)std::floor(v->band)), width);
+        /* Smoothing only shrinks the surface: the voxel count stays. */
+        return run_filter(ctx, what, v, (double)v->voxels, [&](auto &filter) {
+            for (int i = 0; i < iterations; i++) {
+                if (method == STRATA_VOLUME_SMOOTH_GAUSSIAN) filter.gaussian(width);
+                else filter.meanCurvature();
+            }
+        }, out);
+    });
+}
+
+} // extern "C"

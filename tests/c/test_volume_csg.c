@@ -1,0 +1,370 @@
+/* Tests of runtime/bridge/vdb_ops.cpp: exact and smooth CSG of level sets,
+ * offset and smoothing filters, and to_mesh{resolution}. Meshes are built
+ * here (spheres, boxes) so the test depends on nothing else. */
+#include "testutil.h"
+#include "bridge/vdb.h"
+#include "geo/geo.h"
+#include <stdlib.h>
+#include <string.h>
+
+static const double PI = 3.14159265358979323846;
+
+/* UV sphere of radius r around c, closed by construction (seam wraps by
+ * index); noise > 0 displaces points radially by r * noise * a fixed
+ * pattern (a bumpy "rock"). Normals out. */
+static strata_geo *sphere(strata_context *ctx, const double c[3], double r, double noise) {
+    const int nlat = 40, nlon = 80;
+    size_t np = 2 + (size_t)(nlat - 1) * nlon, nt = 2 * (size_t)nlon * (nlat - 1);
+    float *P = malloc(np * 12);
+    uint32_t *T = malloc(nt * 12);
+    for (size_t i = 0; i < np; i++) {
+        double th, ph = 0;
+        if (i == 0) th = 0;
+        else if (i == np - 1) th = PI;
+        else {
+            th = PI * (double)(1 + (i - 1) / nlon) / nlat;
+            ph = 2 * PI * (double)((i - 1) % nlon) / nlon;
+        }
+        double rr = r * (1 + noise * sin(7 * th) * sin(9 * ph));
+        P[3 * i] = (float)(c[0] + rr * sin(th) * cos(ph));
+        P[3 * i + 1] = (float)(c[1] + rr * cos(th));
+        P[3 * i + 2] = (float)(c[2] + rr * sin(th) * sin(ph));
+    }
+#define RING(i, j) (uint32_t)(1 + (size_t)((i) - 1) * nlon + (size_t)(((j) % nlon + nlon) % nlon))
+    size_t t = 0;
+    uint32_t south = (uint32_t)(np - 1);
+    for (int j = 0; j < nlon; j++) {
+        uint32_t *a = T + 3 * t++;
+        a[0] = 0; a[1] = RING(1, j + 1); a[2] = RING(1, j);
+    }
+    for (int i = 1; i + 1 < nlat; i++)
+        for (int j = 0; j < nlon; j++) {
+            uint32_t a = RING(i, j), b = RING(i, j + 1), cc = RING(i + 1, j + 1), d = RING(i + 1, j);
+            uint32_t *x = T + 3 * t++, *y = T + 3 * t++;
+            x[0] = a; x[1] = b; x[2] = cc;
+            y[0] = a; y[1] = cc; y[2] = d;
+        }
+    for (int j = 0; j < nlon; j++) {
+        uint32_t *a = T + 3 * t++;
+        a[0] = south; a[1] = RING(nlat - 1, j); a[2] = RING(nlat - 1, j + 1);
+    }
+#undef RING
+    strata_geo *g = NULL;
+    strata_status s = strata_mesh_from_triangles(ctx, P, np, T, nt, &g);
+    free(P);
+    free(T);
+    if (s != STRATA_OK) return NULL;
+    if (strata_geo_signed_volume(g) < 0) {
+        uint32_t *cp = (uint32_t *)g->corner_point->data;
+        for (size_t f = 0; f < g->nfaces; f++) { uint32_t tmp = cp[3 * f + 1]; cp[3 * f + 1] = cp[3 * f + 2]; cp[3 * f + 2] = tmp; }
+    }
+    return g;
+}
+
+/* Axis-aligned box lo..hi as 6 outward quads. */
+static strata_geo *box(strata_context *ctx, double x0, double y0, double z0, double x1, double y1, double z1) {
+    strata_geo *g = strata_geo_new(STRATA_MESH, 8);
+    float *P = strata_geo_P_write(g);
+    for (int i = 0; i < 8; i++) {
+        P[3 * i] = (float)((i & 1) ? x1 : x0);
+        P[3 * i + 1] = (float)((i & 2) ? y1 : y0);
+        P[3 * i + 2] = (float)((i & 4) ? z1 : z0);
+    }
+    static const uint32_t quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                         {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    uint32_t fs[7];
+    for (int f = 0; f <= 6; f++) fs[f] = (uint32_t)(4 * f);
+    if (strata_geo_set_faces(ctx, g, 6, fs, &quads[0][0], 24) != STRATA_OK) { strata_geo_release(g); return NULL; }
+    return g;
+}
+
+static strata_volume *vol(strata_context *ctx, strata_geo *g, double voxel) {
+    strata_volume_opts o = {voxel, 0, 0};
+    strata_volume *v = NULL;
+    CHECK(g != NULL);
+    if (!g) return NULL;
+    CHECK_OK(ctx, strata_volume_from_mesh(ctx, g, &o, &v));
+    strata_geo_release(g);
+    return v;
+}
+
+static strata_geo *mesh_of(strata_context *ctx, const strata_volume *v, double resolution) {
+    strata_to_mesh_opts o = {0, 0, resolution};
+    strata_geo *m = NULL;
+    CHECK(v != NULL);
+    if (!v) return NULL;
+    CHECK_OK(ctx, strata_volume_to_mesh(ctx, v, &o, &m));
+    return m;
+}
+
+static strata_volume *csg(strata_context *ctx, const strata_volume *a, const strata_volume *b, strata_csg_op op,
+                          double r) {
+    strata_volume *v = NULL;
+    CHECK(a && b);
+    if (!a || !b) return NULL;
+    CHECK_OK(ctx, strata_volume_csg(ctx, a, b, op, r, &v));
+    return v;
+}
+
+/* Closed, manifold, consistently oriented; returns V - E + F (unique edges,
+ * points used by faces only). */
+static long closed_euler(strata_context *ctx, const strata_geo *m) {
+    strata_edge_report r;
+    CHECK(m != NULL);
+    if (!m) return -999;
+    CHECK_OK(ctx, strata_geo_edge_report(ctx, m, &r));
+    CHECK(m->nfaces > 0);
+    CHECK(r.open_edges == 0);
+    CHECK(r.nonmanifold_edges == 0);
+    CHECK(r.misoriented_edges == 0);
+    const uint32_t *cp = strata_geo_corners(m), *fs = strata_geo_face_start(m);
+    char *used = calloc(m->npoints ? m->npoints : 1, 1);
+    size_t nused = 0;
+    for (size_t k = 0; k < fs[m->nfaces]; k++)
+        if (!used[cp[k]]) { used[cp[k]] = 1; nused++; }
+    free(used);
+    return (long)nused - (long)r.edges + (long)m->nfaces;
+}
+
+static double area(const strata_geo *m) {
+    const float *P = strata_geo_P(m);
+    const uint32_t *cp = strata_geo_corners(m), *fs = strata_geo_face_start(m);
+    double a = 0;
+    for (size_t f = 0; f < m->nfaces; f++) {
+        const float *p0 = P + 3 * (size_t)cp[fs[f]];
+        for (uint32_t k = fs[f] + 1; k + 1 < fs[f + 1]; k++) {
+            const float *p1 = P + 3 * (size_t)cp[k], *p2 = P + 3 * (size_t)cp[k + 1];
+            double u[3], w[3];
+            for (int j = 0; j < 3; j++) { u[j] = p1[j] - p0[j]; w[j] = p2[j] - p0[j]; }
+            double x = u[1] * w[2] - u[2] * w[1], y = u[2] * w[0] - u[0] * w[2], z = u[0] * w[1] - u[1] * w[0];
+            a += 0.5 * sqrt(x * x + y * y + z * z);
+        }
+    }
+    return a;
+}
+
+static char g_warning[512];
+static void keep_warning(void *user, const char *message) {
+    (void)user;
+    snprintf(g_warning, sizeof g_warning, "%s", message);
+}
+
+/* Two unit spheres 1.2 m apart: the smooth union is closed and manifold and
+ * adds a positive volume bounded by a fillet ring around the intersection
+ * circle (radius R_c = sqrt(1 - 0.6^2) = 0.8): 2 pi R_c r^2. */
+static void test_smooth_union_spheres(strata_context *ctx) {
+    const double h = 0.05, r = 0.2;
+    double c0[3] = {-0.6, 0, 0}, c1[3] = {0.6, 0, 0};
+    strata_volume *a = vol(ctx, sphere(ctx, c0, 1.0, 0), h), *b = vol(ctx, sphere(ctx, c1, 1.0, 0), h);
+    strata_volume *exact = csg(ctx, a, b, STRATA_CSG_UNION, 0);
+    g_warning[0] = 0;
+    strata_volume *smooth = csg(ctx, a, b, STRATA_CSG_UNION, r);
+    /* band 3 voxels = 0.15 m < what r = 0.2 needs: widened, and said so */
+    CHECK(strstr(g_warning, "smooth radius 0.2 m needs a band of 8 voxels; widened from 3") != NULL);
+    if (!strstr(g_warning, "widened")) fprintf(stderr, "warning was: '%s'\n", g_warning);
+    CHECK_NEAR(strata_volume_band(smooth), 3, 0);
+    strata_geo *me = mesh_of(ctx, exact, 1), *ms = mesh_of(ctx, smooth, 1);
+    CHECK(closed_euler(ctx, me) == 2);
+    CHECK(closed_euler(ctx, ms) == 2);
+    double ve = strata_geo_signed_volume(me), vs = strata_geo_signed_volume(ms);
+    /* analytic union: two balls minus the lens, pi (4R + d)(2R - d)^2 / 12 */
+    double lens = PI * (4 + 1.2) * (2 - 1.2) * (2 - 1.2) / 12, vu = 2 * 4.0 / 3.0 * PI - lens;
+    CHECK_NEAR(ve / vu, 1.0, 0.01);
+    double bound = 2 * PI * 0.8 * r * r;
+    CHECK(vs > ve + 1e-4);
+    CHECK(vs < ve + bound);
+    printf("smooth union: exact %.4f, smooth %.4f (+%.4f, bound %.4f)\n", ve, vs, vs - ve, bound);
+
+    /* a tiny radius is nearly the exact surface: within the ~0.25% volume
+     * each levelSetRebuild (mesh + re-voxelise) loses on a unit sphere at
+     * 20 voxels per metre (one to widen the inputs, one for the result) */
+    strata_volume *tiny = csg(ctx, a, b, STRATA_CSG_UNION, 1e-4);
+    strata_geo *mt = mesh_of(ctx, tiny, 1);
+    CHECK_NEAR(strata_geo_signed_volume(mt) / ve, 1.0, 0.01);
+
+    /* determinism: 1 and 2 threads give the same grid */
+    int saved = strata_context_threads(ctx);
+    strata_context_set_threads(ctx, 1);
+    strata_volume *s1 = csg(ctx, a, b, STRATA_CSG_UNION, r), *e1 = csg(ctx, a, b, STRATA_CSG_SUBTRACT, 0);
+    strata_context_set_threads(ctx, 2);
+    strata_volume *s2 = csg(ctx, a, b, STRATA_CSG_UNION, r), *e2 = csg(ctx, a, b, STRATA_CSG_SUBTRACT, 0);
+    strata_context_set_threads(ctx, saved);
+    CHECK(strata_volume_hash(s1) == strata_volume_hash(s2));
+    CHECK(strata_volume_hash(s1) == strata_volume_hash(smooth));
+    CHECK(strata_volume_hash(e1) == strata_volume_hash(e2));
+
+    /* intersection: the lens, and smooth intersection removes volume */
+    strata_volume *li = csg(ctx, a, b, STRATA_CSG_INTERSECT, 0), *ls = csg(ctx, a, b, STRATA_CSG_INTERSECT, 0.1);
+    strata_geo *mli = mesh_of(ctx, li, 1), *mls = mesh_of(ctx, ls, 1);
+    CHECK_NEAR(strata_geo_signed_volume(mli) / lens, 1.0, 0.05);
+    CHECK(closed_euler(ctx, mls) == 2);
+    CHECK(strata_geo_signed_volume(mls) < strata_geo_signed_volume(mli));
+
+    /* inputs are values: unchanged by all of the above */
+    strata_geo *ma = mesh_of(ctx, a, 1);
+    CHECK_NEAR(strata_geo_signed_volume(ma), 4.0 / 3.0 * PI, 0.05);
+
+    strata_geo *gs[] = {me, ms, mt, mli, mls, ma};
+    for (size_t i = 0; i < sizeof gs / sizeof *gs; i++) strata_geo_release(gs[i]);
+    strata_volume *vs_[] = {a, b, exact, smooth, tiny, s1, s2, e1, e2, li, ls};
+    for (size_t i = 0; i < sizeof vs_ / sizeof *vs_; i++) strata_volume_release(vs_[i]);
+}
+
+/* A slab minus a tube through it: a through-hole, genus 1, so V - E + F = 0;
+ * exact and smooth. */
+static void test_through_hole(strata_context *ctx) {
+    const double h = 0.1;
+    strata_volume *slab = vol(ctx, box(ctx, -2, -0.5, -2, 2, 0.5, 2), h);
+    strata_volume *tube = vol(ctx, box(ctx, -0.5, -1.5, -0.5, 0.5, 1.5, 0.5), h);
+    strata_volume *hole = csg(ctx, slab, tube, STRATA_CSG_SUBTRACT, 0);
+    strata_volume *soft = csg(ctx, slab, tube, STRATA_CSG_SUBTRACT, 0.2);
+    strata_geo *mh = mesh_of(ctx, hole, 1), *ms = mesh_of(ctx, soft, 1);
+    CHECK(closed_euler(ctx, mh) == 0);
+    CHECK(closed_euler(ctx, ms) == 0);
+    CHECK_NEAR(strata_geo_signed_volume(mh), 16 - 1, 15 * 0.02);
+    /* the smooth max rounds the hole's rims: less material than the exact cut */
+    CHECK(strata_geo_signed_volume(ms) < strata_geo_signed_volume(mh));
+    strata_geo_release(mh);
+    strata_geo_release(ms);
+
+    /* a cave with an arch: subtract a cavity, then add a pillar back inside
+     * it (floor to ceiling) - the cavity's wall becomes a torus: outer
+     * sphere-like surface (2) + inner genus-1 surface (0) = 2 */
+    strata_volume *block = vol(ctx, box(ctx, -3, -3, -3, 3, 3, 3), h);
+    strata_volume *cavity = vol(ctx, box(ctx, -2, -2, -2, 2, 2, 2), h);
+    strata_volume *pillar = vol(ctx, box(ctx, -0.5, -2.5, -0.5, 0.5, 2.5, 0.5), h);
+    strata_volume *cave = csg(ctx, block, cavity, STRATA_CSG_SUBTRACT, 0);
+    strata_volume *arch = csg(ctx, cave, pillar, STRATA_CSG_UNION, 0.3);
+    strata_geo *mc = mesh_of(ctx, cave, 1), *ma = mesh_of(ctx, arch, 1);
+    CHECK(closed_euler(ctx, mc) == 4); /* two sphere-like surfaces */
+    CHECK(closed_euler(ctx, ma) == 2);
+    CHECK_NEAR(strata_geo_signed_volume(mc), 216 - 64, 152 * 0.02);
+    CHECK(strata_geo_signed_volume(ma) > 216 - 64 + 4 * 0.98);
+    /* and union first, subtract after: a block with a bump, tunnel through both */
+    strata_volume *bump = vol(ctx, box(ctx, -1, 2, -1, 1, 4, 1), h);
+    strata_volume *tunnel = vol(ctx, box(ctx, -0.5, -4, -0.5, 0.5, 5, 0.5), h);
+    strata_volume *hill = csg(ctx, block, bump, STRATA_CSG_UNION, 0.3);
+    strata_volume *bored = csg(ctx, hill, tunnel, STRATA_CSG_SUBTRACT, 0.2);
+    strata_geo *mb = mesh_of(ctx, bored, 1);
+    CHECK(closed_euler(ctx, mb) == 0);
+    strata_geo_release(mc);
+    strata_geo_release(ma);
+    strata_geo_release(mb);
+    strata_volume *all[] = {slab, tube, hole, soft, block, cavity, pillar, cave, arch, bump, tunnel, hill, bored};
+    for (size_t i = 0; i < sizeof all / sizeof *all; i++) strata_volume_release(all[i]);
+}
+
+static void test_bad_input(strata_context *ctx) {
+    double c[3] = {0, 0, 0};
+    strata_volume *a = vol(ctx, sphere(ctx, c, 1.0, 0), 0.1), *b = vol(ctx, sphere(ctx, c, 0.5, 0), 0.05);
+    strata_volume *out = (strata_volume *)1;
+    CHECK(strata_volume_csg(ctx, a, b, STRATA_CSG_UNION, 0, &out) == STRATA_ERR_INVALID);
+    CHECK(out == NULL);
+    CHECK(strstr(strata_last_error(ctx), "different voxel sizes (0.1 m and 0.05 m)") != NULL);
+    CHECK(strata_volume_csg(ctx, a, a, STRATA_CSG_UNION, -1, &out) == STRATA_ERR_INVALID);
+    CHECK(strstr(strata_last_error(ctx), "volume.union: smooth radius must be >= 0 m") != NULL);
+    CHECK(strata_volume_csg(ctx, a, a, STRATA_CSG_SUBTRACT, NAN, &out) == STRATA_ERR_INVALID);
+    CHECK(strstr(strata_last_error(ctx), "volume.subtract: smooth radius must be a finite") != NULL);
+    CHECK(strata_volume_csg(ctx, a, NULL, STRATA_CSG_INTERSECT, 0, &out) == STRATA_ERR_INVALID);
+    CHECK(strata_volume_csg(ctx, a, a, (strata_csg_op)7, 0, &out) == STRATA_ERR_INVALID);
+    CHECK(strata_volume_csg(ctx, a, a, STRATA_CSG_UNION, 1000, &out) == STRATA_ERR_LIMIT);
+    CHECK(strstr(strata_last_error(ctx), "needs a band of") != NULL);
+    CHECK(strata_volume_offset(ctx, a, NAN, &out) == STRATA_ERR_INVALID);
+    CHECK(strata_volume_offset(ctx, a, INFINITY, &out) == STRATA_ERR_INVALID);
+    strata_volume_smooth_opts so = {STRATA_VOLUME_SMOOTH_GAUSSIAN, -1, 1};
+    CHECK(strata_volume_smooth(ctx, a, &so, &out) == STRATA_ERR_INVALID);
+    so.iterations = 1;
+    so.width = 9; /* wider than the 3-voxel band */
+    CHECK(strata_volume_smooth(ctx, a, &so, &out) == STRATA_ERR_INVALID);
+    CHECK(strstr(strata_last_error(ctx), "width must be in [1, 3]") != NULL);
+    so.method = (strata_volume_smooth_method)5;
+    so.width = 1;
+    CHECK(strata_volume_smooth(ctx, a, &so, &out) == STRATA_ERR_INVALID);
+    strata_to_mesh_opts mo = {0, 0, NAN};
+    strata_geo *m = NULL;
+    CHECK(strata_volume_to_mesh(ctx, a, &mo, &m) == STRATA_ERR_INVALID);
+    CHECK(strstr(strata_last_error(ctx), "resolution") != NULL);
+    mo.resolution = -2;
+    CHECK(strata_volume_to_mesh(ctx, a, &mo, &m) == STRATA_ERR_INVALID);
+
+    /* the memory cap: refused with the estimate, before allocating */
+    uint64_t cap = strata_context_memory_cap(ctx);
+    strata_context_set_memory_cap(ctx, 4u << 20);
+    CHECK(strata_volume_csg(ctx, a, a, STRATA_CSG_UNION, 0.5, &out) == STRATA_ERR_LIMIT);
+    CHECK(strstr(strata_last_error(ctx), "needs an estimated") != NULL);
+    CHECK(strata_volume_offset(ctx, a, 0.5, &out) == STRATA_ERR_LIMIT);
+    strata_context_set_memory_cap(ctx, 64u << 20);
+    mo.resolution = 16;
+    CHECK(strata_volume_to_mesh(ctx, a, &mo, &m) == STRATA_ERR_LIMIT);
+    CHECK(strstr(strata_last_error(ctx), "at resolution 16") != NULL);
+    strata_context_set_memory_cap(ctx, cap);
+    CHECK(out == NULL && m == NULL);
+    strata_volume_release(a);
+    strata_volume_release(b);
+}
+
+static void test_filters(strata_context *ctx) {
+    double c[3] = {0, 0, 0};
+    strata_volume *v = vol(ctx, sphere(ctx, c, 1.0, 0), 0.05);
+    strata_volume *grown = NULL, *shrunk = NULL;
+    CHECK_OK(ctx, strata_volume_offset(ctx, v, 0.2, &grown));
+    CHECK_OK(ctx, strata_volume_offset(ctx, v, -0.2, &shrunk));
+    strata_geo *m0 = mesh_of(ctx, v, 1), *mg = mesh_of(ctx, grown, 1), *msh = mesh_of(ctx, shrunk, 1);
+    double v0 = strata_geo_signed_volume(m0);
+    CHECK(closed_euler(ctx, mg) == 2);
+    CHECK_NEAR(strata_geo_signed_volume(mg) / (4.0 / 3.0 * PI * 1.2 * 1.2 * 1.2), 1.0, 0.03);
+    CHECK_NEAR(strata_geo_signed_volume(msh) / (4.0 / 3.0 * PI * 0.8 * 0.8 * 0.8), 1.0, 0.03);
+    CHECK(strata_geo_signed_volume(mg) > v0);
+    CHECK_NEAR(strata_volume_band(grown), 3, 0);
+
+    /* resolution 2: about 4x the triangles, still closed, same volume */
+    strata_geo *m2 = mesh_of(ctx, v, 2);
+    double ratio = (double)m2->nfaces / (double)m0->nfaces;
+    printf("to_mesh resolution 2: %zu -> %zu triangles (x%.2f)\n", m0->nfaces, m2->nfaces, ratio);
+    CHECK(ratio > 3.5 && ratio < 4.5);
+    CHECK(closed_euler(ctx, m2) == 2);
+    CHECK_NEAR(strata_geo_signed_volume(m2) / v0, 1.0, 0.01);
+    strata_to_mesh_opts iso = {0.1, 0, 2};
+    strata_geo *mi = NULL;
+    CHECK_OK(ctx, strata_volume_to_mesh(ctx, v, &iso, &mi));
+    CHECK_NEAR(strata_geo_signed_volume(mi) / (4.0 / 3.0 * PI * 1.1 * 1.1 * 1.1), 1.0, 0.03);
+
+    /* smoothing a bumpy sphere reduces its surface area */
+    strata_volume *rock = vol(ctx, sphere(ctx, c, 1.0, 0.08), 0.05);
+    strata_volume_smooth_opts mean = {STRATA_VOLUME_SMOOTH_MEAN_CURVATURE, 5, 1};
+    strata_volume_smooth_opts gauss = {STRATA_VOLUME_SMOOTH_GAUSSIAN, 3, 2};
+    strata_volume *sm = NULL, *sg = NULL;
+    CHECK_OK(ctx, strata_volume_smooth(ctx, rock, &mean, &sm));
+    CHECK_OK(ctx, strata_volume_smooth(ctx, rock, &gauss, &sg));
+    strata_geo *mr = mesh_of(ctx, rock, 1), *mm = mesh_of(ctx, sm, 1), *mgs = mesh_of(ctx, sg, 1);
+    printf("smooth: area %.4f -> mean %.4f, gaussian %.4f\n", area(mr), area(mm), area(mgs));
+    CHECK(area(mm) < area(mr));
+    CHECK(area(mgs) < area(mr));
+    CHECK(closed_euler(ctx, mm) == 2);
+
+    /* filters are deterministic across thread counts */
+    int saved = strata_context_threads(ctx);
+    strata_volume *t1 = NULL, *t2 = NULL;
+    strata_context_set_threads(ctx, 1);
+    CHECK_OK(ctx, strata_volume_smooth(ctx, rock, &mean, &t1));
+    strata_context_set_threads(ctx, 2);
+    CHECK_OK(ctx, strata_volume_smooth(ctx, rock, &mean, &t2));
+    strata_context_set_threads(ctx, saved);
+    CHECK(strata_volume_hash(t1) == strata_volume_hash(t2));
+
+    strata_geo *gs[] = {m0, mg, msh, m2, mi, mr, mm, mgs};
+    for (size_t i = 0; i < sizeof gs / sizeof *gs; i++) strata_geo_release(gs[i]);
+    strata_volume *vs[] = {v, grown, shrunk, rock, sm, sg, t1, t2};
+    for (size_t i = 0; i < sizeof vs / sizeof *vs; i++) strata_volume_release(vs[i]);
+}
+
+int main(void) {
+    strata_context *ctx = strata_context_new();
+    strata_context_set_warn(ctx, keep_warning, NULL);
+    test_smooth_union_spheres(ctx);
+    test_through_hole(ctx);
+    test_bad_input(ctx);
+    test_filters(ctx);
+    strata_context_release(ctx);
+    return test_finish();
+}

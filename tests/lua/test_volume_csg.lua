@@ -1,0 +1,59 @@
+-- Volume CSG and filters from Lua: ordered smooth booleans, offset, smoothing,
+-- to_mesh{resolution}; every method returns a new volume; bad options are refused.
+local S = require "strata"
+local T = dofile "tests/lua/testlib.lua"
+
+-- a box of size sx, sy, sz centred on (cx, cy, cz): a grid at the top, extruded down
+local function solid(sx, sy, sz, cx, cy, cz)
+  local m = S.grid { size = {sx, sz}, cells = {1, 1}, center = {cx or 0, (cy or 0) + sy / 2, cz or 0} }
+    :extrude { depth = sy }
+  return S.volume.from_mesh(m, { voxel = 0.1 })
+end
+
+local slab = solid(4, 1, 4)
+local tube = solid(1, 3, 1)
+local hole = slab:subtract(tube)
+local soft = slab:subtract(tube, { smooth = 0.2 })
+T.check(getmetatable(hole) == getmetatable(slab), "csg returns a volume")
+local mh, ms = hole:to_mesh {}, soft:to_mesh {}
+T.check(mh:edges().closed and ms:edges().closed, "through-hole meshes are closed")
+T.near(mh:signed_volume(), 15, 15 * 0.03, "slab minus tube")
+T.check(ms:signed_volume() < mh:signed_volume(), "smooth subtract rounds the rims")
+T.check(slab:to_mesh {}:signed_volume() > 15.5, "the input is unchanged")
+
+-- cave with an arch: subtract, then add back with a smooth blend
+local block = solid(6, 6, 6)
+local cave = block:subtract(solid(4, 4, 4))
+local arch = cave:union(solid(1, 5, 1), { smooth = 0.3 })
+T.check(arch:to_mesh {}:signed_volume() > cave:to_mesh {}:signed_volume() + 3.9, "arch adds its pillar")
+local both = block:intersect(solid(2, 8, 2), { smooth = 0 })
+T.near(both:to_mesh {}:signed_volume(), 24, 24 * 0.03, "intersection")
+
+-- filters
+local grown = slab:offset(0.2)
+T.check(grown:to_mesh {}:signed_volume() > mh:signed_volume() + 5, "offset grows")
+T.check(slab:offset { distance = -0.2 }:to_mesh {}:signed_volume() < 16, "negative offset shrinks")
+local sm = hole:smooth { method = "gaussian", iterations = 2, width = 1 }
+T.check(sm:to_mesh {}:edges().closed, "smoothed mesh closed")
+T.check(hole:smooth {}:voxel_count() > 0, "default smoothing (mean curvature)")
+
+-- to_mesh resolution
+local m1, m2 = slab:to_mesh {}, slab:to_mesh { resolution = 2, adaptivity = 0 }
+T.check(m2:face_count() > 3.5 * m1:face_count() and m2:face_count() < 4.5 * m1:face_count(), "resolution 2: about 4x the triangles")
+T.check(m2:edges().closed, "resolution 2 is closed")
+
+-- bad input
+T.raises(function() slab:union(tube, { smooth = -1 }) end, "smooth radius must be >= 0")
+T.raises(function() slab:union(tube, { smooth = 0 / 0 }) end, "finite")
+T.raises(function() slab:union(tube, { smoth = 1 }) end, "unknown option 'smoth'")
+T.raises(function() slab:union(S.volume.from_mesh(S.grid { size = {2, 2}, cells = {1, 1} }:extrude { depth = 1 }, { voxel = 0.2 })) end,
+  "different voxel sizes")
+T.raises(function() slab:offset("far") end, "offset: expected a distance")
+T.raises(function() slab:offset { dist = 1 } end, "unknown option 'dist'")
+T.raises(function() slab:smooth { method = "median" } end, "unknown method 'median'")
+T.raises(function() slab:smooth { iterations = 0 } end, "iterations")
+T.raises(function() slab:to_mesh { resolution = 100 } end, "resolution")
+T.raises(function() slab:to_mesh { resolutoin = 2 } end, "unknown option 'resolutoin'")
+T.raises(function() slab:union(tube, { smooth = 1 / 0 }) end, "test_volume_csg.lua:")
+
+T.done()
