@@ -2,8 +2,9 @@
 -- Layout (report 2.1, 3.1): a noise terrain, a winding track projected 6 m
 -- below it so stamping cuts a canyon, with one stretch raised above the ground
 -- into an embankment; a second path stamped as a flat plateau; a tunnel tube
--- and an arch solid, ready for the volume stage. Then the stamped terrain is
--- extruded, turned into a signed distance volume and back into one surface.
+-- under the embankment and an arch solid. Volume (3.2 to 3.4): the stamped
+-- terrain is extruded, carved by the tunnel, joined smoothly to the arch, meshed,
+-- fused, and cut down to the faces that belong to a source.
 -- Run: strata run recipes/canyon.lua --preview   (outputs in out/canyon/)
 local S = require "strata"
 
@@ -26,10 +27,20 @@ local P = S.params {
   blend = 8,            -- metres over which the terrain eases onto the paths
   depth = 20,           -- metres of solid below the lowest terrain point
   voxel = 0.5,          -- metres per voxel of the signed distance volume
+  arch_blend = 2,       -- metres of smooth blend where the arch meets the ground (0: a sharp join)
+  tunnel_blend = 0,     -- metres of smooth blend at the tunnel mouths
+  tunnel_radius = 3.5,  -- metres
 }
 
 local layout = S.stage("layout", function()
-  local terrain = S.grid { size = { P.size, P.size }, cells = { P.cells, P.cells } }
+  -- the terrain reaches a few metres past the level on every side and is
+  -- cropped after meshing, so the level's border is plain ground, not the rim
+  -- where the extrusion's walls meet the top (noise is keyed by world position:
+  -- the level itself is the same as without the margin)
+  local cell = P.size / P.cells
+  local margin = math.ceil(4 / cell)
+  local terrain = S.grid { size = { P.size + 2 * margin * cell, P.size + 2 * margin * cell },
+                           cells = { P.cells + 2 * margin, P.cells + 2 * margin } }
     :displace_noise { kind = "fbm", amplitude = P.terrain.amplitude, frequency = P.terrain.frequency,
                       octaves = P.terrain.octaves, seed = P.seed }
 
@@ -56,10 +67,20 @@ local layout = S.stage("layout", function()
     :sweep(S.profile.flat { width = P.plateau.width, segments = 4 })
 
   -- subtraction and addition solids for the volume stage (report 3.3)
-  local tunnel = S.curve { {30, 0, -60}, {50, 0, -30}, {70, 0, -5} }
-    :smooth { segments = 12 }:resample { spacing = 1 }
-    :project(terrain, { offset = -2 })
-    :sweep(S.profile.circle { radius = 5, segments = 24 }, { caps = true })
+  -- the tunnel runs under the embankment, across the track: at the level the
+  -- ground had before the embankment raised it, so its ends open out where the
+  -- terrain is back to its own height
+  local peak = math.floor(0.72 * (n - 1)) + 1
+  local px, py, pz = track:point(peak)
+  local qx, _, qz = track:point(peak + 1)
+  local dx, dz = qx - px, qz - pz
+  local len = math.sqrt(dx * dx + dz * dz)
+  local sx, sz = -dz / len, dx / len                -- across the track
+  local ground_y = py - P.track.embankment
+  local tunnel_points = {}
+  for k, s in ipairs { -32, -16, 0, 16, 32 } do tunnel_points[k] = { px + sx * s, ground_y, pz + sz * s } end
+  local tunnel = S.curve(tunnel_points):resample { spacing = 1 }
+    :sweep(S.profile.circle { radius = P.tunnel_radius, segments = 24 }, { caps = true })
   local arch = S.curve { {-40, 0, -5}, {-40, 0, 5} }:resample { spacing = 1 }
     :project(terrain, { offset = -3 })
     :sweep(S.profile.arch { width = 22, height = 12, thickness = 3, segments = 24 }, { caps = true })
@@ -72,16 +93,30 @@ local stamped = S.stage("stamp", { layout }, function(l)
   return ground
 end)
 
-local surface = S.stage("shape", { stamped }, function(ground)
+-- volume and surface (report 3.2 to 3.4): extrude the stamped ground into a
+-- solid, carve the tunnel and add the arch in the volume, mesh, fuse, and keep
+-- only faces that belong to a source (the extrusion's walls and bottom go,
+-- tunnel ceilings and the arch's underside stay)
+local surface = S.stage("shape", { layout, stamped }, function(l, ground)
   local solid = ground:extrude { depth = P.depth }
-  local volume = S.volume.from_mesh(solid, { voxel = P.voxel })
-  S.log("volume: %s", tostring(volume))
-  return volume:to_mesh {}
+  local v = S.volume.from_mesh(solid, { voxel = P.voxel })
+  local tunnel = S.volume.from_mesh(l.subtract[1], { voxel = P.voxel })
+  local arch = S.volume.from_mesh(l.add[1], { voxel = P.voxel })
+  v = v:subtract(tunnel, { smooth = P.tunnel_blend }):union(arch, { smooth = P.arch_blend })
+  S.log("volume: %s", tostring(v))
+  local mesh = v:to_mesh {}:fuse { distance = P.voxel / 2 }
+  local kept, report = mesh:keep_sourced({ { "terrain", ground }, { "tunnel", l.subtract }, { "arch", l.add } },
+                                         { tolerance = P.voxel * 1.5 })
+  S.log("keep_sourced: %d faces kept, %d deleted", report.kept, report.deleted)
+  return kept:crop { min = { -P.size / 2, -P.size / 2 }, max = { P.size / 2, P.size / 2 } }
 end)
 
 S.stage("export", { layout, surface }, function(l, g)
-  g:save(S.out "terrain.glb")
-  g:save(S.out "terrain.obj")
+  -- face sources and groups drive the later stages (UVs per source); the
+  -- interchange formats here do not hold them
+  local out = g:remove("source"):remove("group:terrain"):remove("group:tunnel"):remove("group:arch")
+  out:save(S.out "terrain.glb")
+  out:save(S.out "terrain.obj")
   -- the layout's own geometry, as OBJ (keeps UVs and face groups) for the next stages and for DCC tools
   for i, t in ipairs(l.targets) do t:save(S.out(("inputs/path_%d.obj"):format(i))) end
   l.subtract[1]:save(S.out "inputs/tunnel.obj")

@@ -3,6 +3,7 @@
  * returns a new object; inputs are never changed (copy-on-write clones). */
 #include "lua/lstrata.h"
 #include "geo/noise.h"
+#include "geo/crop.h"
 #include "io/io.h"
 #include <math.h>
 #include <stdio.h>
@@ -307,6 +308,20 @@ static int l_extrude(lua_State *L) {
     return 1;
 }
 
+/* crop{min = {x, z}, max = {x, z}} -> a new mesh with the faces whose centroid is inside */
+static int l_crop(lua_State *L) {
+    strata_geo *g = strata_lua_check_mesh(L, 1);
+    strata_lua_check_keys(L, 2, "crop", STRATA_KEYS("min", "max"), 0);
+    double mn[2], mx[2];
+    if (strata_lua_opt_vec(L, 2, "min", mn, 2) != 2 || strata_lua_opt_vec(L, 2, "max", mx, 2) != 2)
+        strata_lua_error(L, "crop: 'min' and 'max' ({x, z} each) are required");
+    float a[2] = {(float)mn[0], (float)mn[1]}, b[2] = {(float)mx[0], (float)mx[1]};
+    strata_geo *r = NULL;
+    if (strata_mesh_crop_xz(strata_lua_ctx(L), g, a, b, &r)) return strata_lua_raise(L);
+    strata_lua_push_geo(L, r);
+    return 1;
+}
+
 static const char SAVED_KEY = 's';
 
 /* save(path [, {ascii = bool}]) -> self. Remembers saved meshes for the preview. */
@@ -343,7 +358,7 @@ void strata_lua_open_geo(lua_State *L) {
         {"remove", l_remove}, {"attributes", l_attributes}, {"bounds", l_bounds}, {"hash", l_hash},
         {"point", l_point}, {"face", l_face}, {"normals", l_normals}, {"triangulate", l_triangulate},
         {"edges", l_edges}, {"signed_volume", l_signed_volume}, {"has_nonfinite", l_has_nonfinite},
-        {"displace_noise", l_displace_noise}, {"extrude", l_extrude}, {"save", l_save}, {NULL, NULL}};
+        {"displace_noise", l_displace_noise}, {"extrude", l_extrude}, {"crop", l_crop}, {"save", l_save}, {NULL, NULL}};
     const char *mts[] = {STRATA_MESH_MT, STRATA_POINTS_MT, STRATA_CURVE_MT};
     luaL_newlib(L, methods);
     for (int i = 0; i < 3; i++) {

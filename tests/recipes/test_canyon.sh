@@ -10,8 +10,11 @@ rm -rf "$tmp"; mkdir -p "$tmp"
 check "default run" "$bin" run recipes/canyon.lua --out "$tmp/default" --preview --quiet
 for f in terrain.glb terrain.obj preview.png; do check "default writes $f" test -s "$tmp/default/$f"; done
 check "no staging folder left" bash -c "! ls -a '$tmp/default' | grep -q staging"
-check "glb closed, no NaN" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.glb" -p min_triangles=10000
-check "obj closed, no NaN" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.obj" -p min_triangles=10000
+# the level is one surface: the extrusion's walls and bottom are gone (open edges
+# only along the level's border), no NaN
+check "glb surface, no NaN" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.glb" -p min_triangles=10000 -p closed=false
+check "obj surface, no NaN" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.obj" -p min_triangles=10000 -p closed=false
+check "walls and bottom removed" "$bin" run tests/recipes/check_canyon.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.obj"
 # the layout's solids are closed, ready for the volume stage; the paths exist
 for f in tunnel arch; do
   check "$f solid closed" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/inputs/$f.obj" -p min_triangles=100
