@@ -13,48 +13,8 @@ static const double PI = 3.14159265358979323846;
  * by two triangles (the seam wraps by index), so it is closed by construction.
  * Wound so that the signed volume is positive (normals out). */
 static strata_geo *uv_sphere(strata_context *ctx, double r, int nlat, int nlon) {
-    size_t np = 2 + (size_t)(nlat - 1) * nlon, nt = 2 * (size_t)nlon * (nlat - 1);
-    float *P = malloc(np * 12);
-    uint32_t *T = malloc(nt * 12);
-    P[0] = 0; P[1] = (float)r; P[2] = 0;
-    for (int i = 1; i < nlat; i++)
-        for (int j = 0; j < nlon; j++) {
-            double th = PI * i / nlat, ph = 2 * PI * j / nlon;
-            float *p = P + 3 * (1 + (size_t)(i - 1) * nlon + j);
-            p[0] = (float)(r * sin(th) * cos(ph));
-            p[1] = (float)(r * cos(th));
-            p[2] = (float)(r * sin(th) * sin(ph));
-        }
-    uint32_t south = (uint32_t)(np - 1);
-    P[3 * south] = 0; P[3 * south + 1] = (float)-r; P[3 * south + 2] = 0;
-#define RING(i, j) (uint32_t)(1 + (size_t)((i) - 1) * nlon + (size_t)(((j) % nlon + nlon) % nlon))
-    size_t t = 0;
-    for (int j = 0; j < nlon; j++) {
-        uint32_t *a = T + 3 * t++;
-        a[0] = 0; a[1] = RING(1, j + 1); a[2] = RING(1, j);
-    }
-    for (int i = 1; i + 1 < nlat; i++)
-        for (int j = 0; j < nlon; j++) {
-            uint32_t a = RING(i, j), b = RING(i, j + 1), c = RING(i + 1, j + 1), d = RING(i + 1, j);
-            uint32_t *x = T + 3 * t++, *y = T + 3 * t++;
-            x[0] = a; x[1] = b; x[2] = c;
-            y[0] = a; y[1] = c; y[2] = d;
-        }
-    for (int j = 0; j < nlon; j++) {
-        uint32_t *a = T + 3 * t++;
-        a[0] = south; a[1] = RING(nlat - 1, j); a[2] = RING(nlat - 1, j + 1);
-    }
-#undef RING
-    strata_geo *g = NULL;
-    strata_status s = strata_mesh_from_triangles(ctx, P, np, T, nt, &g);
-    free(P);
-    free(T);
-    if (s != STRATA_OK) return NULL;
-    if (strata_geo_signed_volume(g) < 0) { /* flip: keep normals out */
-        uint32_t *cp = (uint32_t *)g->corner_point->data;
-        for (size_t f = 0; f < g->nfaces; f++) { uint32_t tmp = cp[3 * f + 1]; cp[3 * f + 1] = cp[3 * f + 2]; cp[3 * f + 2] = tmp; }
-    }
-    return g;
+    static const double origin[3] = {0, 0, 0};
+    return test_uv_sphere(ctx, origin, r, nlat, nlon, 0);
 }
 
 /* Axis-aligned box from 8 points as quads (normals out); faces_used < 6 leaves it open. */

@@ -9,56 +9,9 @@
 
 static const double PI = 3.14159265358979323846;
 
-/* UV sphere of radius r around c, closed by construction (seam wraps by
- * index); noise > 0 displaces points radially by r * noise * a fixed
- * pattern (a bumpy "rock"). Normals out. */
+/* UV sphere (shared in testutil): 40 x 80, noise > 0 makes a bumpy rock */
 static strata_geo *sphere(strata_context *ctx, const double c[3], double r, double noise) {
-    const int nlat = 40, nlon = 80;
-    size_t np = 2 + (size_t)(nlat - 1) * nlon, nt = 2 * (size_t)nlon * (nlat - 1);
-    float *P = malloc(np * 12);
-    uint32_t *T = malloc(nt * 12);
-    for (size_t i = 0; i < np; i++) {
-        double th, ph = 0;
-        if (i == 0) th = 0;
-        else if (i == np - 1) th = PI;
-        else {
-            th = PI * (double)(1 + (i - 1) / nlon) / nlat;
-            ph = 2 * PI * (double)((i - 1) % nlon) / nlon;
-        }
-        double rr = r * (1 + noise * sin(7 * th) * sin(9 * ph));
-        P[3 * i] = (float)(c[0] + rr * sin(th) * cos(ph));
-        P[3 * i + 1] = (float)(c[1] + rr * cos(th));
-        P[3 * i + 2] = (float)(c[2] + rr * sin(th) * sin(ph));
-    }
-#define RING(i, j) (uint32_t)(1 + (size_t)((i) - 1) * nlon + (size_t)(((j) % nlon + nlon) % nlon))
-    size_t t = 0;
-    uint32_t south = (uint32_t)(np - 1);
-    for (int j = 0; j < nlon; j++) {
-        uint32_t *a = T + 3 * t++;
-        a[0] = 0; a[1] = RING(1, j + 1); a[2] = RING(1, j);
-    }
-    for (int i = 1; i + 1 < nlat; i++)
-        for (int j = 0; j < nlon; j++) {
-            uint32_t a = RING(i, j), b = RING(i, j + 1), cc = RING(i + 1, j + 1), d = RING(i + 1, j);
-            uint32_t *x = T + 3 * t++, *y = T + 3 * t++;
-            x[0] = a; x[1] = b; x[2] = cc;
-            y[0] = a; y[1] = cc; y[2] = d;
-        }
-    for (int j = 0; j < nlon; j++) {
-        uint32_t *a = T + 3 * t++;
-        a[0] = south; a[1] = RING(nlat - 1, j); a[2] = RING(nlat - 1, j + 1);
-    }
-#undef RING
-    strata_geo *g = NULL;
-    strata_status s = strata_mesh_from_triangles(ctx, P, np, T, nt, &g);
-    free(P);
-    free(T);
-    if (s != STRATA_OK) return NULL;
-    if (strata_geo_signed_volume(g) < 0) {
-        uint32_t *cp = (uint32_t *)g->corner_point->data;
-        for (size_t f = 0; f < g->nfaces; f++) { uint32_t tmp = cp[3 * f + 1]; cp[3 * f + 1] = cp[3 * f + 2]; cp[3 * f + 2] = tmp; }
-    }
-    return g;
+    return test_uv_sphere(ctx, c, r, 40, 80, noise);
 }
 
 /* Axis-aligned box lo..hi as 6 outward quads. */

@@ -34,6 +34,9 @@ strata_geo *test_cube(strata_context *ctx);
  * op must release whatever it made, whether it fails or succeeds. */
 int test_survives_oom(strata_context *ctx, long max_steps,
                       strata_status (*op)(strata_context *ctx, void *user), void *user);
+/* A closed UV sphere of radius r around c (nlat x nlon, normals out); noise > 0
+ * displaces points radially by r * noise * sin(7 theta) sin(9 phi). */
+strata_geo *test_uv_sphere(strata_context *ctx, const double c[3], double r, int nlat, int nlon, double noise);
 /* Prints the summary line and returns the exit code. */
 int test_finish(void);
 
