@@ -64,8 +64,9 @@ typedef enum strata_csg_op {
  * build both at one voxel size). smooth_radius_m = 0: OpenVDB's exact boolean
  * (csg*Copy). > 0: polynomial smooth minimum of that radius on the signed
  * distances (Quilez); inputs whose band is too narrow for the radius are
- * widened first (a warning says so), and the result is rebuilt as a level set
- * with the wider of the two inputs' bands. The result estimate is checked
+ * widened first (fast sweeping; a warning says so), and the result is
+ * re-normalised to a signed distance (fast sweeping, tools::sdfToSdf) with the
+ * wider of the two inputs' bands. The result estimate is checked
  * against the memory cap before anything is allocated. Deterministic for any
  * thread count. */
 strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, const strata_volume *b,
@@ -89,6 +90,27 @@ typedef struct strata_volume_smooth_opts {
 } strata_volume_smooth_opts;
 strata_status strata_volume_smooth(strata_context *ctx, const strata_volume *v, const strata_volume_smooth_opts *o,
                                    strata_volume **out);
+
+/* Noise on the distance field, for 3D rock shapes before meshing (issue 4):
+ * adds amplitude * fbm(world position of the voxel centre) to the signed
+ * distance of every active voxel (runtime/geo/noise.h, strata_noise_fbm with
+ * these octaves, lacunarity, gain, frequency and seed). Keyed by world
+ * position only, so neighbouring tiles with one seed agree where they meet.
+ * The surface moves by up to |amplitude|, so the band is widened by
+ * |amplitude| / voxel first (a warning says so when the amplitude is more than
+ * the band's half-width); the result is re-normalised to a signed distance
+ * with the input's band (fast sweeping). amplitude = 0 returns the input (same hash). Deterministic for
+ * any thread count. */
+typedef struct strata_volume_noise_opts {
+    double amplitude;     /* metres, finite; > 0 and < 0 both allowed */
+    double frequency[3];  /* cycles per metre per axis, finite, >= 0 */
+    int octaves;          /* 1..16; 0 = 5 */
+    double lacunarity;    /* > 0; 0 = 2 */
+    double gain;          /* > 0; 0 = 0.5 */
+    uint64_t seed;
+} strata_volume_noise_opts;
+strata_status strata_volume_noise(strata_context *ctx, const strata_volume *v, const strata_volume_noise_opts *o,
+                                  strata_volume **out);
 
 strata_status strata_volume_save(strata_context *ctx, const strata_volume *v, const char *path);
 strata_status strata_volume_load(strata_context *ctx, const char *path, strata_volume **out);

@@ -5,7 +5,13 @@
  *    Intersection}Copy (Composite.h; inputs are not touched); smooth booleans
  *    with the polynomial smooth minimum of I. Quilez ("smooth minimum",
  *    https://iquilezles.org/articles/smin/) evaluated on the signed distances,
- *    then rebuilt as a level set (tools::levelSetRebuild, LevelSetRebuild.h).
+ *    then re-normalised in place by fast sweeping (tools::sdfToSdf,
+ *    FastSweeping.h; Zhao, "A fast sweeping method for Eikonal equations",
+ *    Math. Comp. 74, 2005) and trimmed to the output band. Inputs whose band
+ *    is too narrow are widened by tools::dilateSdf (same header). Both replace
+ *    the levelSetRebuild (mesh + re-voxelise) round trips this used to make, which
+ *    were about 4x slower (bench_foundation "csg", 2 threads:
+ *    88k -> 399k result voxels/s).
  *  - filters: tools::LevelSetFilter (offset, mean curvature, Gaussian; each
  *    step re-normalised by its LevelSetTracker, LevelSetFilter.h).
  *  - rebuild_level_set: the shared "same surface at another voxel size"
@@ -17,10 +23,14 @@
  * context's thread count).
  */
 #include "bridge/vdb_internal.hpp"
+#include "geo/noise.h"
 
+#include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Composite.h>
+#include <openvdb/tools/FastSweeping.h>
 #include <openvdb/tools/LevelSetFilter.h>
 #include <openvdb/tools/LevelSetRebuild.h>
+#include <openvdb/tools/Prune.h>
 #include <openvdb/tree/LeafManager.h>
 
 #include <algorithm>
@@ -94,6 +104,77 @@ double min_extent(const strata_volume *v) {
     return std::max(1, std::min(d.x(), std::min(d.y(), d.z()))) * v->voxel_size;
 }
 
+/* Narrow band of `grid` widened to at least `band` voxels (half-width).
+ * tools::dilateSdf adds layers with the 26-neighbour stencil (a cube, so
+ * every voxel within the Euclidean distance band * h of the surface is
+ * covered; face neighbours alone grow a diamond and miss the diagonals) and
+ * computes their distances by fast sweeping from the existing band, whose
+ * values are kept. The background is then set to band * h: smooth_csg reads
+ * it wherever the widened grid has no voxel, and the band rule relies on
+ * that value being at least the band. Each sweep processes the planes
+ * i +- j +- k = const in order and the voxels of one plane in parallel; a
+ * voxel reads only face neighbours, which lie in other planes, so the result
+ * does not depend on the thread count. */
+FloatGrid::Ptr widen_band(const FloatGrid &grid, double have, double band) {
+    namespace vt = openvdb::tools;
+    int layers = (int)std::ceil(band - have - 1e-9);
+    FloatGrid::Ptr g = layers > 0 ? vt::dilateSdf(grid, layers, vt::NN_FACE_EDGE_VERTEX, 1) : grid.deepCopy();
+    if (!g) return nullptr;
+    vt::changeLevelSetBackground(g->tree(), (float)(band * grid.voxelSize()[0]));
+    g->setGridClass(openvdb::GRID_LEVEL_SET);
+    return g;
+}
+
+/* Makes `g` a level set of half-width `band` voxels: every voxel with
+ * |value| >= band * h becomes inactive with value +-band * h (its sign
+ * kept), the background is changed to match, and nodes left with no active
+ * voxel are pruned to inside/outside tiles (tools::pruneLevelSet). Per voxel,
+ * so independent of the thread split. */
+void trim_band(FloatGrid &g, double band) {
+    using TreeT = FloatGrid::TreeType;
+    using LeafT = TreeT::LeafNodeType;
+    const float w = (float)(band * g.voxelSize()[0]);
+    openvdb::tree::LeafManager<TreeT> leaves(g.tree());
+    leaves.foreach([w](LeafT &leaf, size_t) {
+        for (openvdb::Index i = 0; i < LeafT::SIZE; ++i) {
+            float x = leaf.getValue(i);
+            if (std::fabs(x) >= w) leaf.setValueOff(i, x < 0 ? -w : w);
+        }
+    });
+    openvdb::tools::changeLevelSetBackground(g.tree(), w);
+    openvdb::tools::pruneLevelSet(g.tree());
+}
+
+/* `g` (active voxels: an approximate signed distance, e.g. after a blend or
+ * added noise) as a true signed distance level set of its zero crossing with
+ * a half-width of `band` voxels. tools::sdfToSdf keeps the zero crossing
+ * (voxels next to it get their distance from the linear crossing along each
+ * axis) and recomputes every other active voxel by fast sweeping; trim_band
+ * then cuts the band to `band`. sdfToSdf throws when there is no crossing or
+ * nothing to sweep (an empty or all-band-surface result); `g` is then kept
+ * as it is, only trimmed.
+ *
+ * lipschitz: the caller promises |grad g| <= 1, so |g| is at most the
+ * distance to g's zero crossing and every voxel within band * h of it has
+ * |g| < band * h. The band is then trimmed to band + 1 voxels before the
+ * sweep, which only has to visit those (the smooth CSG's wide input band
+ * would otherwise double its work). */
+FloatGrid::Ptr renormalise(FloatGrid::Ptr g, double band, bool lipschitz) {
+    if (lipschitz) trim_band(*g, band + 1);
+    FloatGrid::Ptr r = g;
+    if (g->activeVoxelCount() > 0 && !g->tree().hasActiveTiles()) {
+        try {
+            r = openvdb::tools::sdfToSdf(*g, 0.0f, 1);
+        } catch (const openvdb::RuntimeError &) {
+            r = g;
+        }
+    }
+    if (!r) r = g;
+    trim_band(*r, band);
+    r->setGridClass(openvdb::GRID_LEVEL_SET);
+    return r;
+}
+
 /* The smooth CSG proper (inside the arena). A and B share one transform and
  * have a half-width of at least `band_in` voxels.
  *
@@ -108,8 +189,10 @@ double min_extent(const strata_volume *v) {
  *    band: the smooth op differs from min/max only where |a - b| < r, and
  *    moves the value by at most r/4.
  * 4. The blend is not a distance (its gradient is < 1 in the fillet), so the
- *    result is rebuilt as a true signed distance of its zero crossing
- *    (levelSetRebuild) with band_out voxels. */
+ *    result is re-normalised: tools::sdfToSdf keeps the zero crossing (the
+ *    voxels next to it get their distance from the linear crossing along
+ *    each axis) and recomputes every other active voxel by fast sweeping,
+ *    then trim_band cuts the band back to band_out voxels. */
 FloatGrid::Ptr smooth_csg(const FloatGrid &A, const FloatGrid &B, strata_csg_op op, double r, double band_out,
                           ProgressInterrupter *interrupter) {
     namespace vt = openvdb::tools;
@@ -136,7 +219,10 @@ FloatGrid::Ptr smooth_csg(const FloatGrid &A, const FloatGrid &B, strata_csg_op 
         }
     });
     if (interrupter->wasInterrupted()) return nullptr;
-    return rebuild_level_set(*base, A.voxelSize()[0], band_out, interrupter);
+    /* The smooth op's gradient is h grad a + (1 - h) grad b (the k term's
+     * derivative cancels where 0 < h < 1), a convex combination of unit
+     * vectors: 1-Lipschitz, as are min and max. */
+    return renormalise(base, band_out, true);
 }
 
 /* Filters share this: copy, run f on a LevelSetFilter of the copy, wrap. */
@@ -250,8 +336,8 @@ strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, con
                                                 : vt::csgIntersectionCopy(*a->grid, *b->grid);
             } else {
                 FloatGrid::ConstPtr A = a->grid, B = b->grid;
-                if (widen_a) A = rebuild_level_set(*a->grid, h, band_in, &interrupter);
-                if (!interrupter.stop.load() && widen_b) B = rebuild_level_set(*b->grid, h, band_in, &interrupter);
+                if (widen_a) A = widen_band(*a->grid, a->band, band_in);
+                if (!interrupter.wasInterrupted() && widen_b) B = widen_band(*b->grid, b->band, band_in);
                 if (interrupter.stop.load() || !A || !B) return;
                 g = smooth_csg(*A, *B, op, r, band_out, &interrupter);
                 band = band_out;
@@ -272,6 +358,103 @@ strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, con
             return s;
         }
         *out = v;
+        return STRATA_OK;
+    });
+}
+
+strata_status strata_volume_noise(strata_context *ctx, const strata_volume *v, const strata_volume_noise_opts *o,
+                                  strata_volume **out) {
+    const char *what = "volume.noise";
+    if (out) *out = nullptr;
+    return guarded(ctx, what, [&]() -> strata_status {
+        if (!out) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: out is NULL", what);
+        strata_status s = check_volume(ctx, what, v, "the volume");
+        if (s != STRATA_OK) return s;
+        if (!o) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: options are NULL", what);
+        const double amp = o->amplitude;
+        /* the noise is evaluated in float (noise.h): check the float too */
+        if (!std::isfinite(amp) || !std::isfinite((float)amp))
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: amplitude must be a finite number of metres, got %g",
+                               what, amp);
+        for (int k = 0; k < 3; k++)
+            if (!std::isfinite((float)o->frequency[k]) || o->frequency[k] < 0)
+                return strata_fail(ctx, STRATA_ERR_INVALID, "%s: frequency must be finite and >= 0, got %g", what,
+                                   o->frequency[k]);
+        const int octaves = o->octaves ? o->octaves : 5;
+        if (octaves < 1 || octaves > 16)
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: octaves must be 1 to 16, got %d", what, o->octaves);
+        const double lac = o->lacunarity ? o->lacunarity : 2, gain = o->gain ? o->gain : 0.5;
+        if (!(lac > 0) || !(gain > 0) || !std::isfinite((float)lac) || !std::isfinite((float)gain))
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: lacunarity and gain must be finite and > 0", what);
+        /* No noise, nothing to do: the input itself (volumes are values). */
+        if (amp == 0) {
+            *out = strata_volume_retain(const_cast<strata_volume *>(v));
+            return STRATA_OK;
+        }
+        const double h = v->voxel_size, band = v->band;
+        /* fbm is in [-1, 1] (noise.h), so the zero crossing moves by at most
+         * |amp|; the voxels within band * h of the new surface were within
+         * band * h + |amp| of the old one, which the input band must cover. */
+        const double band_in = std::ceil(band + std::fabs(amp) / h - 1e-9);
+        if (band_in > 1000)
+            return strata_fail(ctx, STRATA_ERR_LIMIT,
+                               "%s: amplitude %g m needs a band of %.0f voxels at voxel %g m (at most 1000); use a "
+                               "larger voxel size or a smaller amplitude", what, amp, band_in, h);
+        /* Peak: the widened copy, and the swept copy of it (sdfToSdf). */
+        double wide = (double)v->voxels * band_in / band;
+        s = check_cap(ctx, what, 2 * wide, 2 * wide * kBytesPerVoxel + 8.0 * 1024 * 1024,
+                      "use a larger voxel size or a smaller amplitude");
+        if (s != STRATA_OK) return s;
+        /* The |amp| / h extra layers are always added (the output keeps the
+         * input's band); the user is told only when the amplitude is more
+         * than the band itself, i.e. when the noise reaches past it. */
+        if (std::fabs(amp) > band * h)
+            strata_warn(ctx, "%s: amplitude %g m needs a band of %.0f voxels; widened from %g", what, amp, band_in,
+                        band);
+        s = strata_progress(ctx, what, 0.0);
+        if (s != STRATA_OK) return s;
+        ProgressInterrupter interrupter(ctx, what);
+        strata_fbm_opts fo = {};
+        fo.octaves = octaves;
+        fo.lacunarity = (float)lac;
+        fo.gain = (float)gain;
+        for (int k = 0; k < 3; k++) fo.frequency[k] = (float)o->frequency[k];
+        fo.seed = o->seed;
+        strata_volume *result = nullptr;
+        in_arena(strata_context_threads(ctx), [&] {
+            FloatGrid::Ptr g = widen_band(*v->grid, band, band_in);
+            if (!g || interrupter.wasInterrupted()) return;
+            using TreeT = FloatGrid::TreeType;
+            using LeafT = TreeT::LeafNodeType;
+            const openvdb::math::Transform &xf = g->transform();
+            openvdb::tree::LeafManager<TreeT> leaves(g->tree());
+            /* Per voxel, from its world position only: independent of the
+             * thread split and of where the volume's tiles begin. */
+            leaves.foreach([&](LeafT &leaf, size_t) {
+                for (auto it = leaf.beginValueOn(); it; ++it) {
+                    openvdb::Vec3d p = xf.indexToWorld(it.getCoord());
+                    float n = strata_noise_fbm(&fo, (float)p.x(), (float)p.y(), (float)p.z());
+                    it.setValue((float)((double)*it + amp * (double)n));
+                }
+            });
+            if (interrupter.wasInterrupted()) return;
+            /* amp * grad(fbm) can exceed 1: no trimming before the sweep */
+            g = renormalise(g, band, false);
+            if (interrupter.wasInterrupted()) return;
+            g->setName("surface");
+            result = new_volume(g, band);
+        });
+        if (interrupter.stop.load() || !result) {
+            strata_volume_release(result);
+            if (interrupter.stop.load()) return STRATA_ERR_INTERRUPTED;
+            return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no grid", what);
+        }
+        s = strata_progress(ctx, what, 1.0);
+        if (s != STRATA_OK) {
+            strata_volume_release(result);
+            return s;
+        }
+        *out = result;
         return STRATA_OK;
     });
 }

@@ -169,6 +169,44 @@ static int l_smooth(lua_State *L) {
     return 1;
 }
 
+/* v:noise{amplitude = metres, frequency = f or {fx, fy, fz}, octaves = 5,
+ * lacunarity = 2, gain = 0.5, seed = 0}: fBm added to the signed distance
+ * (world-position keyed, so tiles with one seed agree). Defaults as
+ * displace_noise (l_geo.c) except the frequency: 0.1 cycles per metre, rock
+ * scale rather than terrain scale. */
+static int l_noise(lua_State *L) {
+    strata_volume *v = check(L, 1);
+    luaL_checktype(L, 2, LUA_TTABLE);
+    strata_lua_check_keys(L, 2, "noise", STRATA_KEYS("amplitude", "frequency", "octaves", "lacunarity", "gain", "seed"), 0);
+    lua_getfield(L, 2, "amplitude");
+    int missing = lua_isnil(L, -1);
+    lua_pop(L, 1);
+    if (missing) strata_lua_error(L, "noise: 'amplitude' (metres) is required");
+    strata_volume_noise_opts o = {0};
+    o.amplitude = strata_lua_opt_number(L, 2, "amplitude", 0);
+    o.frequency[0] = o.frequency[1] = o.frequency[2] = 0.1;
+    strata_lua_opt_vec(L, 2, "frequency", o.frequency, 3);
+    o.octaves = strata_lua_opt_integer(L, 2, "octaves", 5);
+    o.lacunarity = strata_lua_opt_number(L, 2, "lacunarity", 2);
+    o.gain = strata_lua_opt_number(L, 2, "gain", 0.5);
+    if (o.octaves < 1 || o.octaves > 16) strata_lua_error(L, "noise: octaves must be 1 to 16 (got %d)", o.octaves);
+    /* 0 means "default" in the C options; from Lua it is a mistake */
+    if (!(o.lacunarity > 0) || !(o.gain > 0)) strata_lua_error(L, "noise: lacunarity and gain must be > 0");
+    lua_getfield(L, 2, "seed");
+    if (!lua_isnil(L, -1)) {
+        int ok;
+        o.seed = (uint64_t)lua_tointegerx(L, -1, &ok);
+        if (!ok) strata_lua_error(L, "noise: option 'seed' must be a whole number, got %s", luaL_tolstring(L, -1, NULL));
+    }
+    lua_pop(L, 1);
+    strata_volume *r = NULL;
+    strata_context *ctx = strata_lua_ctx(L);
+    strata_vdb_set_threads(strata_context_threads(ctx));
+    if (strata_volume_noise(ctx, v, &o, &r)) return strata_lua_raise(L);
+    strata_lua_push_volume(L, r);
+    return 1;
+}
+
 static int l_voxel_count(lua_State *L) { lua_pushinteger(L, (lua_Integer)strata_volume_voxel_count(check(L, 1))); return 1; }
 static int l_voxel_size(lua_State *L) { lua_pushnumber(L, strata_volume_voxel_size(check(L, 1))); return 1; }
 static int l_band(lua_State *L) { lua_pushnumber(L, strata_volume_band(check(L, 1))); return 1; }
@@ -196,7 +234,7 @@ static int l_save(lua_State *L) {
 void strata_lua_open_volume(lua_State *L) {
     static const luaL_Reg methods[] = {
         {"to_mesh", l_to_mesh}, {"union", l_union}, {"subtract", l_subtract}, {"intersect", l_intersect},
-        {"offset", l_offset}, {"smooth", l_smooth}, {"voxel_count", l_voxel_count}, {"voxel_size", l_voxel_size}, {"band", l_band},
+        {"offset", l_offset}, {"smooth", l_smooth}, {"noise", l_noise}, {"voxel_count", l_voxel_count}, {"voxel_size", l_voxel_size}, {"band", l_band},
         {"memory", l_memory}, {"bounds", l_bounds}, {"hash", l_hash}, {"save", l_save}, {NULL, NULL}};
     luaL_newmetatable(L, STRATA_VOLUME_MT);
     luaL_newlib(L, methods);

@@ -128,9 +128,10 @@ static void test_smooth_union_spheres(strata_context *ctx) {
     CHECK(vs < ve + bound);
     printf("smooth union: exact %.4f, smooth %.4f (+%.4f, bound %.4f)\n", ve, vs, vs - ve, bound);
 
-    /* a tiny radius is nearly the exact surface: within the ~0.25% volume
-     * each levelSetRebuild (mesh + re-voxelise) loses on a unit sphere at
-     * 20 voxels per metre (one to widen the inputs, one for the result) */
+    /* a tiny radius is nearly the exact surface: widening the inputs and
+     * re-normalising the result (fast sweeping) move it by a fraction of a
+     * voxel, well within 1% of the volume of two unit spheres at 20 voxels
+     * per metre */
     strata_volume *tiny = csg(ctx, a, b, STRATA_CSG_UNION, 1e-4);
     strata_geo *mt = mesh_of(ctx, tiny, 1);
     CHECK_NEAR(strata_geo_signed_volume(mt) / ve, 1.0, 0.01);
@@ -311,6 +312,74 @@ static void test_filters(strata_context *ctx) {
     for (size_t i = 0; i < sizeof vs / sizeof *vs; i++) strata_volume_release(vs[i]);
 }
 
+/* Noise on the distance field (issue 4): deterministic per seed and for
+ * any thread count, changes with the seed, amplitude 0 is the input, the
+ * band is widened when the amplitude passes it, and the meshed rock stays
+ * closed with the input's band. */
+static void test_noise(strata_context *ctx) {
+    double c[3] = {0, 0, 0};
+    strata_volume *v = vol(ctx, sphere(ctx, c, 1.0, 0), 0.05);
+    strata_volume_noise_opts o = {0.2, {2, 2, 2}, 5, 0, 0, 7};
+    strata_volume *n0 = NULL, *n1 = NULL, *n2 = NULL, *other = NULL, *zero = NULL, *small = NULL;
+    g_warning[0] = 0;
+    CHECK_OK(ctx, strata_volume_noise(ctx, v, &o, &n0));
+    /* 0.2 m is more than the band (3 voxels, 0.15 m): 3 + 0.2 / 0.05 = 7 */
+    CHECK(strstr(g_warning, "amplitude 0.2 m needs a band of 7 voxels; widened from 3") != NULL);
+    int saved = strata_context_threads(ctx);
+    strata_context_set_threads(ctx, 1);
+    CHECK_OK(ctx, strata_volume_noise(ctx, v, &o, &n1));
+    strata_context_set_threads(ctx, 2);
+    CHECK_OK(ctx, strata_volume_noise(ctx, v, &o, &n2));
+    strata_context_set_threads(ctx, saved);
+    CHECK(strata_volume_hash(n1) == strata_volume_hash(n2));
+    CHECK(strata_volume_hash(n0) == strata_volume_hash(n1));
+    CHECK(strata_volume_hash(n0) != strata_volume_hash(v));
+    o.seed = 8;
+    CHECK_OK(ctx, strata_volume_noise(ctx, v, &o, &other));
+    CHECK(strata_volume_hash(other) != strata_volume_hash(n0));
+    strata_volume_noise_opts z = {0, {2, 2, 2}, 5, 0, 0, 7};
+    CHECK_OK(ctx, strata_volume_noise(ctx, v, &z, &zero));
+    CHECK(strata_volume_hash(zero) == strata_volume_hash(v));
+    /* an amplitude within the band: widened silently */
+    strata_volume_noise_opts s = {0.05, {2, 2, 2}, 3, 0, 0, 7};
+    g_warning[0] = 0;
+    CHECK_OK(ctx, strata_volume_noise(ctx, v, &s, &small));
+    CHECK(g_warning[0] == 0);
+    CHECK_NEAR(strata_volume_band(n0), 3, 0);
+
+    strata_geo *m0 = mesh_of(ctx, v, 1), *mn = mesh_of(ctx, n0, 1), *ms = mesh_of(ctx, small, 1);
+    CHECK(closed_euler(ctx, mn) == 2);
+    CHECK(closed_euler(ctx, ms) == 2);
+    /* the surface moved by at most the amplitude: the volume stays between
+     * the balls of radius 0.8 and 1.2, and the rock is rougher (more area) */
+    double vn = strata_geo_signed_volume(mn);
+    CHECK(vn > 4.0 / 3.0 * PI * 0.8 * 0.8 * 0.8 && vn < 4.0 / 3.0 * PI * 1.2 * 1.2 * 1.2);
+    CHECK(area(mn) > area(m0));
+    printf("noise: volume %.4f -> %.4f, area %.4f -> %.4f\n", strata_geo_signed_volume(m0), vn, area(m0), area(mn));
+
+    /* bad input */
+    strata_volume *out = (strata_volume *)1;
+    strata_volume_noise_opts bad = {NAN, {1, 1, 1}, 5, 0, 0, 0};
+    CHECK(strata_volume_noise(ctx, v, &bad, &out) == STRATA_ERR_INVALID);
+    CHECK(out == NULL);
+    CHECK(strstr(strata_last_error(ctx), "volume.noise: amplitude must be a finite") != NULL);
+    bad.amplitude = 0.1;
+    bad.octaves = 17;
+    CHECK(strata_volume_noise(ctx, v, &bad, &out) == STRATA_ERR_INVALID);
+    bad.octaves = 5;
+    bad.frequency[1] = -1;
+    CHECK(strata_volume_noise(ctx, v, &bad, &out) == STRATA_ERR_INVALID);
+    CHECK(strata_volume_noise(ctx, v, NULL, &out) == STRATA_ERR_INVALID);
+    bad.frequency[1] = 1;
+    bad.amplitude = 100; /* 2003 voxels of band */
+    CHECK(strata_volume_noise(ctx, v, &bad, &out) == STRATA_ERR_LIMIT);
+
+    strata_geo *gs[] = {m0, mn, ms};
+    for (size_t i = 0; i < sizeof gs / sizeof *gs; i++) strata_geo_release(gs[i]);
+    strata_volume *vs[] = {v, n0, n1, n2, other, zero, small};
+    for (size_t i = 0; i < sizeof vs / sizeof *vs; i++) strata_volume_release(vs[i]);
+}
+
 int main(void) {
     strata_context *ctx = strata_context_new();
     strata_context_set_warn(ctx, keep_warning, NULL);
@@ -318,6 +387,7 @@ int main(void) {
     test_through_hole(ctx);
     test_bad_input(ctx);
     test_filters(ctx);
+    test_noise(ctx);
     strata_context_release(ctx);
     return test_finish();
 }

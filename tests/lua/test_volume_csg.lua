@@ -37,6 +37,18 @@ local sm = hole:smooth { method = "gaussian", iterations = 2, width = 1 }
 T.check(sm:to_mesh {}:edges().closed, "smoothed mesh closed")
 T.check(hole:smooth {}:voxel_count() > 0, "default smoothing (mean curvature)")
 
+-- noise on the distance field: per seed, closed, amplitude 0 is the input
+local ball = S.volume.from_mesh(S.grid { size = {2, 2}, cells = {1, 1}, center = {0, 1, 0} }:extrude { depth = 2 }, { voxel = 0.1 })
+local rock = ball:noise { amplitude = 0.1, frequency = 1.5, octaves = 4, seed = 3 }
+T.check(rock:hash() == ball:noise { amplitude = 0.1, frequency = {1.5, 1.5, 1.5}, octaves = 4, seed = 3 }:hash(), "noise is deterministic")
+T.check(rock:hash() ~= ball:noise { amplitude = 0.1, frequency = 1.5, octaves = 4, seed = 4 }:hash(), "noise changes with the seed")
+T.check(ball:noise { amplitude = 0, seed = 3 }:hash() == ball:hash(), "amplitude 0 is the input")
+T.check(rock:to_mesh {}:edges().closed, "noisy rock is closed")
+T.raises(function() ball:noise { frequency = 1 } end, "'amplitude' (metres) is required")
+T.raises(function() ball:noise { amplitude = 0.1, ocatves = 2 } end, "unknown option 'ocatves'")
+T.raises(function() ball:noise { amplitude = 0.1, octaves = 40 } end, "octaves must be 1 to 16")
+T.raises(function() ball:noise { amplitude = 0 / 0 } end, "amplitude must be a finite")
+
 -- to_mesh resolution
 local m1, m2 = slab:to_mesh {}, slab:to_mesh { resolution = 2, adaptivity = 0 }
 T.check(m2:face_count() > 3.5 * m1:face_count() and m2:face_count() < 4.5 * m1:face_count(), "resolution 2: about 4x the triangles")
