@@ -575,19 +575,7 @@ strata_status strata_volume_from_mesh(strata_context *ctx, const strata_geo *mes
                 v = new_volume(grid, p.band);
             }
         });
-        if (interrupter.stop.load() || !v) {
-            strata_volume_release(v);
-            /* strata_progress already recorded "volume.from_mesh: interrupted". */
-            if (interrupter.stop.load()) return STRATA_ERR_INTERRUPTED;
-            return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no grid", what);
-        }
-        s = strata_progress(ctx, what, 1.0);
-        if (s != STRATA_OK) {
-            strata_volume_release(v);
-            return s;
-        }
-        *out = v;
-        return STRATA_OK;
+        return finish_volume(ctx, what, interrupter.stop.load(), v, out);
     });
 }
 

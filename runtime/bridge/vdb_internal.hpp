@@ -119,6 +119,26 @@ strata_volume *new_volume(FloatGrid::Ptr grid, double band);
 FloatGrid::Ptr rebuild_level_set(const FloatGrid &grid, double voxel, double band,
                                  ProgressInterrupter *interrupter);
 
+/* The common end of every operation that makes a volume: an interrupted or
+ * empty result is released and reported, then the final progress call (which
+ * may itself interrupt) decides whether the caller gets it. */
+inline strata_status finish_volume(strata_context *ctx, const char *what, bool stopped, strata_volume *v,
+                                   strata_volume **out) {
+    if (stopped || !v) {
+        strata_volume_release(v);
+        /* strata_progress already recorded "<what>: interrupted" */
+        if (stopped) return STRATA_ERR_INTERRUPTED;
+        return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no grid", what);
+    }
+    strata_status s = strata_progress(ctx, what, 1.0);
+    if (s != STRATA_OK) {
+        strata_volume_release(v);
+        return s;
+    }
+    *out = v;
+    return STRATA_OK;
+}
+
 } // namespace strata_vdb
 
 #endif

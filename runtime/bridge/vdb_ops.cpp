@@ -247,18 +247,7 @@ strata_status run_filter(strata_context *ctx, const char *what, const strata_vol
         /* The tracker keeps the band's half-width (background / voxel). */
         result = new_volume(copy, v->band);
     });
-    if (interrupter.stop.load() || !result) {
-        strata_volume_release(result);
-        if (interrupter.stop.load()) return STRATA_ERR_INTERRUPTED;
-        return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no grid", what);
-    }
-    s = strata_progress(ctx, what, 1.0);
-    if (s != STRATA_OK) {
-        strata_volume_release(result);
-        return s;
-    }
-    *out = result;
-    return STRATA_OK;
+    return finish_volume(ctx, what, interrupter.stop.load(), result, out);
 }
 
 } // namespace
@@ -347,18 +336,7 @@ strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, con
             g->setName("surface");
             v = new_volume(g, band);
         });
-        if (interrupter.stop.load() || !v) {
-            strata_volume_release(v);
-            if (interrupter.stop.load()) return STRATA_ERR_INTERRUPTED;
-            return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no grid", what);
-        }
-        s = strata_progress(ctx, what, 1.0);
-        if (s != STRATA_OK) {
-            strata_volume_release(v);
-            return s;
-        }
-        *out = v;
-        return STRATA_OK;
+        return finish_volume(ctx, what, interrupter.stop.load(), v, out);
     });
 }
 
@@ -444,18 +422,7 @@ strata_status strata_volume_noise(strata_context *ctx, const strata_volume *v, c
             g->setName("surface");
             result = new_volume(g, band);
         });
-        if (interrupter.stop.load() || !result) {
-            strata_volume_release(result);
-            if (interrupter.stop.load()) return STRATA_ERR_INTERRUPTED;
-            return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no grid", what);
-        }
-        s = strata_progress(ctx, what, 1.0);
-        if (s != STRATA_OK) {
-            strata_volume_release(result);
-            return s;
-        }
-        *out = result;
-        return STRATA_OK;
+        return finish_volume(ctx, what, interrupter.stop.load(), result, out);
     });
 }
 
