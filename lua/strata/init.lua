@@ -183,7 +183,7 @@ end
 -- ---------------------------------------------------------------------------
 -- the raw functions keep their names, grouped where a prefix groups them
 for _, name in ipairs { "grid", "heightmap", "stamp", "mesh", "points", "curve", "load", "array", "hash", "rng",
-                        "threads" } do
+                        "threads", "box", "sphere", "torus", "noise" } do
   S[name] = core[name]
 end
 S.profile = { flat = core.profile_flat, u = core.profile_u, circle = core.profile_circle, arch = core.profile_arch }

@@ -333,6 +333,8 @@ int luaopen_strata_core(lua_State *L) {
     strata_lua_open_curve(L);
     strata_lua_open_rays(L);
     strata_lua_open_surface(L);
+    strata_lua_open_noise(L);
+    strata_lua_open_detail(L);
     lua_getfield(L, LUA_REGISTRYINDEX, "strata.geo_methods");
     lua_setfield(L, -2, "geo_methods");
     lua_pushliteral(L, STRATA_VERSION);

@@ -74,6 +74,8 @@ void strata_lua_check_keys(lua_State *L, int idx, const char *what, const char *
 void strata_lua_open_curve(lua_State *L);  /* l_curve.c: curves, profiles, sweeps */
 void strata_lua_open_rays(lua_State *L);   /* l_rays.c: projection, stamping, distances */
 void strata_lua_open_surface(lua_State *L); /* l_surface.c: fuse, keep_sourced */
+void strata_lua_open_noise(lua_State *L);   /* l_noise.c: the noise library, displacement */
+void strata_lua_open_detail(lua_State *L);  /* l_detail.c: primitives, subdivision */
 
 /* the raw C module "strata.core" */
 int luaopen_strata_core(lua_State *L);
