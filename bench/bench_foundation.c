@@ -123,7 +123,7 @@ int main(int argc, char **argv) {
     strata_geo *tunnel_mesh = box_mesh(ctx, tlo, thi);
     if (!tunnel_mesh) return fail(ctx, "tunnel");
     strata_volume *tunnel = NULL;
-    strata_volume_opts tvo = {voxel, 0, 0};
+    strata_volume_opts tvo = {voxel, 0, 0, STRATA_FILL_CLOSED, 0};
     if (strata_volume_from_mesh(ctx, tunnel_mesh, &tvo, &tunnel) != STRATA_OK) return fail(ctx, "tunnel");
     strata_geo_release(tunnel_mesh);
 
@@ -138,7 +138,7 @@ int main(int argc, char **argv) {
     snprintf(png_path, sizeof png_path, "%s/.bench_foundation.%ld.png", dir, (long)getpid());
 
     for (int r = 0; r < REPEATS; r++) {
-        strata_volume_opts vo = {voxel, 0, 0};
+        strata_volume_opts vo = {voxel, 0, 0, STRATA_FILL_CLOSED, 0};
         strata_volume *v = NULL;
         double t0 = strata_now();
         if (strata_volume_from_mesh(ctx, solid, &vo, &v) != STRATA_OK) return fail(ctx, "mesh_to_volume");

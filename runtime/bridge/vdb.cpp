@@ -19,14 +19,20 @@
  */
 #include "bridge/vdb.h"
 #include "bridge/vdb_internal.hpp"
+#include "geo/winding.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/io/File.h>
+#include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/SignedFloodFill.h>
+#include <openvdb/tree/LeafManager.h>
 #include <openvdb/tools/VolumeToMesh.h>
 #include <openvdb/tools/ValueTransformer.h>
 #include <openvdb/util/NullInterrupter.h>
+#include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <atomic>
@@ -77,6 +83,8 @@ struct VolumeParams {
     double voxel;   /* m */
     double band;    /* half-width, voxels */
     double pad;     /* m, < 0 means "band * voxel" */
+    strata_volume_fill fill;
+    double half_thickness; /* m; the shell fill's band reaches this much further out */
 };
 
 strata_status check_mesh(strata_context *ctx, const char *what, const strata_geo *mesh, MeshInfo *info) {
@@ -142,9 +150,21 @@ strata_status check_opts(strata_context *ctx, const char *what, const strata_vol
         return strata_fail(ctx, STRATA_ERR_LIMIT,
                            "%s: voxel size %g m is too small for coordinates up to %g m (index space overflow)",
                            what, o->voxel_size, span);
+    if (o->fill != STRATA_FILL_CLOSED && o->fill != STRATA_FILL_WINDING && o->fill != STRATA_FILL_SHELL)
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: unknown fill %d", what, (int)o->fill);
+    if (!std::isfinite(o->thickness) || o->thickness < 0)
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: thickness must be a finite number of metres >= 0, got %g",
+                           what, o->thickness);
+    if (o->thickness > 0 && o->fill != STRATA_FILL_SHELL)
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: thickness applies only to fill = shell", what);
     p->voxel = o->voxel_size;
     p->band = band;
     p->pad = o->pad;
+    p->fill = o->fill;
+    p->half_thickness = o->fill == STRATA_FILL_SHELL ? (o->thickness > 0 ? o->thickness : 2 * o->voxel_size) / 2 : 0;
+    if (p->half_thickness / o->voxel_size > 1000)
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: thickness %g m is more than 2000 voxels of %g m", what,
+                           2 * p->half_thickness, o->voxel_size);
     return STRATA_OK;
 }
 
@@ -178,7 +198,7 @@ strata_status check_opts(strata_context *ctx, const char *what, const strata_vol
 /* kBytesPerVoxel = 48 (vdb_internal.hpp). */
 
 double estimate_bytes(const MeshInfo &info, const VolumeParams &p, double h, double voxels) {
-    const double pad = p.pad > 0 ? p.pad : p.band * h;
+    const double pad = p.pad > 0 ? p.pad : p.band * h + p.half_thickness;
     double blocks1 = 1, blocks2 = 1;
     for (int j = 0; j < 3; j++) {
         double e = (info.bmax[j] - info.bmin[j] + 2 * pad) / h;
@@ -193,10 +213,11 @@ double estimate_bytes(const MeshInfo &info, const VolumeParams &p, double h, dou
 }
 
 double estimate_voxels(const MeshInfo &info, const VolumeParams &p, double h) {
-    const double r = p.band + 1;
+    /* the shell fill's unsigned band reaches half_thickness further out */
+    const double r = p.band + 1 + p.half_thickness / h;
     const double pi = 3.14159265358979323846;
     double ext_sum = 0, box = 1;
-    const double pad = p.pad > 0 ? p.pad : p.band * h;
+    const double pad = p.pad > 0 ? p.pad : p.band * h + p.half_thickness;
     for (int j = 0; j < 3; j++) {
         double e = info.bmax[j] - info.bmin[j];
         ext_sum += e;
@@ -493,6 +514,181 @@ strata_status strata_volume_estimate(strata_context *ctx, const strata_geo *mesh
     });
 }
 
+/* The winding fill's membrane across holes wider than the band. The band
+ * around the mesh is signed voxel by voxel; across a wide hole the surface
+ * |w| = 1/2 runs through space no band voxel covers, and the flood fill alone
+ * would leak the outside in through it. So |w| is sampled on the lattice of
+ * leaf corners (every 8 voxels) over the band's bounds; every 8^3 block whose
+ * corners disagree on inside/outside gets all its voxels active, valued by an
+ * estimate of the signed distance to the membrane, (1/2 - |w|) / |grad |w||
+ * (central differences inside the block), negative inside. Voxels the band
+ * already holds keep their values. The re-normalisation that follows
+ * recomputes every distance from the zero crossings, so only the signs and
+ * the crossing positions matter here. Per voxel and per block, in a fixed
+ * order: independent of the thread split. */
+static void add_membrane(openvdb::FloatGrid &grid, const openvdb::math::Transform &xf, const strata_winding *wind) {
+    const openvdb::CoordBBox bb = grid.evalActiveVoxelBoundingBox();
+    if (bb.empty()) return;
+    auto down = [](int v) { return (v >= 0 ? v / 8 : -((-v + 7) / 8)) * 8; };
+    const openvdb::Coord lo(down(bb.min().x()), down(bb.min().y()), down(bb.min().z()));
+    const int nx = (bb.max().x() - lo.x()) / 8 + 2, ny = (bb.max().y() - lo.y()) / 8 + 2,
+              nz = (bb.max().z() - lo.z()) / 8 + 2;
+    auto inside_at = [&](const openvdb::Coord &c) {
+        openvdb::Vec3d q = xf.indexToWorld(c);
+        double qq[3] = {q[0], q[1], q[2]};
+        return std::fabs(strata_winding_at(wind, qq)) > 0.5;
+    };
+    std::vector<uint8_t> corner((size_t)nx * ny * nz);
+    tbb::parallel_for(tbb::blocked_range<int>(0, nz), [&](const tbb::blocked_range<int> &r) {
+        for (int k = r.begin(); k < r.end(); k++)
+            for (int j = 0; j < ny; j++)
+                for (int i = 0; i < nx; i++)
+                    corner[((size_t)k * ny + j) * nx + i] =
+                        inside_at(openvdb::Coord(lo.x() + 8 * i, lo.y() + 8 * j, lo.z() + 8 * k));
+    });
+    std::vector<openvdb::Coord> blocks;
+    for (int k = 0; k + 1 < nz; k++)
+        for (int j = 0; j + 1 < ny; j++)
+            for (int i = 0; i + 1 < nx; i++) {
+                int sum = 0;
+                for (int c = 0; c < 8; c++)
+                    sum += corner[((size_t)(k + (c >> 2 & 1)) * ny + (j + (c >> 1 & 1))) * nx + (i + (c & 1))];
+                if (sum != 0 && sum != 8) blocks.emplace_back(lo.x() + 8 * i, lo.y() + 8 * j, lo.z() + 8 * k);
+            }
+    if (blocks.empty()) return;
+    /* 10^3 samples per block (one voxel of margin for the differences) */
+    std::vector<float> values(blocks.size() * 512);
+    const double h = xf.voxelSize()[0];
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.size()), [&](const tbb::blocked_range<size_t> &r) {
+        std::vector<double> w(1000);
+        for (size_t b = r.begin(); b < r.end(); b++) {
+            const openvdb::Coord o = blocks[b];
+            for (int k = 0; k < 10; k++)
+                for (int j = 0; j < 10; j++)
+                    for (int i = 0; i < 10; i++) {
+                        openvdb::Vec3d q = xf.indexToWorld(openvdb::Coord(o.x() + i - 1, o.y() + j - 1, o.z() + k - 1));
+                        double qq[3] = {q[0], q[1], q[2]};
+                        w[(k * 10 + j) * 10 + i] = std::fabs(strata_winding_at(wind, qq));
+                    }
+            for (int k = 1; k < 9; k++)
+                for (int j = 1; j < 9; j++)
+                    for (int i = 1; i < 9; i++) {
+                        auto at = [&](int a, int b2, int c) { return w[(c * 10 + b2) * 10 + a]; };
+                        double gx = (at(i + 1, j, k) - at(i - 1, j, k)) / (2 * h);
+                        double gy = (at(i, j + 1, k) - at(i, j - 1, k)) / (2 * h);
+                        double gz = (at(i, j, k + 1) - at(i, j, k - 1)) / (2 * h);
+                        double g = std::sqrt(gx * gx + gy * gy + gz * gz);
+                        double d = (0.5 - at(i, j, k)) / std::max(g, 1e-3 / h);
+                        d = std::max(-16 * h, std::min(16 * h, d));
+                        /* leaf offset order: x major, then y, then z (LeafNode::coordToOffset) */
+                        values[b * 512 + (size_t)(((i - 1) << 6) | ((j - 1) << 3) | (k - 1))] = (float)d;
+                    }
+        }
+    });
+    openvdb::FloatGrid::Accessor acc = grid.getAccessor();
+    for (size_t b = 0; b < blocks.size(); b++) {
+        auto *leaf = acc.touchLeaf(blocks[b]);
+        for (openvdb::Index n = 0; n < 512; n++)
+            if (!leaf->isValueOn(n)) leaf->setValueOn(n, values[b * 512 + n]);
+    }
+}
+
+/* fill = winding or shell (see strata_volume_fill). Both start from the
+ * unsigned distance to the surface in a band around it (meshToVolume with
+ * UNSIGNED_DISTANCE_FIELD; its adapter wants index-space points, triangles as
+ * quads whose last index is INVALID_IDX).
+ *  - shell: d - t/2 is the exact signed distance to the thickened sheet, so
+ *    the band just shifts; the unsigned band reaches t/2 further out so the
+ *    result keeps `band` voxels on both sides.
+ *  - winding: each band voxel takes the sign of 1/2 - |w| at its centre
+ *    (|w|: a mesh oriented inwards works too), the inactive inside is signed by
+ *    flood fill, and the field is re-normalised from its new zero crossing,
+ *    which runs through the mesh and, across a gap, along the membrane where
+ *    |w| = 1/2. Per voxel, so independent of the thread split. */
+static strata_status open_mesh_to_volume(strata_context *ctx, const char *what, const VolumeParams &p,
+                                  const std::vector<Vec3s> &points, const std::vector<Vec3I> &triangles,
+                                  const std::vector<Vec4I> &quads, const openvdb::math::Transform &xf,
+                                  ProgressInterrupter &interrupter, strata_volume **out) {
+    *out = nullptr;
+    const double h = p.voxel;
+    std::vector<Vec3s> ipoints(points.size());
+    for (size_t i = 0; i < points.size(); i++) {
+        openvdb::Vec3d q = xf.worldToIndex(openvdb::Vec3d(points[i]));
+        ipoints[i] = Vec3s((float)q[0], (float)q[1], (float)q[2]);
+    }
+    std::vector<Vec4I> polys;
+    polys.reserve(triangles.size() + quads.size());
+    for (const Vec3I &t : triangles) polys.emplace_back(t[0], t[1], t[2], openvdb::util::INVALID_IDX);
+    for (const Vec4I &q : quads) polys.push_back(q);
+
+    strata_winding *wind = nullptr;
+    if (p.fill == STRATA_FILL_WINDING) {
+        std::vector<float> P(3 * points.size());
+        for (size_t i = 0; i < points.size(); i++)
+            for (int k = 0; k < 3; k++) P[3 * i + k] = points[i][k];
+        std::vector<uint32_t> tris;
+        tris.reserve(3 * (triangles.size() + 2 * quads.size()));
+        for (const Vec3I &t : triangles) tris.insert(tris.end(), {t[0], t[1], t[2]});
+        for (const Vec4I &q : quads) tris.insert(tris.end(), {q[0], q[1], q[2], q[0], q[2], q[3]});
+        strata_status s = strata_winding_build(ctx, P.data(), points.size(), tris.data(), tris.size() / 3, &wind);
+        if (s != STRATA_OK) return s;
+    }
+    std::unique_ptr<strata_winding, void (*)(strata_winding *)> wind_guard(wind, strata_winding_free);
+
+    const double ex_band = p.band + p.half_thickness / h;
+    std::atomic<uint64_t> ambiguous{0}, total{0};
+    FloatGrid::Ptr grid;
+    in_arena(strata_context_threads(ctx), [&] {
+        openvdb::tools::QuadAndTriangleDataAdapter<Vec3s, Vec4I> mesh(ipoints, polys);
+        grid = openvdb::tools::meshToVolume<FloatGrid>(interrupter, mesh, xf, (float)ex_band, (float)ex_band,
+                                                       openvdb::tools::UNSIGNED_DISTANCE_FIELD);
+        if (interrupter.stop.load() || !grid) return;
+        using TreeT = FloatGrid::TreeType;
+        openvdb::tree::LeafManager<TreeT> leaves(grid->tree());
+        if (p.fill == STRATA_FILL_SHELL) {
+            const float half = (float)p.half_thickness;
+            leaves.foreach([half](TreeT::LeafNodeType &leaf, size_t) {
+                for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(*it - half);
+            });
+            openvdb::tools::changeLevelSetBackground(grid->tree(), (float)(ex_band * h - p.half_thickness));
+            grid->setGridClass(openvdb::GRID_LEVEL_SET);
+            grid = strata_vdb::renormalise_level_set(grid, p.band, false);
+            return;
+        }
+        leaves.foreach([&](TreeT::LeafNodeType &leaf, size_t) {
+            if (interrupter.wasInterrupted()) return;
+            uint64_t amb = 0, n = 0;
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                openvdb::Vec3d q = xf.indexToWorld(it.getCoord());
+                double qq[3] = {q[0], q[1], q[2]};
+                double w = std::fabs(strata_winding_at(wind, qq));
+                if (w > 0.5) it.setValue(-*it);
+                amb += w > 0.3 && w < 0.7;
+                n++;
+            }
+            ambiguous.fetch_add(amb, std::memory_order_relaxed);
+            total.fetch_add(n, std::memory_order_relaxed);
+        });
+        if (interrupter.stop.load()) return;
+        add_membrane(*grid, xf, wind);
+        if (interrupter.wasInterrupted()) return;
+        grid->setGridClass(openvdb::GRID_LEVEL_SET);
+        openvdb::tools::signedFloodFill(grid->tree());
+        grid = strata_vdb::renormalise_level_set(grid, p.band, false);
+    });
+    if (interrupter.stop.load()) return STRATA_ERR_INTERRUPTED;
+    if (!grid) return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no grid", what);
+    if (p.fill == STRATA_FILL_WINDING && total.load() > 0 && ambiguous.load() * 5 > total.load())
+        strata_warn(ctx,
+                    "%s: fill = winding: %.0f%% of the band has a winding number between 0.3 and 0.7, so the "
+                    "mesh looks like an open sheet rather than a solid with gaps; inside and outside are a guess "
+                    "there (use fill = \"shell\", or extrude the sheet)",
+                    what, 100.0 * (double)ambiguous.load() / (double)total.load());
+    grid->setName(kGridName);
+    *out = new_volume(grid, p.band);
+    return STRATA_OK;
+}
+
 strata_status strata_volume_from_mesh(strata_context *ctx, const strata_geo *mesh, const strata_volume_opts *o,
                                       strata_volume **out) {
     const char *what = "volume.from_mesh";
@@ -510,10 +706,11 @@ strata_status strata_volume_from_mesh(strata_context *ctx, const strata_geo *mes
         strata_edge_report report;
         s = strata_geo_edge_report(ctx, mesh, &report);
         if (s != STRATA_OK) return s;
-        if (report.open_edges > 0)
+        if (report.open_edges > 0 && p.fill == STRATA_FILL_CLOSED)
             return strata_fail(ctx, STRATA_ERR_INVALID,
                                "%s: mesh is not closed: %zu open edges (e.g. between points %u and %u, "
-                               "numbered from 1); a signed distance needs a closed solid (extrude a surface first)",
+                               "numbered from 1); a signed distance needs a closed solid: extrude a surface first, "
+                               "or use fill = \"winding\" (small holes and cracks) or fill = \"shell\" (a sheet)",
                                what, report.open_edges, (unsigned)report.first_open[0] + 1,
                                (unsigned)report.first_open[1] + 1);
 
@@ -566,6 +763,14 @@ strata_status strata_volume_from_mesh(strata_context *ctx, const strata_geo *mes
         auto transform = openvdb::math::Transform::createLinearTransform(p.voxel);
         FloatGrid::Ptr grid;
         strata_volume *v = nullptr;
+        if (p.fill != STRATA_FILL_CLOSED) {
+            s = open_mesh_to_volume(ctx, what, p, points, triangles, quads, *transform, interrupter, &v);
+            if (s != STRATA_OK) {
+                strata_volume_release(v);
+                return interrupter.stop.load() ? STRATA_ERR_INTERRUPTED : s;
+            }
+            return finish_volume(ctx, what, interrupter.stop.load(), v, out);
+        }
         in_arena(strata_context_threads(ctx), [&] {
             grid = openvdb::tools::meshToLevelSet<FloatGrid>(interrupter, *transform, points, triangles, quads,
                                                              (float)p.band);

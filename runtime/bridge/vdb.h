@@ -15,18 +15,36 @@ extern "C" {
 
 typedef struct strata_volume strata_volume;
 
+/* How the inside of the mesh is found. */
+typedef enum strata_volume_fill {
+    /* the mesh must be closed (every edge shared by two faces); open meshes are
+     * refused, naming an open edge */
+    STRATA_FILL_CLOSED = 0,
+    /* meshes with holes, cracks or overlapping pieces: the sign comes from the
+     * generalised winding number (inside where |w| > 1/2; runtime/geo/winding.h),
+     * which closes gaps up to about the band's width with a smooth membrane */
+    STRATA_FILL_WINDING = 1,
+    /* open sheets (a terrain card, a cliff face): the solid is the shell of
+     * every point within thickness / 2 of the surface (unsigned distance
+     * minus thickness / 2), closed on both sides */
+    STRATA_FILL_SHELL = 2
+} strata_volume_fill;
+
 typedef struct strata_volume_opts {
     double voxel_size;   /* metres, > 0 */
     double band;         /* half-width of the narrow band in voxels; 0 = 3 */
     double pad;          /* extra metres around the mesh bounds in the estimate; 0 = band */
+    strata_volume_fill fill;
+    double thickness;    /* STRATA_FILL_SHELL: full thickness in metres; 0 = 2 voxels */
 } strata_volume_opts;
 
 /* Estimated active voxels for a mesh at a voxel size (upper bound used before
  * allocating: surface area / voxel^2 * band width, capped by the bounding box). */
 strata_status strata_volume_estimate(strata_context *ctx, const strata_geo *mesh,
                                      const strata_volume_opts *o, double *voxels, double *bytes);
-/* Closed mesh -> narrow-band signed distance level set. Refuses open meshes
- * (naming an open edge) and estimates past the context's memory cap. */
+/* Mesh -> narrow-band signed distance level set. With STRATA_FILL_CLOSED it
+ * refuses open meshes (naming an open edge); every fill refuses estimates past
+ * the context's memory cap before allocating. */
 strata_status strata_volume_from_mesh(strata_context *ctx, const strata_geo *mesh,
                                       const strata_volume_opts *o, strata_volume **out);
 strata_volume *strata_volume_retain(strata_volume *v);

@@ -39,7 +39,7 @@ static int l_tostring(lua_State *L) {
 /* {voxel = metres (required), band = half-width in voxels (default 3, >= 1)} */
 static void read_volume_opts(lua_State *L, int idx, const char *what, strata_volume_opts *o) {
     if (lua_isnoneornil(L, idx)) strata_lua_error(L, "%s: options {voxel = size in metres} are required", what);
-    strata_lua_check_keys(L, idx, what, STRATA_KEYS("voxel", "band"), 0);
+    strata_lua_check_keys(L, idx, what, STRATA_KEYS("voxel", "band", "fill", "thickness"), 0);
     lua_getfield(L, idx, "voxel");
     int missing = lua_isnil(L, -1);
     lua_pop(L, 1);
@@ -47,9 +47,24 @@ static void read_volume_opts(lua_State *L, int idx, const char *what, strata_vol
     o->voxel_size = strata_lua_opt_number(L, idx, "voxel", 0);
     o->band = strata_lua_opt_number(L, idx, "band", 3);
     if (!(o->band >= 1)) strata_lua_error(L, "%s: 'band' must be at least 1 voxel (got %f)", what, o->band);
+    lua_getfield(L, idx, "fill");
+    if (!lua_isnil(L, -1)) {
+        const char *f = lua_type(L, -1) == LUA_TSTRING ? lua_tostring(L, -1) : NULL;
+        if (f && strcmp(f, "closed") == 0) o->fill = STRATA_FILL_CLOSED;
+        else if (f && strcmp(f, "winding") == 0) o->fill = STRATA_FILL_WINDING;
+        else if (f && strcmp(f, "shell") == 0) o->fill = STRATA_FILL_SHELL;
+        else strata_lua_error(L, "%s: 'fill' must be \"closed\", \"winding\" or \"shell\" (got %s)", what,
+                              luaL_tolstring(L, -1, NULL));
+    }
+    lua_pop(L, 1);
+    o->thickness = strata_lua_opt_number(L, idx, "thickness", 0);
+    if (!(o->thickness >= 0) || !isfinite(o->thickness))
+        strata_lua_error(L, "%s: 'thickness' must be a finite number of metres >= 0 (got %f)", what, o->thickness);
+    if (o->thickness > 0 && o->fill != STRATA_FILL_SHELL)
+        strata_lua_error(L, "%s: 'thickness' applies only to fill = \"shell\"", what);
 }
 
-/* S.volume.from_mesh(mesh, {voxel = m, band = voxels}) */
+/* S.volume.from_mesh(mesh, {voxel = m, band = voxels, fill = "closed"|"winding"|"shell", thickness = m}) */
 int strata_lua_volume_from_mesh(lua_State *L) {
     strata_geo *g = strata_lua_check_mesh(L, 1);
     strata_volume_opts o = {0};

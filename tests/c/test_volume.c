@@ -86,7 +86,7 @@ static void test_sphere_round_trip(strata_context *ctx) {
     double mesh_vol = strata_geo_signed_volume(sphere);
     CHECK_NEAR(mesh_vol, 4.0 / 3.0 * PI, 0.02);
 
-    strata_volume_opts o = {0.04, 0, 0};
+    strata_volume_opts o = {0.04, 0, 0, STRATA_FILL_CLOSED, 0};
     double est_voxels = 0, est_bytes = 0;
     CHECK_OK(ctx, strata_volume_estimate(ctx, sphere, &o, &est_voxels, &est_bytes));
     strata_volume *v = NULL;
@@ -163,7 +163,7 @@ static void test_boxes(strata_context *ctx) {
     strata_geo *box = box_quads(ctx, lo, hi, 6);
     CHECK(box != NULL);
     CHECK_NEAR(strata_geo_signed_volume(box), 6.0, 1e-9);
-    strata_volume_opts o = {0.05, 2, 0};
+    strata_volume_opts o = {0.05, 2, 0, STRATA_FILL_CLOSED, 0};
     strata_volume *v = NULL;
     CHECK_OK(ctx, strata_volume_from_mesh(ctx, box, &o, &v));
     if (v) {
@@ -201,7 +201,7 @@ static void test_boxes(strata_context *ctx) {
     double hex_vol = strata_geo_signed_volume(hex);
     CHECK_NEAR(hex_vol, 1.5 * sqrt(3.0) * 2.0, 1e-5);
     strata_volume *vh = NULL;
-    strata_volume_opts oh = {0.05, 0, 0};
+    strata_volume_opts oh = {0.05, 0, 0, STRATA_FILL_CLOSED, 0};
     CHECK_OK(ctx, strata_volume_from_mesh(ctx, hex, &oh, &vh));
     if (vh) {
         strata_geo *m = NULL;
@@ -228,7 +228,7 @@ static void test_bad_voxels(strata_context *ctx) {
     strata_geo *box = box_quads(ctx, lo, hi, 6);
     double bad[] = {NAN, 0.0, -1.0, 1.5, INFINITY};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
-        strata_volume_opts o = {bad[i], 0, 0};
+        strata_volume_opts o = {bad[i], 0, 0, STRATA_FILL_CLOSED, 0};
         strata_volume *v = NULL;
         strata_clear_error(ctx);
         CHECK(strata_volume_from_mesh(ctx, box, &o, &v) == STRATA_ERR_INVALID);
@@ -237,7 +237,7 @@ static void test_bad_voxels(strata_context *ctx) {
         double vox;
         CHECK(strata_volume_estimate(ctx, box, &o, &vox, NULL) == STRATA_ERR_INVALID);
     }
-    strata_volume_opts bad_band = {0.1, 0.5, 0}, nan_band = {0.1, NAN, 0};
+    strata_volume_opts bad_band = {0.1, 0.5, 0, STRATA_FILL_CLOSED, 0}, nan_band = {0.1, NAN, 0, STRATA_FILL_CLOSED, 0};
     strata_volume *v = NULL;
     CHECK(strata_volume_from_mesh(ctx, box, &bad_band, &v) == STRATA_ERR_INVALID);
     CHECK(strstr(strata_last_error(ctx), "band") != NULL);
@@ -247,7 +247,7 @@ static void test_bad_voxels(strata_context *ctx) {
 
     /* Points only, NaN positions. */
     strata_geo *pts = strata_geo_new(STRATA_POINTS, 3);
-    strata_volume_opts ok = {0.1, 0, 0};
+    strata_volume_opts ok = {0.1, 0, 0, STRATA_FILL_CLOSED, 0};
     CHECK(strata_volume_from_mesh(ctx, pts, &ok, &v) == STRATA_ERR_INVALID);
     strata_geo_release(pts);
     strata_geo *nanbox = strata_geo_clone(box);
@@ -263,7 +263,7 @@ static void test_memory_cap(strata_context *ctx) {
     strata_geo *big = box_quads(ctx, lo, hi, 6);
     uint64_t old_cap = strata_context_memory_cap(ctx);
     strata_context_set_memory_cap(ctx, (uint64_t)64 << 20);
-    strata_volume_opts o = {0.01, 0, 0};
+    strata_volume_opts o = {0.01, 0, 0, STRATA_FILL_CLOSED, 0};
     strata_volume *v = NULL;
     double t0 = strata_now();
     CHECK(strata_volume_from_mesh(ctx, big, &o, &v) == STRATA_ERR_LIMIT);
@@ -278,7 +278,7 @@ static void test_memory_cap(strata_context *ctx) {
     double fit = p ? atof(p + 8) : 0;
     CHECK(fit > 0.01);
     double bytes = 0;
-    strata_volume_opts of = {fit * 1.001, 0, 0};
+    strata_volume_opts of = {fit * 1.001, 0, 0, STRATA_FILL_CLOSED, 0};
     CHECK_OK(ctx, strata_volume_estimate(ctx, big, &of, NULL, &bytes));
     CHECK(bytes <= (double)((uint64_t)64 << 20));
     of.voxel_size = fit * 0.99;
@@ -298,7 +298,7 @@ static void test_interrupt(strata_context *ctx) {
     strata_geo *sphere = uv_sphere(ctx, 1.0, 24, 48);
     int calls = 0;
     strata_context_set_progress(ctx, stop_at_30, &calls);
-    strata_volume_opts o = {0.05, 0, 0};
+    strata_volume_opts o = {0.05, 0, 0, STRATA_FILL_CLOSED, 0};
     strata_volume *v = NULL;
     CHECK(strata_volume_from_mesh(ctx, sphere, &o, &v) == STRATA_ERR_INTERRUPTED);
     CHECK(v == NULL);
@@ -323,7 +323,7 @@ static int files_equal(const char *a, const char *b) {
 
 static void test_files(strata_context *ctx) {
     strata_geo *sphere = uv_sphere(ctx, 1.0, 24, 48);
-    strata_volume_opts o = {0.05, 2.5, 0};
+    strata_volume_opts o = {0.05, 2.5, 0, STRATA_FILL_CLOSED, 0};
     strata_volume *v = NULL;
     CHECK_OK(ctx, strata_volume_from_mesh(ctx, sphere, &o, &v));
     const char *path = test_path("sphere.vdb");
@@ -396,7 +396,7 @@ static void test_threads(void) {
     strata_geo *box = box_quads(c1, lo, hi, 6);
     strata_geo *shapes[2] = {sphere, box};
     for (int k = 0; k < 2; k++) {
-        strata_volume_opts o = {0.025, 0, 0};
+        strata_volume_opts o = {0.025, 0, 0, STRATA_FILL_CLOSED, 0};
         strata_volume *v1 = NULL, *v2 = NULL;
         CHECK_OK(c1, strata_volume_from_mesh(c1, shapes[k], &o, &v1));
         CHECK_OK(c2, strata_volume_from_mesh(c2, shapes[k], &o, &v2));
@@ -420,7 +420,7 @@ static void test_threads(void) {
     }
     /* The process-wide cap coexists with the per-context arenas. */
     strata_vdb_set_threads(1);
-    strata_volume_opts o = {0.05, 0, 0};
+    strata_volume_opts o = {0.05, 0, 0, STRATA_FILL_CLOSED, 0};
     strata_volume *v = NULL;
     CHECK_OK(c2, strata_volume_from_mesh(c2, sphere, &o, &v));
     strata_volume_release(v);

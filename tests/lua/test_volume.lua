@@ -43,4 +43,16 @@ T.raises(function() S.volume.from_mesh(box, { voxel = 0.0005 }) end, "test_volum
 T.raises(function() S.volume.load(S.out "none.vdb") end, "none.vdb")
 T.raises(function() v:to_mesh { adaptivity = 2 } end, "adaptivity")
 
+-- open meshes: a sheet as a shell, a box without its top by winding number
+local sheet = S.grid { size = { 6, 6 }, cells = { 12, 12 } }
+local shell = S.volume.from_mesh(sheet, { voxel = 0.1, fill = "shell", thickness = 0.5 }):to_mesh {}
+T.check(shell:edges().closed, "a shell around a sheet is closed")
+-- area x thickness, plus the rounded rim: half a cylinder of radius 0.25 m along the 24 m border
+local expect = 36 * 0.5 + 24 * math.pi * 0.25 ^ 2 / 2
+T.near(shell:signed_volume(), expect, expect * 0.04, "shell volume")
+T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.1, fill = "solid" }) end, "'fill' must be")
+T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.1, thickness = 1 }) end, "'thickness' applies only")
+T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.1, fill = "shell", thickness = -1 }) end, "'thickness' must be")
+T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.5 }) end, 'fill = "winding"')
+
 T.done()
