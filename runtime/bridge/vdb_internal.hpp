@@ -139,6 +139,11 @@ inline strata_status finish_volume(strata_context *ctx, const char *what, bool s
     return STRATA_OK;
 }
 
+/* `g` (active voxels: approximately a signed distance) re-normalised to a
+ * true signed distance level set of its zero crossing with a half-width of
+ * `band` voxels (fast sweeping; vdb_ops.cpp). */
+FloatGrid::Ptr renormalise_level_set(FloatGrid::Ptr g, double band, bool lipschitz);
+
 } // namespace strata_vdb
 
 #endif

@@ -35,6 +35,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 using namespace strata_vdb;
 
@@ -175,6 +176,14 @@ FloatGrid::Ptr renormalise(FloatGrid::Ptr g, double band, bool lipschitz) {
     return r;
 }
 
+} // namespace
+
+FloatGrid::Ptr strata_vdb::renormalise_level_set(FloatGrid::Ptr g, double band, bool lipschitz) {
+    return renormalise(g, band, lipschitz);
+}
+
+namespace {
+
 /* The smooth CSG proper (inside the arena). A and B share one transform and
  * have a half-width of at least `band_in` voxels.
  *
@@ -223,6 +232,88 @@ FloatGrid::Ptr smooth_csg(const FloatGrid &A, const FloatGrid &B, strata_csg_op 
      * derivative cancels where 0 < h < 1), a convex combination of unit
      * vectors: 1-Lipschitz, as are min and max. */
     return renormalise(base, band_out, true);
+}
+
+
+/* Where a smooth CSG can differ from the exact one. The smooth op changes a
+ * value only where |a - b| < r, and the result matters only within its band,
+ * so only where both true distances are under band_in * h: inside both
+ * inputs' active bounds grown by band_in voxels (outside an input's band its
+ * true distance is at least its band). `replace` grows that core by the
+ * result's band and the fillet's reach (r / h), so every voxel whose distance
+ * the re-normalised blend can change lies in it; `compute` grows `replace` by
+ * band_in + 2 more voxels, so clipping the inputs there cannot disturb the
+ * widening or the re-normalisation inside `replace` (each reads at most band_in
+ * voxels away). None when the blend could reach most of both inputs anyway
+ * (then the whole-grid path is as fast). */
+struct BlendRegion {
+    openvdb::CoordBBox core, replace, compute;
+};
+
+std::optional<BlendRegion> blend_region(const strata_volume &a, const strata_volume &b, double band_in,
+                                        double band_out, double r_voxels) {
+    if (a.bbox.empty() || b.bbox.empty()) return std::nullopt;
+    BlendRegion reg;
+    openvdb::CoordBBox ga = a.bbox, gb = b.bbox;
+    ga.expand((int)band_in);
+    gb.expand((int)band_in);
+    reg.core = ga;
+    reg.core.intersect(gb);
+    reg.replace = reg.core;
+    reg.replace.expand((int)std::ceil(band_out + r_voxels) + 2);
+    reg.compute = reg.replace;
+    reg.compute.expand((int)band_in + 2);
+    /* worth it only when the blend is a small part of the larger input */
+    const double vc = (double)reg.compute.volume(), va = (double)a.bbox.volume(), vb = (double)b.bbox.volume();
+    if (reg.core.empty() || vc > 0.5 * std::max(va, vb)) return std::nullopt;
+    return reg;
+}
+
+/* The smooth CSG restricted to a region (see blend_region): the exact
+ * boolean everywhere, with the smooth result (smooth_csg of the inputs
+ * clipped to reg.compute and widened there) copied over its active voxels in
+ * reg.replace. The exact boolean's inactive values keep the inside/outside
+ * sign outside the blend's band. The band guaranteed is the narrower input's
+ * (as for the exact boolean). Deterministic: every step is per voxel or an
+ * OpenVDB tool already used above. */
+FloatGrid::Ptr local_smooth_csg(const strata_volume &a, const strata_volume &b, strata_csg_op op, double r,
+                                double band_in, double band_out, const BlendRegion &reg,
+                                ProgressInterrupter *interrupter) {
+    namespace vt = openvdb::tools;
+    auto clipped = [&](const strata_volume &v) {
+        FloatGrid::Ptr c = v.grid->deepCopy();
+        c->clip(reg.compute);
+        return v.band < band_in ? widen_band(*c, v.band, band_in) : c;
+    };
+    FloatGrid::Ptr A = clipped(a);
+    if (interrupter->wasInterrupted() || !A) return nullptr;
+    FloatGrid::Ptr B = clipped(b);
+    if (interrupter->wasInterrupted() || !B) return nullptr;
+    FloatGrid::Ptr blend = smooth_csg(*A, *B, op, r, band_out, interrupter);
+    A.reset();
+    B.reset();
+    if (interrupter->wasInterrupted() || !blend) return nullptr;
+    blend->clip(reg.replace);
+
+    FloatGrid::Ptr base = op == STRATA_CSG_UNION      ? vt::csgUnionCopy(*a.grid, *b.grid)
+                          : op == STRATA_CSG_SUBTRACT ? vt::csgDifferenceCopy(*a.grid, *b.grid)
+                                                      : vt::csgIntersectionCopy(*a.grid, *b.grid);
+    if (interrupter->wasInterrupted()) return nullptr;
+    using TreeT = FloatGrid::TreeType;
+    using LeafT = TreeT::LeafNodeType;
+    const float bg = base->background();
+    openvdb::tree::LeafManager<TreeT> leaves(base->tree());
+    leaves.foreach([&](LeafT &leaf, size_t) {
+        if (!leaf.getNodeBoundingBox().hasOverlap(reg.replace)) return;
+        for (auto it = leaf.beginValueOn(); it; ++it)
+            if (reg.replace.isInside(it.getCoord())) {
+                float x = *it;
+                leaf.setValueOff(it.pos(), x < 0 ? -bg : bg);
+            }
+    });
+    vt::compReplace(*base, *blend);
+    vt::pruneLevelSet(base->tree());
+    return base;
 }
 
 /* Filters share this: copy, run f on a LevelSetFilter of the copy, wrap. */
@@ -306,7 +397,7 @@ strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, con
         if (s != STRATA_OK) return s;
 
         if (widen_a || widen_b)
-            strata_warn(ctx, "%s: smooth radius %g m needs a band of %.0f voxels; widened from %g", what, r, band_in,
+            strata_note(ctx, "%s: smooth radius %g m needs a band of %.0f voxels; widened from %g", what, r, band_in,
                         widen_a && widen_b ? std::min(a->band, b->band) : widen_a ? a->band : b->band);
 
         s = strata_progress(ctx, what, 0.0);
@@ -323,6 +414,8 @@ strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, con
                 g = op == STRATA_CSG_UNION      ? vt::csgUnionCopy(*a->grid, *b->grid)
                     : op == STRATA_CSG_SUBTRACT ? vt::csgDifferenceCopy(*a->grid, *b->grid)
                                                 : vt::csgIntersectionCopy(*a->grid, *b->grid);
+            } else if (auto region = blend_region(*a, *b, band_in, band_out, r / h)) {
+                g = local_smooth_csg(*a, *b, op, r, band_in, band_out, *region, &interrupter);
             } else {
                 FloatGrid::ConstPtr A = a->grid, B = b->grid;
                 if (widen_a) A = widen_band(*a->grid, a->band, band_in);
@@ -387,7 +480,7 @@ strata_status strata_volume_noise(strata_context *ctx, const strata_volume *v, c
          * input's band); the user is told only when the amplitude is more
          * than the band itself, i.e. when the noise reaches past it. */
         if (std::fabs(amp) > band * h)
-            strata_warn(ctx, "%s: amplitude %g m needs a band of %.0f voxels; widened from %g", what, amp, band_in,
+            strata_note(ctx, "%s: amplitude %g m needs a band of %.0f voxels; widened from %g", what, amp, band_in,
                         band);
         s = strata_progress(ctx, what, 0.0);
         if (s != STRATA_OK) return s;

@@ -16,6 +16,8 @@ struct strata_context {
     void *progress_user;
     strata_warn_fn warn;
     void *warn_user;
+    strata_warn_fn note;
+    void *note_user;
 };
 
 const char *strata_status_name(strata_status s) {
@@ -101,6 +103,21 @@ void strata_warn(strata_context *ctx, const char *fmt, ...) {
     va_end(ap);
     if (ctx && ctx->warn) ctx->warn(ctx->warn_user, buf);
     else fprintf(stderr, "strata: warning: %s\n", buf);
+}
+
+void strata_context_set_note(strata_context *ctx, strata_warn_fn fn, void *user) {
+    ctx->note = fn;
+    ctx->note_user = user;
+}
+
+void strata_note(strata_context *ctx, const char *fmt, ...) {
+    if (!ctx || !ctx->note) return;
+    char buf[2048];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    ctx->note(ctx->note_user, buf);
 }
 
 double strata_now(void) {

@@ -75,6 +75,15 @@ void strata_warn(strata_context *ctx, const char *fmt, ...)
     ;
 typedef void (*strata_warn_fn)(void *user, const char *message);
 void strata_context_set_warn(strata_context *ctx, strata_warn_fn fn, void *user);
+/* Notes: what an operation did on its own that the user may want to know but
+ * need not act on (a band widened automatically, say). The host prints them
+ * unless --quiet; without a note function they are dropped. */
+void strata_note(strata_context *ctx, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+void strata_context_set_note(strata_context *ctx, strata_warn_fn fn, void *user);
 
 /* ---- allocation: all runtime allocations go through these so tests can
  * inject failures (strata_alloc_fail_after). ---- */

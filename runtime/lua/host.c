@@ -174,6 +174,11 @@ static void on_warn_paths(void *user, const char *msg) {
     print_message("strata: warning: ", msg, w->staging, w->out);
 }
 
+static void on_note_paths(void *user, const char *msg) {
+    warn_paths *w = user;
+    print_message("strata: note: ", msg, w->staging, w->out);
+}
+
 /* ---- the output manifest: out/.strata-outputs lists the files the last
  * successful run wrote, so the next run can remove the ones it no longer
  * writes (a renamed output must not leave the old file behind to be picked up
@@ -312,6 +317,7 @@ int strata_host_run(const strata_host_opts *o) {
     snprintf(staging, sizeof staging, "%s/.staging-%ld", out, (long)getpid());
     warn_paths wp = {staging, out};
     strata_context_set_warn(ctx, on_warn_paths, &wp);
+    if (!o->quiet) strata_context_set_note(ctx, on_note_paths, &wp);
     struct stat out_st;
     int out_existed = stat(out, &out_st) == 0;
     if (out_existed) remove_stale(out);

@@ -32,7 +32,7 @@ static strata_geo *box(strata_context *ctx, double x0, double y0, double z0, dou
 }
 
 static strata_volume *vol(strata_context *ctx, strata_geo *g, double voxel) {
-    strata_volume_opts o = {voxel, 0, 0};
+    strata_volume_opts o = {voxel, 0, 0, STRATA_FILL_CLOSED, 0};
     strata_volume *v = NULL;
     CHECK(g != NULL);
     if (!g) return NULL;
@@ -383,6 +383,7 @@ static void test_noise(strata_context *ctx) {
 int main(void) {
     strata_context *ctx = strata_context_new();
     strata_context_set_warn(ctx, keep_warning, NULL);
+    strata_context_set_note(ctx, keep_warning, NULL); /* band widening is a note */
     test_smooth_union_spheres(ctx);
     test_through_hole(ctx);
     test_bad_input(ctx);
