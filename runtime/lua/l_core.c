@@ -1,5 +1,6 @@
 /* The raw C module "strata.core": constructors, loading, hashing, random
  * numbers. lua/strata/init.lua wraps it into the friendly API. */
+#define _POSIX_C_SOURCE 200809L /* getrusage */
 #include "lua/lstrata.h"
 #include "io/io.h"
 #include "ray/ray.h"
@@ -9,6 +10,7 @@
 #include <string.h>
 #include <errno.h>
 #include <sys/stat.h>
+#include <sys/resource.h>
 
 int strata_lua_array_new(lua_State *L);
 int strata_lua_volume_from_mesh(lua_State *L);
@@ -251,6 +253,16 @@ static int l_rng(lua_State *L) {
 static int l_threads(lua_State *L) { lua_pushinteger(L, strata_context_threads(strata_lua_ctx(L))); return 1; }
 static int l_now(lua_State *L) { lua_pushnumber(L, strata_now()); return 1; }
 
+/* peak_memory() -> bytes: the process's peak resident set so far (getrusage
+ * ru_maxrss, which Linux reports in KiB). For benchmarks: run one measurement
+ * per process, since the peak never goes down. */
+static int l_peak_memory(lua_State *L) {
+    struct rusage ru;
+    if (getrusage(RUSAGE_SELF, &ru) != 0) return strata_lua_error(L, "peak_memory: getrusage failed");
+    lua_pushinteger(L, (lua_Integer)ru.ru_maxrss * 1024);
+    return 1;
+}
+
 /* preview(path, meshes_table [, {width, height, azimuth, elevation, colour}]) */
 static int l_preview(lua_State *L) {
     const char *path = luaL_checkstring(L, 1);
@@ -321,7 +333,7 @@ int luaopen_strata_core(lua_State *L) {
     static const luaL_Reg fns[] = {
         {"grid", l_grid}, {"heightmap", l_heightmap}, {"mesh", l_mesh}, {"points", l_points}, {"curve", l_curve}, {"load", l_load},
         {"array", strata_lua_array_new}, {"hash", l_hash}, {"rng", l_rng}, {"threads", l_threads},
-        {"now", l_now}, {"preview", l_preview}, {"saved", l_saved}, {"where", l_where}, {"error", l_error},
+        {"now", l_now}, {"peak_memory", l_peak_memory}, {"preview", l_preview}, {"saved", l_saved}, {"where", l_where}, {"error", l_error},
         {"warn", l_warn}, {"run", l_run}, {"mkdirs", l_mkdirs}, {"volume_from_mesh", strata_lua_volume_from_mesh},
         {"volume_estimate", strata_lua_volume_estimate}, {"volume_load", strata_lua_volume_load}, {NULL, NULL}};
     strata_lua_open_geo(L);
