@@ -166,6 +166,46 @@ static void test_smooth_union_spheres(strata_context *ctx) {
 
 /* A slab minus a tube through it: a through-hole, genus 1, so V - E + F = 0;
  * exact and smooth. */
+/* A small sphere on a big slab: the blend touches a small part of the slab,
+ * so only that part is widened, blended and re-normalised (blend_region in
+ * vdb_ops.cpp). The result must be one closed surface with no seam where the
+ * blended part meets the exact rest, the slab's top must be untouched away
+ * from the sphere, and the fillet must add volume within its bound. */
+static void test_local_smooth_union(strata_context *ctx) {
+    const double h = 0.1, r = 0.4;
+    const double c[3] = {0, 1.5, 0};
+    strata_volume *slab = vol(ctx, box(ctx, -12, -1, -12, 12, 1, 12), h);
+    strata_volume *ball = vol(ctx, sphere(ctx, c, 1.0, 0), h);
+    strata_volume *exact = csg(ctx, slab, ball, STRATA_CSG_UNION, 0);
+    strata_volume *smooth = csg(ctx, slab, ball, STRATA_CSG_UNION, r);
+    strata_geo *me = mesh_of(ctx, exact, 1), *ms = mesh_of(ctx, smooth, 1);
+    CHECK(closed_euler(ctx, ms) == 2);
+    if (me && ms) {
+        double ve = strata_geo_signed_volume(me), vs = strata_geo_signed_volume(ms);
+        /* the ring where the sphere meets the slab's top: radius sqrt(1 - 0.5^2) */
+        double rc = sqrt(1 - 0.25), bound = 2 * PI * rc * r * r;
+        CHECK(vs > ve + 0.05 * bound);
+        CHECK(vs < ve + bound);
+        /* away from the sphere the top is the slab's own, exactly as the exact union meshes it */
+        const float *P = strata_geo_P(ms);
+        double worst = 0;
+        for (size_t i = 0; i < ms->npoints; i++) {
+            double x = P[3 * i], y = P[3 * i + 1], z = P[3 * i + 2];
+            if (y > 0.5 && x * x + z * z > 3 * 3 && fabs(x) < 11 && fabs(z) < 11) worst = fmax(worst, fabs(y - 1));
+        }
+        CHECK(worst < 0.01 * h);
+    }
+    /* the same bytes for 1 and 2 threads */
+    strata_context_set_threads(ctx, 1);
+    strata_volume *one = csg(ctx, slab, ball, STRATA_CSG_UNION, r);
+    strata_context_set_threads(ctx, 2);
+    CHECK(one && smooth && strata_volume_hash(one) == strata_volume_hash(smooth));
+    strata_geo_release(me);
+    strata_geo_release(ms);
+    strata_volume *vs[] = {slab, ball, exact, smooth, one};
+    for (size_t i = 0; i < sizeof vs / sizeof *vs; i++) strata_volume_release(vs[i]);
+}
+
 static void test_through_hole(strata_context *ctx) {
     const double h = 0.1;
     strata_volume *slab = vol(ctx, box(ctx, -2, -0.5, -2, 2, 0.5, 2), h);
@@ -385,6 +425,7 @@ int main(void) {
     strata_context_set_warn(ctx, keep_warning, NULL);
     strata_context_set_note(ctx, keep_warning, NULL); /* band widening is a note */
     test_smooth_union_spheres(ctx);
+    test_local_smooth_union(ctx);
     test_through_hole(ctx);
     test_bad_input(ctx);
     test_filters(ctx);
