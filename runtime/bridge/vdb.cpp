@@ -923,6 +923,11 @@ strata_status strata_volume_to_mesh(strata_context *ctx, const strata_volume *v,
             openvdb::tools::volumeToMesh(*mesh_grid, points, triangles, quads, iso, adaptivity, true);
         });
         fine.reset(); /* the mesh arrays are made; the fine grid is no longer needed */
+        /* OpenVDB 10's volumeToMesh takes no interrupter, so a stop request
+         * made while it runs is honoured here, before the output is built
+         * (the rebuild at a finer resolution above is interruptible). */
+        s = strata_progress(ctx, what, 0.8);
+        if (s != STRATA_OK) return s;
 
         size_t ntris = triangles.size() + 2 * quads.size();
         if (points.size() > (size_t)UINT32_MAX || ntris > (size_t)UINT32_MAX / 3)
