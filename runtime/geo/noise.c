@@ -4,38 +4,14 @@
  * permutation table, the gradient of a lattice corner is chosen by hashing its
  * integer coordinates with the seed, so the noise has no 256-cell period and is a
  * pure function of world position and seed (tiles agree on their halo). */
+#define STRATA_NOISE_INTERNAL
 #include "geo/noise.h"
 #include <math.h>
 
-static inline uint32_t corner_hash(uint64_t seed, int32_t x, int32_t y, int32_t z) {
-    /* A murmur3-style finaliser over the mixed coordinates: cheap and well spread. */
-    uint64_t h = seed ^ 0x9E3779B97F4A7C15ULL;
-    h ^= (uint64_t)(uint32_t)x * 0xFF51AFD7ED558CCDULL;
-    h = (h ^ (h >> 29)) * 0xC4CEB9FE1A85EC53ULL;
-    h ^= (uint64_t)(uint32_t)y * 0x9E3779B185EBCA87ULL;
-    h = (h ^ (h >> 32)) * 0xFF51AFD7ED558CCDULL;
-    h ^= (uint64_t)(uint32_t)z * 0xC2B2AE3D27D4EB4FULL;
-    h = (h ^ (h >> 29)) * 0xC4CEB9FE1A85EC53ULL;
-    return (uint32_t)(h >> 32);
-}
-
-static inline float grad(uint32_t h, float x, float y, float z) {
-    /* the 12 directions to the edges of a cube, picked without bias (h % 12) */
-    switch (h % 12u) {
-    case 0: return x + y;
-    case 1: return -x + y;
-    case 2: return x - y;
-    case 3: return -x - y;
-    case 4: return x + z;
-    case 5: return -x + z;
-    case 6: return x - z;
-    case 7: return -x - z;
-    case 8: return y + z;
-    case 9: return -y + z;
-    case 10: return y - z;
-    default: return -y - z;
-    }
-}
+/* corner_hash and grad are shared with the other noise files (noise.h,
+ * STRATA_NOISE_INTERNAL); the canyon terrain depends on them bit for bit. */
+#define corner_hash strata_noise_corner_hash
+#define grad strata_noise_grad12
 
 static inline float fade(float t) { return t * t * t * (t * (t * 6 - 15) + 10); }
 static inline float lerp(float t, float a, float b) { return a + t * (b - a); }
@@ -67,7 +43,7 @@ float strata_noise_fbm(const strata_fbm_opts *o, float x, float y, float z) {
     float amp = 1, sum = 0, norm = 0;
     for (int i = 0; i < oct; i++) {
         /* each octave has its own seed so octaves do not line up at the origin */
-        sum += amp * strata_noise_perlin(o->seed + (uint64_t)i * 0x632BE59BD9B4E019ULL, x * fx, y * fy, z * fz);
+        sum += amp * strata_noise_perlin(strata_noise_octave_seed(o->seed, i), x * fx, y * fy, z * fz);
         norm += amp;
         amp *= gain;
         fx *= lac; fy *= lac; fz *= lac;
