@@ -1,11 +1,13 @@
--- bench_volume: the volume stage of the real canyon recipe, timed per operation.
--- Wraps S.volume.from_mesh and the volume methods with timers, runs
--- recipes/canyon.lua unchanged (its -p overrides apply, e.g. -p voxel=0.25),
--- and prints one JSON object: voxels/s for from_mesh and CSG, triangles/s for
--- to_mesh, and the process's peak resident memory.
--- Run one voxel size per process (the peak never goes down):
---   ./build/strata run bench/bench_volume.lua --out /tmp/bv -p voxel=0.25 --quiet
--- bench/run_volume.sh runs it at 0.5 m and 0.25 m.
+-- bench_canyon: the real canyon recipe, timed per operation.
+-- Wraps S.volume.from_mesh, the volume methods and the detail methods
+-- (subdivide, displace, distance_to) with timers, runs recipes/canyon.lua
+-- unchanged (its -p overrides apply, e.g. -p voxel=0.25), and prints one JSON
+-- object: voxels/s for from_mesh and CSG, triangles/s for to_mesh and
+-- subdivide (output faces), points/s for displace and distance_to, and the
+-- process's peak resident memory.
+-- Run one configuration per process (the peak never goes down):
+--   ./build/strata run bench/bench_canyon.lua --out /tmp/bc -p voxel=0.25 --quiet
+-- bench/run_canyon.sh runs it at 0.5 m and 0.25 m, 1 and 2 threads.
 local S = require "strata"
 local core = require "strata.core"
 
@@ -40,11 +42,28 @@ local function patch(volume)
   end
 end
 
+-- the detail methods live in the shared geometry method table
+local gm = core.geo_methods
+local function wrap_geo(name, unit, count)
+  local f = gm[name]
+  if not f then return end
+  gm[name] = function(g, ...)
+    local t0 = core.now()
+    local r, extra = f(g, ...)
+    add(name, unit, core.now() - t0, count(g, r))
+    return r, extra
+  end
+end
+wrap_geo("subdivide", "faces", function(_, r) return r:face_count() end)
+wrap_geo("displace", "points", function(g) return g:point_count() end)
+wrap_geo("distance_to", "points", function(g) return g:point_count() end)
+
 local from_mesh = S.volume.from_mesh
 S.volume.from_mesh = function(mesh, opts)
   local t0 = core.now()
   local v = from_mesh(mesh, opts)
   add("from_mesh", "voxels", core.now() - t0, v:voxel_count())
+  if os.getenv("BENCH_VERBOSE") then io.stderr:write(string.format("from_mesh %s: %.3f s, %d voxels\n", tostring(mesh), core.now() - t0, v:voxel_count())) end
   patch(v)
   return v
 end

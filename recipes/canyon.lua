@@ -4,7 +4,8 @@
 -- into an embankment; a second path stamped as a flat plateau; a tunnel tube
 -- under the embankment and an arch solid. Volume (3.2 to 3.4): the stamped
 -- terrain is extruded, carved by the tunnel, joined smoothly to the arch, meshed,
--- fused, and cut down to the faces that belong to a source.
+-- fused, and cut down to the faces that belong to a source. Detail (4): the
+-- surface is subdivided and displaced into rock, masked so the paths stay clean.
 -- Run: strata run recipes/canyon.lua --preview   (outputs in out/canyon/)
 local S = require "strata"
 
@@ -30,6 +31,11 @@ local P = S.params {
   arch_blend = 2,       -- metres of smooth blend where the arch meets the ground (0: a sharp join)
   tunnel_blend = 0,     -- metres of smooth blend at the tunnel mouths
   tunnel_radius = 3.5,  -- metres
+  detail = {
+    levels = 1,         -- loop subdivision levels (each x4 triangles; 0: none)
+    clear = 6,          -- metres from a path over which the rock fades in
+    rock = 1.2,         -- metres of rock displacement
+  },
 }
 
 local layout = S.stage("layout", function()
@@ -111,10 +117,40 @@ local surface = S.stage("shape", { layout, stamped }, function(l, ground)
   return kept:crop { min = { -P.size / 2, -P.size / 2 }, max = { P.size / 2, P.size / 2 } }
 end)
 
-S.stage("export", { layout, surface }, function(l, g)
+
+-- detail (report chapter 4): the rough surface becomes rock while the paths
+-- stay clean. The masks are made on the rough surface and subdivision carries
+-- them to the dense one (float point attributes are interpolated); face
+-- sources and groups are inherited by every child face.
+local detailed = S.stage("detail", { layout, surface }, function(l, g)
+  -- 0 on a path, easing to 1 over P.detail.clear metres from it (3D distance,
+  -- so the tunnel under the embankment is rock, not path)
+  local m = g:distance_to(l.targets[1], { blend = P.detail.clear, mode = "3d", name = "track_mask" })
+             :distance_to(l.targets[2], { blend = P.detail.clear, mode = "3d", name = "plateau_mask" })
+  local dense = P.detail.levels > 0 and m:subdivide { levels = P.detail.levels, scheme = "loop" } or m
+  -- more rock where the ground is steep: 0.3 of it on flat ground, all of it
+  -- on walls, ceilings and the arch's underside
+  local steep = (1 - dense:attr("N"):component(2):abs()):remap(0.15, 0.6, 0.3, 1)
+  local mask = dense:attr "track_mask" * dense:attr "plateau_mask" * steep
+  local rock, d = dense:displace { mask = mask, layers = {
+    -- blobby rock: warped cellular lumps pushed out (report 4.3 "perturbed Worley")
+    { noise = { type = "worley", feature = "f1", frequency = 0.25, seed = P.seed, fractal = "fbm", octaves = 3,
+                warp = { noise = { type = "simplex", frequency = 0.1, seed = P.seed + 1 }, amplitude = 1.5 } },
+      amplitude = P.detail.rock, offset = -0.5 * P.detail.rock },
+    -- sediment layers: a higher frequency in Y gives horizontal bands
+    { noise = { type = "perlin", frequency = { 0.08, 0.9, 0.08 }, seed = P.seed + 2 }, amplitude = 0.3 * P.detail.rock },
+    -- cracks: ridged cellular veins pushed in
+    { noise = { type = "veins", frequency = 0.15, seed = P.seed + 3, width = 0.06 }, amplitude = 0.4 * P.detail.rock,
+      invert = true },
+  } }
+  S.log("detail: %s, displacement %.2f to %.2f m", tostring(rock), d.min, d.max)
+  return rock
+end)
+S.stage("export", { layout, detailed }, function(l, g)
   -- face sources and groups drive the later stages (UVs per source); the
   -- interchange formats here do not hold them
   local out = g:remove("source"):remove("group:terrain"):remove("group:tunnel"):remove("group:arch")
+               :remove("track_mask"):remove("plateau_mask")
   out:save(S.out "terrain.glb")
   out:save(S.out "terrain.obj")
   -- the layout's own geometry, as OBJ (keeps UVs and face groups) for the next stages and for DCC tools

@@ -1,8 +1,12 @@
 -- Checks a mesh file's properties; used by the end-to-end tests.
--- strata run tests/recipes/check_mesh.lua -p path=FILE -p closed=true -p min_triangles=N
+-- strata run tests/recipes/check_mesh.lua -p path=FILE -p closed=true -p min_triangles=N [-p weld=true]
+-- weld: glTF stores a vertex per distinct uv, so a closed mesh with uv seams
+-- loads with coincident points; weld merges only points at the same position
+-- (so a crack opened by displacing the two sides of a seam differently fails)
 local S = require "strata"
-local P = S.params { path = "", closed = true, min_triangles = 1 }
+local P = S.params { path = "", closed = true, min_triangles = 1, weld = false }
 local m = S.load(P.path)
+if P.weld then m = m:fuse { distance = 1e-6 } end
 local function fail(msg) error(P.path .. ": " .. msg, 0) end
 if m:face_count() < P.min_triangles then fail(("%d faces, expected at least %d"):format(m:face_count(), P.min_triangles)) end
 if m:has_nonfinite() then fail("has NaN or Inf values") end

@@ -14,7 +14,7 @@ check "no staging folder left" bash -c "! ls -a '$tmp/default' | grep -q staging
 # only along the level's border), no NaN
 check "glb surface, no NaN" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.glb" -p min_triangles=10000 -p closed=false
 check "obj surface, no NaN" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.obj" -p min_triangles=10000 -p closed=false
-check "walls and bottom removed" "$bin" run tests/recipes/check_canyon.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.obj"
+check "walls and bottom removed" "$bin" run tests/recipes/check_canyon.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.glb"
 # the layout's solids are closed, ready for the volume stage; the paths exist
 for f in tunnel arch; do
   check "$f solid closed" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/inputs/$f.obj" -p min_triangles=100
@@ -39,6 +39,12 @@ for f in terrain.glb terrain.obj preview.png; do
   check "$f identical run to run" cmp -s "$tmp/t2/$f" "$tmp/t2b/$f"
 done
 check "another seed gives another terrain" bash -c "! cmp -s '$tmp/t2/terrain.glb' '$tmp/s4/terrain.glb'"
+
+# rock assets from primitives: three closed, displaced meshes
+check "rocks recipe" "$bin" run recipes/rocks.lua --out "$tmp/rocks" -p levels=3 --quiet
+for f in boulder slab ring; do
+  check "rock $f closed" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/rocks/$f.glb" -p min_triangles=1000 -p weld=true
+done
 
 # the second example recipe runs too
 check "island recipe" "$bin" run recipes/island.lua --out "$tmp/island" -p cells=40 --quiet
