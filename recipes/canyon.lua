@@ -33,8 +33,8 @@ local P = S.params {
   tunnel_radius = 3.5,  -- metres
   detail = {
     levels = 1,         -- loop subdivision levels (each x4 triangles; 0: none)
-    clear = 6,          -- metres from a path over which the rock fades in
-    rock = 1.2,         -- metres of rock displacement
+    clear = 4,          -- metres from a path over which the rock fades in
+    rock = 1.8,         -- metres of rock displacement
   },
 }
 
@@ -158,5 +158,9 @@ S.stage("export", { layout, detailed }, function(l, g)
   l.subtract[1]:save(S.out "inputs/tunnel.obj")
   l.add[1]:save(S.out "inputs/arch.obj")
   S.preview(g)
+  -- with --preview, close-ups of the rock: the arch and the plateau's edge, and
+  -- the canyon where it passes the tunnel under the embankment
+  S.view("closeup_arch", g:crop { min = { -75, -40 }, max = { -5, 30 } }, { azimuth = 210, elevation = 28 })
+  S.view("closeup_canyon", g:crop { min = { -30, -50 }, max = { 40, 20 } }, { azimuth = 40, elevation = 32 })
   S.log("terrain: %s", tostring(g))
 end)

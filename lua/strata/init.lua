@@ -159,6 +159,21 @@ function S.preview(...)
   end
 end
 
+-- S.view(name, mesh, ... [, opts]): an extra preview image, name.png, rendered
+-- with --preview only (a close-up of a detail, say); opts as for S.preview.
+local views = {}
+function S.view(name, ...)
+  if type(name) ~= "string" or not name:match("^[%w_%-]+$") then
+    core.error("S.view: the first argument is the image's name (letters, digits, _ and -), got " .. tostring(name))
+  end
+  local meshes, opts = {}, {}
+  for _, v in ipairs({...}) do
+    if type(v) == "table" then opts = v else meshes[#meshes + 1] = v end
+  end
+  if #meshes == 0 then core.error("S.view '" .. name .. "': no mesh to render") end
+  views[#views + 1] = { name = name, meshes = meshes, opts = opts }
+end
+
 function S._finish()
   local overrides = run.overrides or {}
   if declared == nil and next(overrides) ~= nil then
@@ -174,6 +189,11 @@ function S._finish()
       local t0 = core.now()
       core.preview(run.staging .. "/preview.png", meshes, preview_opts)
       S.log("preview    %.3f s", core.now() - t0)
+    end
+    for _, v in ipairs(views) do
+      local t0 = core.now()
+      core.preview(run.staging .. "/" .. v.name .. ".png", v.meshes, v.opts)
+      S.log("view %-6s %.3f s", v.name, core.now() - t0)
     end
   end
 end
