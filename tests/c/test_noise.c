@@ -5,10 +5,16 @@
  * Worley F1 == 0 at feature points and F2 >= F1, per-axis frequency, bulk ==
  * single point and 1 thread == 2 threads, spec validation, and masked
  * displacement (mask 0 leaves P bit for bit, mask 1 moves by the expected
- * amount along N). */
+ * amount along N). Worley and cellular veins pinned by golden hashes (taken
+ * with the per-sample search, before the batched vector paths), and every
+ * vector path this CPU has (SSE2, AVX2, AVX-512F) bit for bit equal to the
+ * per-sample search on 10^6 samples per spec. */
+/* internal: the worley vector-path cap (strata_noise_worley_simd_level_) */
+#define STRATA_NOISE_INTERNAL
 #include "testutil.h"
 #include "geo/displace.h"
 #include "geo/noise.h"
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -169,6 +175,92 @@ static void test_determinism(strata_context *ctx) {
     CHECK(single_same);
     CHECK(seed_changes);
     free(a); free(b); free(c); free(P); free(specs);
+}
+
+/* Worley and cellular veins specs whose output is pinned by golden hashes:
+ * every feature and metric at jitter 1 and 0.6, and cellular veins per metric.
+ * Frequencies and offsets are powers of two and halves so that the lattice
+ * points below stay on cell corners, faces and centres. */
+static int worley_golden_specs(strata_noise_spec *out) {
+    static const float jit[2] = {1.0f, 0.6f};
+    int n = 0;
+    for (int f = 0; f < 3; f++)
+        for (int m = 0; m < 3; m++)
+            for (int j = 0; j < 2; j++) {
+                strata_noise_spec *s = &out[n++];
+                strata_noise_spec_default(s);
+                s->type = STRATA_NOISE_WORLEY;
+                s->feature = (strata_worley_feature)f;
+                s->metric = (strata_worley_metric)m;
+                s->jitter = jit[j];
+                s->seed = 40 + (uint64_t)n;
+                s->frequency[0] = 1; s->frequency[1] = 2; s->frequency[2] = 0.5f;
+                s->offset[1] = 0.5f; s->offset[2] = -3;
+            }
+    for (int m = 0; m < 3; m++) {
+        strata_noise_spec *s = &out[n++];
+        strata_noise_spec_default(s);
+        s->type = STRATA_NOISE_VEINS;
+        s->veins_base = STRATA_VEINS_CELLULAR;
+        s->veins_width = 0.25f;
+        s->metric = (strata_worley_metric)m;
+        s->seed = 70 + (uint64_t)m;
+        s->frequency[0] = 1; s->frequency[1] = 2; s->frequency[2] = 0.5f;
+    }
+    return n;
+}
+
+/* 10^6 points in a 120 m cube; the first 5% on lattice corners, faces and
+ * centres (where the nearer / farther face choice and the bounds tie), and a
+ * few with no cell (NaN, infinite, past 2^30) */
+static float *worley_golden_points(void) {
+    float *P = malloc(NBIG * 3 * sizeof *P);
+    for (size_t i = 0; i < 3 * (size_t)NBIG; i++) P[i] = 60 * (2 * strata_rng_float(21, 0, i) - 1);
+    for (size_t i = 0; i < NBIG / 20; i++)
+        for (int k = 0; k < 3; k++) P[3 * i + k] = floorf(P[3 * i + k]) + 0.25f * (float)((i + (size_t)k) % 3);
+    P[3 * 7] = NAN;
+    P[3 * 8 + 1] = INFINITY;
+    P[3 * 9 + 2] = 3e9f;
+    return P;
+}
+
+static void test_worley_golden(strata_context *ctx) {
+    /* strata_noise_eval's output before the batched paths (the per-sample search) */
+    static const uint64_t golden[21] = {
+        0x6715c50b6b556f0aULL, 0x7dfd3f7884c4e94eULL, 0x1b0cb2b0931ffd6fULL,
+        0x0de8c2825ed1c935ULL, 0x84f3c8efd7780b3eULL, 0xaf9476c35668ed6fULL,
+        0x0cc6f056fe26c267ULL, 0x3ad36ea9258df61bULL, 0x6f91610d53f2b388ULL,
+        0x6618c4add35b8231ULL, 0xce6ba9aa4df0a57bULL, 0x95fea7ec052a9a51ULL,
+        0x10403de76945ebffULL, 0x282a16b6d838f710ULL, 0x9971ffaa7804bbf5ULL,
+        0x6ba5fdeb8ce2ed2dULL, 0xe8625b4603be1a2bULL, 0x6f09fefb4d7ad23dULL,
+        0x20f06831da45e54fULL, 0x6010608d29c1022cULL, 0xbc572d6fec34a2b3ULL};
+    strata_noise_spec specs[32];
+    int n = worley_golden_specs(specs);
+    CHECK(n == 21);
+    float *P = worley_golden_points(), *ref = malloc(NBIG * sizeof *ref), *out = malloc(NBIG * sizeof *out);
+    const int widest = strata_noise_worley_simd_level_(-1);
+    int golden_ok = 1, paths_same = 1;
+    for (int c = 0; c < n; c++) {
+        /* level 0: the per-sample search of noise_worley.c */
+        CHECK(strata_noise_worley_simd_level_(0) == 0);
+        CHECK_OK(ctx, strata_noise_eval(ctx, &specs[c], P, NBIG, ref));
+        strata_hasher h;
+        strata_hash_init(&h, 0);
+        strata_hash_update(&h, ref, NBIG * sizeof *ref);
+        uint64_t got = strata_hash_final(&h);
+        if (got != golden[c]) { golden_ok = 0; fprintf(stderr, "worley golden %d: 0x%016llx\n", c, (unsigned long long)got); }
+        for (int l = 1; l <= widest; l++) {
+            CHECK(strata_noise_worley_simd_level_(l) == l);
+            CHECK_OK(ctx, strata_noise_eval(ctx, &specs[c], P, NBIG, out));
+            if (memcmp(ref, out, NBIG * sizeof *out)) { paths_same = 0; fprintf(stderr, "worley spec %d: path %d differs\n", c, l); }
+        }
+    }
+    strata_noise_worley_simd_level_(3);
+    CHECK(strata_noise_worley_simd_level_(-1) == widest);
+    CHECK(golden_ok);
+    CHECK(paths_same);
+    printf("  worley golden: %d specs, vector paths 1..%d equal to the per-sample search\n", n, widest);
+    free(P); free(ref); free(out);
 }
 
 static void test_worley_points(void) {
@@ -369,6 +461,7 @@ int main(void) {
     strata_context *ctx = strata_context_new();
     test_golden();
     test_worley_points();
+    test_worley_golden(ctx);
     test_axis_frequency();
     test_check(ctx);
     test_determinism(ctx);

@@ -134,4 +134,8 @@ do
   T.check(tmp:point_count() == 4)
 end
 
+-- extra previews: a name that is a plain file name, and at least one mesh
+T.raises(function() S.view("../up", S.grid { size = { 1, 1 }, cells = { 1, 1 } }) end, "S.view: the first argument")
+T.raises(function() S.view("empty") end, "no mesh to render")
+S.view("ok_name", S.grid { size = { 1, 1 }, cells = { 1, 1 } })
 T.done()

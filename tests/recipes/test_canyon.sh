@@ -8,7 +8,7 @@ rm -rf "$tmp"; mkdir -p "$tmp"
 
 # the default recipe at its default size, as a user runs it
 check "default run" "$bin" run recipes/canyon.lua --out "$tmp/default" --preview --quiet
-for f in terrain.glb terrain.obj preview.png; do check "default writes $f" test -s "$tmp/default/$f"; done
+for f in terrain.glb terrain.obj preview.png closeup_arch.png closeup_canyon.png; do check "default writes $f" test -s "$tmp/default/$f"; done
 check "no staging folder left" bash -c "! ls -a '$tmp/default' | grep -q staging"
 # the level is one surface: the extrusion's walls and bottom are gone (open edges
 # only along the level's border), no NaN
