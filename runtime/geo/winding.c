@@ -41,15 +41,22 @@ static int cmp_items(const void *pa, const void *pb) {
     return a->index < b->index ? -1 : (a->index > b->index);
 }
 
+/* Half the cross product of a triangle's edges: its area vector. */
+static inline void area_vector(const double *p, double x[3]) {
+    double e1[3] = {p[3] - p[0], p[4] - p[1], p[5] - p[2]};
+    double e2[3] = {p[6] - p[0], p[7] - p[1], p[8] - p[2]};
+    x[0] = 0.5 * (e1[1] * e2[2] - e1[2] * e2[1]);
+    x[1] = 0.5 * (e1[2] * e2[0] - e1[0] * e2[2]);
+    x[2] = 0.5 * (e1[0] * e2[1] - e1[1] * e2[0]);
+}
+
 static void fill_node(wnode *nd, const double *tri, uint32_t first, uint32_t count) {
     double area = 0, c[3] = {0, 0, 0}, mean[3] = {0, 0, 0};
     memset(nd->n, 0, sizeof nd->n);
     for (uint32_t t = first; t < first + count; t++) {
         const double *p = tri + 9 * (size_t)t;
-        double e1[3] = {p[3] - p[0], p[4] - p[1], p[5] - p[2]};
-        double e2[3] = {p[6] - p[0], p[7] - p[1], p[8] - p[2]};
-        double x[3] = {0.5 * (e1[1] * e2[2] - e1[2] * e2[1]), 0.5 * (e1[2] * e2[0] - e1[0] * e2[2]),
-                       0.5 * (e1[0] * e2[1] - e1[1] * e2[0])};
+        double x[3];
+        area_vector(p, x);
         double a = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
         for (int k = 0; k < 3; k++) {
             double g = (p[k] + p[3 + k] + p[6 + k]) / 3.0;
@@ -65,10 +72,8 @@ static void fill_node(wnode *nd, const double *tri, uint32_t first, uint32_t cou
     memset(nd->t, 0, sizeof nd->t);
     for (uint32_t t = first; t < first + count; t++) {
         const double *p = tri + 9 * (size_t)t;
-        double e1[3] = {p[3] - p[0], p[4] - p[1], p[5] - p[2]};
-        double e2[3] = {p[6] - p[0], p[7] - p[1], p[8] - p[2]};
-        double x[3] = {0.5 * (e1[1] * e2[2] - e1[2] * e2[1]), 0.5 * (e1[2] * e2[0] - e1[0] * e2[2]),
-                       0.5 * (e1[0] * e2[1] - e1[1] * e2[0])};
+        double x[3];
+        area_vector(p, x);
         for (int k = 0; k < 3; k++) {
             double g = (p[k] + p[3 + k] + p[6 + k]) / 3.0 - nd->c[k];
             for (int j = 0; j < 3; j++) nd->t[3 * k + j] += g * x[j];
