@@ -50,6 +50,7 @@ printf 'flag\n' > "$tmp/bad_look.txt"
 expect_fail "bad params file line" "bad_look.txt:1: expected key.path=value" -- "$bin" run "$tmp/params.lua" --params "$tmp/bad_look.txt"
 expect_fail "bad --memory-cap" "--memory-cap" -- "$bin" run "$tmp/params.lua" --memory-cap -1
 expect_fail "memory cap refuses the volume" "over the memory cap" -- "$bin" run recipes/canyon.lua --memory-cap 0.01 --quiet --out "$tmp/o"
+check "refusals keep peak memory under the cap" "$bin" run tests/recipes/check_cap.lua --memory-cap 0.25 --quiet --out "$tmp/cap"
 
 # a failed run into a new folder leaves no folder
 expect_fail "failing run, new folder" "fails.lua:4: stop here" -- "$bin" run "$tmp/fails.lua" --out "$tmp/never"
