@@ -8,7 +8,11 @@
  * CELLS x CELLS grid (default 706: 499,849 points) with point normals, 3 layers
  * (blobby worley F1 pushed out, inverted cellular veins, perlin fBm 4 octaves)
  * and a mask that is 0 on a third of the points. Each stage runs REPEATS times,
- * the median is reported; one JSON object on stdout. */
+ * the median is reported; one JSON object on stdout. "worley_paths" times
+ * worley F1 and F2 - F1 on 1 thread per vector path of runtime/geo/noise_worley_simd.c
+ * (0 = the per-sample search, 1 SSE2, 2 AVX2, 3 AVX-512F; up to the widest the CPU has). */
+/* internal: the worley vector-path cap, to time each path */
+#define STRATA_NOISE_INTERNAL
 #include "geo/displace.h"
 #include "geo/geo.h"
 #include "geo/noise.h"
@@ -108,6 +112,23 @@ int main(int argc, char **argv) {
         free(G);
     }
     printf("]");
+
+    /* each worley vector path on its own (they give the same bits) */
+    {
+        const int widest = strata_noise_worley_simd_level_(-1);
+        strata_context_set_threads(ctx, 1);
+        printf(",\"worley_paths\":{\"widest\":%d", widest);
+        for (int c = 2; c <= 3; c++) {
+            printf(",\"%s_1t\":[", cases[c].name);
+            for (int l = 0; l <= widest; l++) {
+                strata_noise_worley_simd_level_(l);
+                printf("%s%.0f", l ? "," : "", (double)n / time_eval(ctx, &cases[c].spec, P, n, out));
+            }
+            printf("]");
+        }
+        strata_noise_worley_simd_level_(3);
+        printf("}");
+    }
 
     /* displacement of a dense grid */
     strata_grid_opts go = {{200.0f, 200.0f}, {cells, cells}, {0, 0, 0}};

@@ -180,6 +180,26 @@ static inline float strata_noise_clampf(float v, float lo, float hi) { return v 
 
 /* noise_worley.c: out[i] for i in [b, e) of a worley spec with no fractal and no warp */
 void strata_noise_worley_bulk_(const strata_noise_spec *s, const float *P, size_t b, size_t e, float *out);
+/* noise_worley.c: the same for a cellular veins spec with no fractal and no warp */
+void strata_noise_veins_bulk_(const strata_noise_spec *s, const float *P, size_t b, size_t e, float *out);
+
+/* noise_worley_simd.c: batched worley / cellular veins, bit-identical to the
+ * per-sample search of noise_worley.c (which fills these fields) */
+typedef struct strata_worley_batch_ {
+    uint32_t seed;                 /* the mixed worley seed */
+    float c0, ku, kw;              /* feature point = cell + c0 + hash bits * (ku, ku, kw) */
+    float freq[3], offset[3];      /* q = P * freq + offset */
+    strata_worley_feature feature;
+    strata_worley_metric metric;
+    float hi;                      /* upper clamp (strata_noise_worley_max of the feature, F2 - F1 for veins) */
+    float width;                   /* > 0: veins, out = ridge(F2 - F1, width); 0: worley */
+} strata_worley_batch_;
+/* out[i] for i in [b, e); returns 0 (and writes nothing) when no vector path is in use */
+int strata_noise_worley_batch_(const strata_worley_batch_ *a, const float *P, size_t b, size_t e, float *out);
+/* The vector path in use: 0 none (per-sample search), 1 SSE2, 2 AVX2, 3 AVX-512F, the
+ * widest the CPU has up to the cap; cap >= 0 sets the cap (tests compare the paths),
+ * -1 only queries. Not thread-safe: set it while no evaluation runs. */
+int strata_noise_worley_simd_level_(int cap);
 
 /* Seed of octave i (the constant noise.c's fBm has always used). */
 static inline uint64_t strata_noise_octave_seed(uint64_t seed, int i) {

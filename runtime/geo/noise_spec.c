@@ -154,6 +154,11 @@ static strata_status eval_range(void *user, size_t b, size_t e) {
         strata_noise_worley_bulk_(s, j->P, b, e, j->out); /* the hot case, specialised */
         return STRATA_OK;
     }
+    if (s->type == STRATA_NOISE_VEINS && s->veins_base == STRATA_VEINS_CELLULAR && s->fractal == STRATA_FRACTAL_NONE &&
+        !s->warp) {
+        strata_noise_veins_bulk_(s, j->P, b, e, j->out); /* the same batched search */
+        return STRATA_OK;
+    }
     for (size_t i = b; i < e; i++) j->out[i] = eval_seeded(s, s->seed, j->P[3 * i], j->P[3 * i + 1], j->P[3 * i + 2]);
     return STRATA_OK;
 }

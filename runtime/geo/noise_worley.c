@@ -21,7 +21,15 @@
  *    11, 11 and 10 bits per coordinate; float math, no allocation, squared
  *    distances until the end.
  * Feature coordinates are kept absolute (cell + local), and the difference to
- * the sample taken last, so that F1 is exactly 0 at a feature point. */
+ * the sample taken last, so that F1 is exactly 0 at a feature point.
+ *
+ * Bulk evaluation (strata_noise_eval of a worley or cellular veins spec with
+ * no fractal and no warp) does not use search() below on x86-64: the batched
+ * search of noise_worley_simd.c takes 4, 8 or 16 samples per step (SSE2,
+ * AVX2, AVX-512F, chosen at run time) and gives the same bits, because it
+ * replicates search()'s per-cell arithmetic and its decisions exactly. Any
+ * change to the hash, the feature point or the pruning here must be made there
+ * too (tests/c/test_noise.c compares the paths and holds golden hashes). */
 #define STRATA_NOISE_INTERNAL
 #include "geo/noise.h"
 #include <math.h>
@@ -312,7 +320,9 @@ float strata_noise_veins(uint64_t seed, strata_veins_base base, float width, flo
 
 /* Bulk Worley without fractal or warp (noise_spec.c's fast path): the seed is
  * mixed once and the metric / feature dispatch hoisted out of the loop. The
- * same operations as strata_noise_eval1, so the same bits. */
+ * same operations as strata_noise_eval1, so the same bits. This per-sample
+ * loop runs only where noise_worley_simd.c has no vector path (or a test
+ * caps it to none); otherwise the batches do it. */
 #define BULK_LOOP(METRIC, NEED_F2)                                                                                     \
     for (size_t i = b; i < e; i++) {                                                                                   \
         float x = P[3 * i] * fx + ox, y = P[3 * i + 1] * fy + oy, z = P[3 * i + 2] * fz + oz;                          \
@@ -323,7 +333,21 @@ float strata_noise_veins(uint64_t seed, strata_veins_base base, float width, flo
         out[i] = strata_noise_clampf(v, 0, hi);                                                                        \
     }
 
+static void batch_args(const strata_noise_spec *s, strata_worley_feature feature, float width, strata_worley_batch_ *a) {
+    jit j = make_jit(s->jitter);
+    a->seed = worley_seed(s->seed);
+    a->c0 = j.c0; a->ku = j.ku; a->kw = j.kw;
+    for (int k = 0; k < 3; k++) { a->freq[k] = s->frequency[k]; a->offset[k] = s->offset[k]; }
+    a->feature = feature;
+    a->metric = s->metric;
+    a->hi = strata_noise_worley_max(feature, s->metric);
+    a->width = width;
+}
+
 void strata_noise_worley_bulk_(const strata_noise_spec *s, const float *P, size_t b, size_t e, float *out) {
+    strata_worley_batch_ a;
+    batch_args(s, s->feature, 0, &a);
+    if (strata_noise_worley_batch_(&a, P, b, e, out)) return;
     const uint32_t sd = worley_seed(s->seed);
     const float jitter = s->jitter, fx = s->frequency[0], fy = s->frequency[1], fz = s->frequency[2];
     const float ox = s->offset[0], oy = s->offset[1], oz = s->offset[2];
@@ -343,3 +367,18 @@ void strata_noise_worley_bulk_(const strata_noise_spec *s, const float *P, size_
     }
 }
 #undef BULK_LOOP
+
+/* Bulk cellular veins without fractal or warp: ridge(F2 - F1) in batches,
+ * else strata_noise_eval1's per-sample path (0 where there is no cell). */
+void strata_noise_veins_bulk_(const strata_noise_spec *s, const float *P, size_t b, size_t e, float *out) {
+    strata_worley_batch_ a;
+    batch_args(s, STRATA_WORLEY_F2_F1, s->veins_width, &a);
+    if (strata_noise_worley_batch_(&a, P, b, e, out)) return;
+    const float fx = s->frequency[0], fy = s->frequency[1], fz = s->frequency[2];
+    const float ox = s->offset[0], oy = s->offset[1], oz = s->offset[2];
+    for (size_t i = b; i < e; i++) {
+        float x = P[3 * i] * fx + ox, y = P[3 * i + 1] * fy + oy, z = P[3 * i + 2] * fz + oz;
+        if (!(fabsf(x) <= QMAX && fabsf(y) <= QMAX && fabsf(z) <= QMAX)) { out[i] = 0; continue; }
+        out[i] = strata_noise_veins(s->seed, STRATA_VEINS_CELLULAR, s->veins_width, s->jitter, s->metric, x, y, z);
+    }
+}

@@ -253,6 +253,9 @@ static void test_worley_golden(strata_context *ctx) {
             CHECK(strata_noise_worley_simd_level_(l) == l);
             CHECK_OK(ctx, strata_noise_eval(ctx, &specs[c], P, NBIG, out));
             if (memcmp(ref, out, NBIG * sizeof *out)) { paths_same = 0; fprintf(stderr, "worley spec %d: path %d differs\n", c, l); }
+            /* an odd count from an odd start: partial batches, unaligned loads */
+            CHECK_OK(ctx, strata_noise_eval(ctx, &specs[c], P + 3 * 5, 10007, out));
+            if (memcmp(ref + 5, out, 10007 * sizeof *out)) { paths_same = 0; fprintf(stderr, "worley spec %d: path %d differs (tail)\n", c, l); }
         }
     }
     strata_noise_worley_simd_level_(3);
