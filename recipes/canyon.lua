@@ -160,7 +160,9 @@ S.stage("export", { layout, detailed }, function(l, g)
   S.preview(g)
   -- with --preview, close-ups of the rock: the arch and the plateau's edge, and
   -- the canyon where it passes the tunnel under the embankment
-  S.view("closeup_arch", g:crop { min = { -75, -40 }, max = { -5, 30 } }, { azimuth = 210, elevation = 28 })
-  S.view("closeup_canyon", g:crop { min = { -30, -50 }, max = { 40, 20 } }, { azimuth = 40, elevation = 32 })
+  if S.previewing then
+    S.view("closeup_arch", g:crop { min = { -75, -40 }, max = { -5, 30 } }, { azimuth = 210, elevation = 28 })
+    S.view("closeup_canyon", g:crop { min = { -30, -50 }, max = { 40, 20 } }, { azimuth = 40, elevation = 32 })
+  end
   S.log("terrain: %s", tostring(g))
 end)

@@ -148,6 +148,8 @@ function S.out(name)
   return run.staging .. "/" .. name
 end
 S.output_dir = run.out
+-- true when the run renders previews (--preview): skip work only views need
+S.previewing = run.preview and true or false
 
 local preview_meshes = {}
 local preview_opts = {}
@@ -171,6 +173,10 @@ function S.view(name, ...)
     if type(v) == "table" then opts = v else meshes[#meshes + 1] = v end
   end
   if #meshes == 0 then core.error("S.view '" .. name .. "': no mesh to render") end
+  if name == "preview" then core.error("S.view: 'preview' is the main preview's name (S.preview); pick another") end
+  for _, v in ipairs(views) do
+    if v.name == name then core.error("S.view: a view named '" .. name .. "' already exists") end
+  end
   views[#views + 1] = { name = name, meshes = meshes, opts = opts }
 end
 

@@ -652,7 +652,8 @@ static strata_status open_mesh_to_volume(strata_context *ctx, const char *what, 
             });
             openvdb::tools::changeLevelSetBackground(grid->tree(), (float)(ex_band * h - p.half_thickness));
             grid->setGridClass(openvdb::GRID_LEVEL_SET);
-            grid = strata_vdb::renormalise_level_set(grid, p.band, false);
+            /* already an exact signed distance: only the band is cut back */
+            strata_vdb::trim_level_set(*grid, p.band);
             return;
         }
         leaves.foreach([&](TreeT::LeafNodeType &leaf, size_t) {
@@ -703,10 +704,12 @@ strata_status strata_volume_from_mesh(strata_context *ctx, const strata_geo *mes
 
         /* A signed distance needs an inside: refuse open meshes up front, naming
          * an edge, instead of letting the flood fill leak into a wrong sign. */
-        strata_edge_report report;
-        s = strata_geo_edge_report(ctx, mesh, &report);
-        if (s != STRATA_OK) return s;
-        if (report.open_edges > 0 && p.fill == STRATA_FILL_CLOSED)
+        strata_edge_report report = {};
+        if (p.fill == STRATA_FILL_CLOSED) {
+            s = strata_geo_edge_report(ctx, mesh, &report);
+            if (s != STRATA_OK) return s;
+        }
+        if (report.open_edges > 0)
             return strata_fail(ctx, STRATA_ERR_INVALID,
                                "%s: mesh is not closed: %zu open edges (e.g. between points %u and %u, "
                                "numbered from 1); a signed distance needs a closed solid: extrude a surface first, "

@@ -143,6 +143,8 @@ inline strata_status finish_volume(strata_context *ctx, const char *what, bool s
  * true signed distance level set of its zero crossing with a half-width of
  * `band` voxels (fast sweeping; vdb_ops.cpp). */
 FloatGrid::Ptr renormalise_level_set(FloatGrid::Ptr g, double band, bool lipschitz);
+/* Cuts a signed distance grid's band to `band` voxels (vdb_ops.cpp trim_band). */
+void trim_level_set(FloatGrid &g, double band);
 
 } // namespace strata_vdb
 

@@ -182,6 +182,8 @@ FloatGrid::Ptr strata_vdb::renormalise_level_set(FloatGrid::Ptr g, double band, 
     return renormalise(g, band, lipschitz);
 }
 
+void strata_vdb::trim_level_set(FloatGrid &g, double band) { trim_band(g, band); }
+
 namespace {
 
 /* The smooth CSG proper (inside the arena). A and B share one transform and

@@ -30,18 +30,19 @@ typedef struct sort_item {
     uint32_t index;
 } sort_item;
 
-static int sort_axis;
 /* qsort is not stable; ties are broken by the triangle index so the order, and
- * so the hierarchy, is the same on every platform and run. */
-static int cmp_items(const void *pa, const void *pb) {
-    const sort_item *a = pa, *b = pb;
-    double x = a->key[sort_axis], y = b->key[sort_axis];
+ * so the hierarchy, is the same on every platform and run. One comparator per
+ * axis: no shared state, so builds on several threads cannot interfere. */
+static inline int cmp_on(const sort_item *a, const sort_item *b, int axis) {
+    double x = a->key[axis], y = b->key[axis];
     if (x < y) return -1;
     if (x > y) return 1;
     return a->index < b->index ? -1 : (a->index > b->index);
 }
+static int cmp_x(const void *a, const void *b) { return cmp_on(a, b, 0); }
+static int cmp_y(const void *a, const void *b) { return cmp_on(a, b, 1); }
+static int cmp_z(const void *a, const void *b) { return cmp_on(a, b, 2); }
 
-/* Half the cross product of a triangle's edges: its area vector. */
 static inline void area_vector(const double *p, double x[3]) {
     double e1[3] = {p[3] - p[0], p[4] - p[1], p[5] - p[2]};
     double e2[3] = {p[6] - p[0], p[7] - p[1], p[8] - p[2]};
@@ -146,8 +147,7 @@ strata_status strata_winding_build(strata_context *ctx, const float *P, size_t n
         int axis = 0;
         for (int k = 1; k < 3; k++)
             if (hi[k] - lo[k] > hi[axis] - lo[axis]) axis = k;
-        sort_axis = axis;
-        qsort(items + first, count, sizeof *items, cmp_items);
+        qsort(items + first, count, sizeof *items, axis == 0 ? cmp_x : axis == 1 ? cmp_y : cmp_z);
         uint32_t half = count / 2;
         uint32_t l = (uint32_t)nn++, r = (uint32_t)nn++;
         nodes[node].left = l;

@@ -138,4 +138,7 @@ end
 T.raises(function() S.view("../up", S.grid { size = { 1, 1 }, cells = { 1, 1 } }) end, "S.view: the first argument")
 T.raises(function() S.view("empty") end, "no mesh to render")
 S.view("ok_name", S.grid { size = { 1, 1 }, cells = { 1, 1 } })
+T.raises(function() S.view("ok_name", S.grid { size = { 1, 1 }, cells = { 1, 1 } }) end, "already exists")
+T.raises(function() S.view("preview", S.grid { size = { 1, 1 }, cells = { 1, 1 } }) end, "main preview")
+T.check(S.previewing == false, "no --preview: S.previewing is false")
 T.done()
