@@ -6,6 +6,7 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
+#include <signal.h>
 
 struct strata_context {
     strata_status status;
@@ -66,9 +67,70 @@ void strata_context_set_progress(strata_context *ctx, strata_progress_fn fn, voi
 }
 
 strata_status strata_progress(strata_context *ctx, const char *what, double fraction) {
+    strata_status s = strata_check_stop(ctx, what);
+    if (s != STRATA_OK) return s;
     if (ctx && ctx->progress && ctx->progress(ctx->progress_user, what, fraction))
         return strata_fail(ctx, STRATA_ERR_INTERRUPTED, "%s: interrupted", what);
     return STRATA_OK;
+}
+
+/* ---- stop requests ---- */
+static volatile sig_atomic_t stop_reason; /* written by signal handlers */
+
+void strata_request_stop(int reason) {
+    if (stop_reason == STRATA_STOP_NONE) stop_reason = reason;
+}
+void strata_clear_stop(void) { stop_reason = STRATA_STOP_NONE; }
+int strata_stop_requested(void) { return (int)stop_reason; }
+
+strata_status strata_check_stop(strata_context *ctx, const char *what) {
+    switch (stop_reason) {
+    case STRATA_STOP_NONE: return STRATA_OK;
+    case STRATA_STOP_TIMEOUT:
+        return strata_fail(ctx, STRATA_ERR_INTERRUPTED, "%s: stopped: the run's --timeout passed", what);
+    case STRATA_STOP_MEMORY:
+        return strata_fail(ctx, STRATA_ERR_INTERRUPTED, "%s: stopped: the recipe's Lua data passed the memory cap", what);
+    default:
+        return strata_fail(ctx, STRATA_ERR_INTERRUPTED, "%s: stopped by a signal", what);
+    }
+}
+
+/* ---- memory ---- */
+uint64_t strata_memory_in_use(void) {
+    /* /proc/self/statm: size resident shared text lib data dt, in pages */
+    FILE *f = fopen("/proc/self/statm", "r");
+    if (!f) return 0;
+    unsigned long long size = 0, resident = 0;
+    int n = fscanf(f, "%llu %llu", &size, &resident);
+    fclose(f);
+    long page = sysconf(_SC_PAGE_SIZE);
+    if (n != 2 || page <= 0) return 0;
+    return (uint64_t)resident * (uint64_t)page;
+}
+
+const char *strata_format_bytes(double bytes, char buf[32]) {
+    if (!(bytes >= 0)) snprintf(buf, 32, "an unknown amount");
+    else if (bytes < 1024.0 * 1024) snprintf(buf, 32, "%.0f KiB", bytes / 1024.0);
+    else if (bytes < 1024.0 * 1024 * 1024) snprintf(buf, 32, "%.1f MiB", bytes / (1024.0 * 1024));
+    else snprintf(buf, 32, "%.2f GiB", bytes / (1024.0 * 1024 * 1024));
+    return buf;
+}
+
+int strata_memory_fits(const strata_context *ctx, double bytes) {
+    if (!(bytes >= 0)) return 0;
+    uint64_t cap = ctx ? ctx->memory_cap : 0;
+    return !cap || (double)strata_memory_in_use() + bytes <= (double)cap;
+}
+
+strata_status strata_check_memory(strata_context *ctx, const char *what, double bytes, const char *hint) {
+    if (!(bytes >= 0)) /* NaN or negative: an estimate that overflowed somewhere */
+        return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: the size estimate is not a valid number of bytes", what);
+    if (strata_memory_fits(ctx, bytes)) return STRATA_OK;
+    double used = (double)strata_memory_in_use();
+    char need[32], have[32], limit[32];
+    return strata_fail(ctx, STRATA_ERR_LIMIT, "%s: needs about %s more, with %s in use; the memory cap is %s (--memory-cap)%s%s",
+                       what, strata_format_bytes(bytes, need), strata_format_bytes(used, have),
+                       strata_format_bytes((double)ctx->memory_cap, limit), hint ? "; " : "", hint ? hint : "");
 }
 
 strata_status strata_failv(strata_context *ctx, strata_status status, const char *fmt, va_list ap) {

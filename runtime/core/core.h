@@ -47,9 +47,45 @@ void strata_context_release(strata_context *ctx);
 void strata_context_set_threads(strata_context *ctx, int n);
 int strata_context_threads(const strata_context *ctx);
 
-/* Cap in bytes for any single large allocation estimate (volumes, outputs). */
+/* The memory cap in bytes: what the whole process may hold (its resident set).
+ * Every step that allocates a lot estimates its size first and calls
+ * strata_check_memory; the host also counts Lua's own heap against it. */
 void strata_context_set_memory_cap(strata_context *ctx, uint64_t bytes);
 uint64_t strata_context_memory_cap(const strata_context *ctx);
+/* Bytes the process holds now (resident set from /proc/self/statm); 0 if unknown. */
+uint64_t strata_memory_in_use(void);
+/* STRATA_OK when `bytes` more than what the process holds now stays within the
+ * cap; else STRATA_ERR_LIMIT with a message naming what, the estimate, what is
+ * in use and the cap: "what: needs about 1.2 GiB more, with 40 MiB in use; the
+ * memory cap is 512 MiB (--memory-cap)", then "; " and hint when hint is not
+ * NULL ("use a larger voxel size"). A NaN or negative estimate is refused as an
+ * internal error. Call it before the allocation, with the estimate. */
+strata_status strata_check_memory(strata_context *ctx, const char *what, double bytes, const char *hint);
+/* Whether bytes more than what is in use now fit under the cap (no message). */
+int strata_memory_fits(const strata_context *ctx, double bytes);
+/* Writes a size for messages ("812 KiB", "40.0 MiB", "1.25 GiB") into buf. */
+const char *strata_format_bytes(double bytes, char buf[32]);
+
+/* ---- stop requests. A signal (SIGINT, SIGTERM, SIGHUP) or the --timeout asks
+ * the run to stop; the flag is process-wide (signals are) and set
+ * async-signal-safely. Every long loop polls it at a bounded interval (a few
+ * milliseconds of work at most) with strata_check_stop, so a stop lands within
+ * a second anywhere. strata_progress polls it too. ---- */
+typedef enum strata_stop_reason {
+    STRATA_STOP_NONE = 0,
+    STRATA_STOP_SIGNAL = 1,   /* SIGINT, SIGTERM or SIGHUP */
+    STRATA_STOP_TIMEOUT = 2,  /* the run's --timeout passed */
+    STRATA_STOP_MEMORY = 3    /* Lua's heap passed the memory cap */
+} strata_stop_reason;
+/* Async-signal-safe; the first reason wins until strata_clear_stop. */
+void strata_request_stop(int reason);
+void strata_clear_stop(void);
+/* The reason (STRATA_STOP_*), 0 when no stop was requested. One relaxed atomic load. */
+int strata_stop_requested(void);
+/* STRATA_OK, or STRATA_ERR_INTERRUPTED with "what: stopped by a signal" (or
+ * "...: stopped: the --timeout passed") as the context's error. Cheap: call it
+ * every few thousand elements of work inside long loops. */
+strata_status strata_check_stop(strata_context *ctx, const char *what);
 
 void strata_context_set_progress(strata_context *ctx, strata_progress_fn fn, void *user);
 /* Reports progress; returns STRATA_ERR_INTERRUPTED (and sets the error) when asked to stop. */

@@ -18,7 +18,8 @@ static void *worker(void *arg) {
         size_t c = __atomic_fetch_add(&j->next, 1, __ATOMIC_RELAXED);
         if (c >= j->nchunks) break;
         size_t b = c * j->grain, e = b + j->grain < j->n ? b + j->grain : j->n;
-        j->chunk_status[c] = j->fn(j->user, b, e);
+        /* a stop request skips the chunks not yet started (a chunk is short) */
+        j->chunk_status[c] = strata_stop_requested() ? STRATA_ERR_INTERRUPTED : j->fn(j->user, b, e);
     }
     return NULL;
 }
@@ -32,7 +33,8 @@ strata_status strata_parallel_for(strata_context *ctx, size_t n, size_t grain,
     if (threads <= 1 || nchunks == 1) {
         for (size_t c = 0; c < nchunks; c++) {
             size_t b = c * grain, e = b + grain < n ? b + grain : n;
-            strata_status s = fn(user, b, e);
+            strata_status s = strata_stop_requested() ? STRATA_ERR_INTERRUPTED : fn(user, b, e);
+            if (s == STRATA_ERR_INTERRUPTED && strata_stop_requested()) return strata_check_stop(ctx, "parallel work");
             if (s != STRATA_OK) return strata_fail(ctx, s, "parallel work failed: %s", strata_status_name(s));
         }
         return STRATA_OK;
@@ -52,6 +54,7 @@ strata_status strata_parallel_for(strata_context *ctx, size_t n, size_t grain,
     for (size_t c = 0; c < nchunks; c++)
         if (st[c] != STRATA_OK) { result = st[c]; break; }
     strata_free(st);
+    if (result == STRATA_ERR_INTERRUPTED && strata_stop_requested()) return strata_check_stop(ctx, "parallel work");
     if (result != STRATA_OK)
         return strata_fail(ctx, result, "parallel work failed: %s", strata_status_name(result));
     return result;

@@ -35,6 +35,7 @@ static void stop_hook(lua_State *L, lua_Debug *ar) {
 static void on_stop_signal(int sig) {
     signal(sig, SIG_DFL);
     interrupted = 1;
+    strata_request_stop(STRATA_STOP_SIGNAL); /* long C loops poll this */
     /* as lua.c does: a hook stops the Lua code at its next instruction */
     if (running_state) lua_sethook(running_state, stop_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
 }
