@@ -77,3 +77,37 @@ endforeach()
 # ---- tests ----
 enable_testing()
 include(tests/tests.cmake)
+
+# ==== fuzzing (tests/fuzz; see docs/fuzzing.md, driven by bench/fuzz.sh) ====
+# STRATA_FUZZ=ON builds one libFuzzer executable per reader, fuzz/fuzz_<reader>.
+# Use a build folder of its own configured with clang
+#   CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DSTRATA_FUZZ=ON
+# and build only the target strata_fuzzers. The readers are compiled again
+# into strata_fuzz_io with coverage and the address and undefined-behaviour
+# sanitizers: runtime/core, runtime/io and the two runtime/geo files they link
+# (geo.c, grid.c). The OpenVDB / OpenSubdiv bridges are never built that way.
+option(STRATA_FUZZ "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
+if(STRATA_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "STRATA_FUZZ needs clang (-fsanitize=fuzzer): configure with CC=clang CXX=clang++")
+  endif()
+  file(GLOB STRATA_FUZZ_IO_SOURCES CONFIGURE_DEPENDS runtime/core/*.c runtime/io/*.c)
+  add_library(strata_fuzz_io STATIC EXCLUDE_FROM_ALL
+    ${STRATA_FUZZ_IO_SOURCES} runtime/geo/geo.c runtime/geo/grid.c)
+  target_include_directories(strata_fuzz_io PUBLIC runtime)
+  # -UNDEBUG: keep assert() checks on while fuzzing, whatever the build type
+  target_compile_options(strata_fuzz_io PUBLIC -g -O1 -UNDEBUG -fno-omit-frame-pointer
+    -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+  target_compile_options(strata_fuzz_io PRIVATE -fsanitize=fuzzer-no-link)
+  target_link_libraries(strata_fuzz_io PUBLIC PNG::PNG Threads::Threads m)
+  add_custom_target(strata_fuzzers)
+  foreach(reader obj ply glb json png)
+    add_executable(fuzz_${reader} EXCLUDE_FROM_ALL tests/fuzz/fuzz_${reader}.c)
+    target_compile_options(fuzz_${reader} PRIVATE -fsanitize=fuzzer)
+    target_link_options(fuzz_${reader} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_libraries(fuzz_${reader} PRIVATE strata_fuzz_io)
+    set_target_properties(fuzz_${reader} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
+    add_dependencies(strata_fuzzers fuzz_${reader})
+  endforeach()
+endif()
+# ==== end of fuzzing ====

@@ -27,3 +27,20 @@ foreach(src ${STRATA_E2E_TESTS})
            COMMAND bash ${src} $<TARGET_FILE:strata> ${CMAKE_BINARY_DIR}/test-tmp/e2e/${name}
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 endforeach()
+
+# ---- fuzz replays (tests/fuzz, docs/fuzzing.md) ----
+# Every fuzz target also builds in the normal build, without libFuzzer, linked
+# with tests/fuzz/replay.c: fuzz.replay.<reader> feeds it the seed corpus and
+# the saved crash inputs of that reader. The libFuzzer build itself is
+# STRATA_FUZZ in CMakeLists.txt (bench/fuzz.sh).
+set(STRATA_FUZZ_READERS obj ply glb json png)
+foreach(reader ${STRATA_FUZZ_READERS})
+  add_executable(fuzz_replay_${reader}
+    ${CMAKE_SOURCE_DIR}/tests/fuzz/replay.c ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_${reader}.c)
+  target_link_libraries(fuzz_replay_${reader} PRIVATE strata_runtime)
+  set_target_properties(fuzz_replay_${reader} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_test(NAME fuzz.replay.${reader}
+           COMMAND fuzz_replay_${reader} ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/${reader}
+                   ${CMAKE_SOURCE_DIR}/tests/fuzz/crashes/${reader})
+  set_tests_properties(fuzz.replay.${reader} PROPERTIES TIMEOUT 60)
+endforeach()
