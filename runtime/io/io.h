@@ -21,22 +21,51 @@
 extern "C" {
 #endif
 
+/* Readers and writers poll strata_check_stop every STRATA_IO_POLL elements
+ * (lines, vertices, faces, values) and between chunks of STRATA_IO_CHUNK
+ * bytes read or written, so a stop lands within milliseconds; on a stop
+ * they return STRATA_ERR_INTERRUPTED and a writer leaves neither its target
+ * nor its temporary file. */
+#define STRATA_IO_POLL 65536u
+#define STRATA_IO_CHUNK ((size_t)1 << 20)
+
 /* ---- atomic output file ---- */
 typedef struct strata_outfile {
     FILE *fp;
     char *path;      /* final path */
     char *tmp_path;  /* temporary beside it */
+    int error;       /* errno of the first failed write, 0 while all went well */
 } strata_outfile;
 
 /* Opens "<dir>/.<name>.tmp.<pid>.<n>" for writing (binary). */
 strata_status strata_outfile_open(strata_context *ctx, strata_outfile *f, const char *path);
-/* Flushes, fsyncs, closes and renames into place. On failure removes the temp file. */
+/* Writes through stdio and keeps the errno of the first failure (ENOSPC, EIO...)
+ * in f->error, so the commit reports the real cause; after a failure it writes
+ * nothing more. Returns 0, or -1 once any write has failed. Writers use these
+ * rather than calling fwrite / fprintf on f->fp. */
+int strata_outfile_write(strata_outfile *f, const void *data, size_t len);
+int strata_outfile_puts(strata_outfile *f, const char *s);
+int strata_outfile_printf(strata_outfile *f, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+/* Flushes, fsyncs, closes and renames into place. On failure removes the temp
+ * file; the message names the path and the first error seen, whether it came
+ * from a write, fflush, fsync or fclose ("out.obj: write failed: No space left
+ * on device"). */
 strata_status strata_outfile_commit(strata_context *ctx, strata_outfile *f);
 /* Closes and removes the temporary file (no-op when already committed). */
 void strata_outfile_abort(strata_outfile *f);
+/* Testing: while device is not NULL, strata_outfile_open still creates the
+ * temporary file but writes go to device instead (say "/dev/full"), so a test
+ * sees how every writer reports a failing disk. NULL restores normal writes. */
+void strata_outfile_test_device(const char *device);
 /* Writes a whole memory block atomically. */
 strata_status strata_write_file_atomic(strata_context *ctx, const char *path, const void *data, size_t len);
-/* Reads a whole file (refuses files over max_bytes with a message). Caller frees *out. */
+/* Reads a whole file (refuses files over max_bytes, or whose size would take
+ * the process past the memory cap, with a message; polls for a stop between
+ * chunks). Caller frees *out. */
 strata_status strata_read_file(strata_context *ctx, const char *path, size_t max_bytes,
                                unsigned char **out, size_t *len);
 
@@ -77,7 +106,10 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
 /* rgb: width*height*3 bytes, rows top to bottom. */
 strata_status strata_png_write_rgb8(strata_context *ctx, const char *path, int width, int height,
                                     const unsigned char *rgb);
-/* Reads 8 or 16-bit grey / RGB(A) PNG as float grey 0..1 (for heightmaps). Caller frees *out. */
+/* Reads any PNG (1- to 16-bit grey, RGB, palette; with or without alpha or a
+ * tRNS chunk) as float grey 0..1 for heightmaps: colours by their Rec. 709
+ * luma, alpha ignored. Ancillary chunks other than tRNS are skipped unread;
+ * the decoded size is checked against the memory cap first. Caller frees *out. */
 strata_status strata_png_read_grey(strata_context *ctx, const char *path, int *width, int *height,
                                    float **out);
 
