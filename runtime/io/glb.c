@@ -124,6 +124,7 @@ static strata_status split_vertices(strata_context *ctx, const strata_geo *t, sp
     size_t n = 0;
     unsigned char key[64], other[64];
     for (size_t c = 0; c < nc; c++) {
+        if (c % STRATA_IO_POLL == 0 && (s = strata_check_stop(ctx, "glTF vertex split"))) goto done;
         size_t kl = corner_key(sc, c, key);
         size_t h = (size_t)strata_hash_bytes(key, kl, 0) & (cap - 1);
         for (;;) {
@@ -237,6 +238,7 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
     unsigned char *o_pos = bin, *o_nrm = o_pos + sz_pos, *o_uv = o_nrm + sz_nrm, *o_cd = o_uv + sz_uv, *o_idx = o_cd + sz_cd;
     float mn[3] = {FLT_MAX, FLT_MAX, FLT_MAX}, mx[3] = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
     for (size_t v = 0; v < nv; v++) {
+        if (v % STRATA_IO_POLL == 0 && (s = strata_check_stop(ctx, path))) goto done;
         size_t c = split ? rep[v] : 0;
         const float *p = P + 3 * (split ? cp[c] : v);
         for (int j = 0; j < 3; j++) {
@@ -262,7 +264,10 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
             }
         }
     }
-    for (size_t c = 0; c < nc; c++) put_u32(o_idx + 4 * c, corner_vertex[c]);
+    for (size_t c = 0; c < nc; c++) {
+        if (c % STRATA_IO_POLL == 0 && (s = strata_check_stop(ctx, path))) goto done;
+        put_u32(o_idx + 4 * c, corner_vertex[c]);
+    }
 
     /* JSON (spec 3.1: asset.version is required; 3.5: scenes and nodes) */
     int acc = 0;
@@ -305,10 +310,20 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
     put_u32(bhdr + 4, CHUNK_BIN);
     strata_outfile f;
     if ((s = strata_outfile_open(ctx, &f, path))) goto done;
-    fwrite(hdr, 1, 20, f.fp);
-    fwrite(js.data, 1, js.len, f.fp);
-    fwrite(bhdr, 1, 8, f.fp);
-    fwrite(bin, 1, (size_t)total, f.fp);
+    strata_outfile_write(&f, hdr, 20);
+    strata_outfile_write(&f, js.data, js.len);
+    strata_outfile_write(&f, bhdr, 8);
+    /* the BIN chunk in pieces, polling for a stop between them; a failed
+     * write ends the loop and the commit reports its errno */
+    for (size_t done_bytes = 0; done_bytes < (size_t)total && !f.error;) {
+        if ((s = strata_check_stop(ctx, path))) {
+            strata_outfile_abort(&f);
+            goto done;
+        }
+        size_t k = (size_t)total - done_bytes < STRATA_IO_CHUNK ? (size_t)total - done_bytes : STRATA_IO_CHUNK;
+        strata_outfile_write(&f, bin + done_bytes, k);
+        done_bytes += k;
+    }
     s = strata_outfile_commit(ctx, &f);
 done:
     strata_strbuf_free(&js);
@@ -524,7 +539,7 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
     *out = NULL;
     unsigned char *file;
     size_t len;
-    strata_status s = strata_read_file(ctx, path, (size_t)strata_context_memory_cap(ctx), &file, &len);
+    strata_status s = strata_read_file(ctx, path, SIZE_MAX, &file, &len);
     if (s) return s;
     glb_reader r;
     memset(&r, 0, sizeof r);
@@ -568,6 +583,8 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
     uint64_t total_points = 0, total_corners = 0;
     int all_nrm = 1, any_uv = 0, any_col = 0, any_alpha = 0;
     for (size_t i = 0; i < plist->length; i++) {
+        /* each primitive costs a few dozen O(log n) key lookups */
+        if (i % 4096 == 0 && (s = strata_check_stop(ctx, path))) goto done;
         const strata_json *pj = &plist->items[i];
         uint64_t mode;
         if (opt_uint(&r, pj, "mode", 6, 4, &mode, "primitive", &s)) goto done;
@@ -634,7 +651,8 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
     size_t base = 0, c = 0;
     for (size_t i = 0; i < nprims; i++) {
         const primitive *p = &prims[i];
-        for (size_t v = 0; v < p->pos.count; v++)
+        for (size_t v = 0; v < p->pos.count; v++) {
+            if (v % STRATA_IO_POLL == 0 && (s = strata_check_stop(ctx, path))) goto done;
             for (size_t k = 0; k < 3; k++) {
                 double x = read_component(&p->pos, v, k);
                 if (!isfinite(x)) {
@@ -643,8 +661,10 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
                 }
                 P[3 * (base + v) + k] = (float)x;
             }
+        }
         size_t n = p->has_idx ? p->idx.count : p->pos.count;
         for (size_t k = 0; k < n; k++) {
+            if (k % STRATA_IO_POLL == 0 && (s = strata_check_stop(ctx, path))) goto done;
             double x = p->has_idx ? read_component(&p->idx, k, 0) : (double)k;
             if (x >= (double)p->pos.count) {
                 s = gerr(&r, (size_t)(p->idx.data + k * p->idx.stride - file), "index %.0f out of range (%zu vertices)", x,
@@ -668,6 +688,7 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
         float *dst[3] = {N, uv, cd};
         const int comps[3] = {3, 2, 3};
         for (size_t v = 0; v < p->pos.count; v++) {
+            if (v % STRATA_IO_POLL == 0 && (s = strata_check_stop(ctx, path))) goto done;
             size_t pt = base + v;
             if (cd) for (int k = 0; k < 3; k++) cd[3 * pt + k] = 1.0f;
             if (al) al[pt] = 1.0f;

@@ -6,12 +6,26 @@
 #include <stdio.h>
 #include <string.h>
 
+/* Objects with more members than this get a sorted key index; below it a
+ * linear scan is as fast and costs no memory. */
+#define JSON_INDEX_MIN 8
+/* Values parsed between two stop polls (each value is at least one byte, so
+ * this is well under a millisecond of work). */
+#define JSON_POLL_VALUES 65536u
+/* Bytes of nodes allocated between two memory checks (each check reads
+ * /proc/self/statm, so not on every small container). */
+#define JSON_CHECK_BYTES ((uint64_t)1 << 20)
+/* Without a context there is no cap to ask; this bounds the tree instead. */
+#define JSON_NO_CONTEXT_LIMIT ((uint64_t)1 << 30)
+
 typedef struct parser {
     strata_context *ctx;
     const char *what;
     const unsigned char *s;
     size_t len, pos, base;
-    uint64_t node_bytes, node_cap; /* bytes of strata_json nodes allocated so far, and the cap */
+    uint64_t node_bytes;  /* bytes of nodes and indexes allocated so far */
+    uint64_t unchecked;   /* of which not yet counted against the memory cap */
+    uint64_t values;      /* values parsed so far, for the stop poll */
     strata_status status;
 } parser;
 
@@ -30,15 +44,30 @@ static void skip_ws(parser *p) {
     }
 }
 
-static int charge(parser *p, size_t nodes) {
-    p->node_bytes += (uint64_t)nodes * sizeof(strata_json);
-    if (p->node_bytes > p->node_cap) {
-        if (p->status == STRATA_OK)
-            p->status = strata_fail(p->ctx, STRATA_ERR_LIMIT, "%s: offset %zu: JSON document too large for the memory cap",
-                                    p->what, p->base + p->pos);
+/* Counts bytes about to be allocated for the tree. Every JSON_CHECK_BYTES the
+ * bytes not yet counted are checked against the memory cap on top of what the
+ * process holds now (strata_check_memory), so a small file of many tiny
+ * values cannot grow a tree past the cap. Returns -1 with p->status set. */
+static int charge(parser *p, uint64_t bytes) {
+    p->node_bytes += bytes;
+    p->unchecked += bytes;
+    if (!p->ctx) {
+        if (p->node_bytes <= JSON_NO_CONTEXT_LIMIT) return 0;
+        if (p->status == STRATA_OK) p->status = STRATA_ERR_LIMIT;
         return -1;
     }
-    return 0;
+    if (p->unchecked < JSON_CHECK_BYTES) return 0;
+    char what[256];
+    snprintf(what, sizeof what, "%s: offset %zu: JSON document too large for the memory cap", p->what, p->base + p->pos);
+    strata_status s = strata_check_memory(p->ctx, what, (double)p->unchecked, NULL);
+    p->unchecked = 0;
+    if (s == STRATA_OK) return 0;
+    if (p->status == STRATA_OK) p->status = s;
+    return -1;
+}
+
+static strata_status nomem(parser *p) {
+    return p->status = strata_fail(p->ctx, STRATA_ERR_NOMEM, "%s: out of memory parsing JSON", p->what);
 }
 
 static void free_inner(strata_json *v) {
@@ -50,6 +79,7 @@ static void free_inner(strata_json *v) {
         }
         strata_free(v->items);
         strata_free(v->keys);
+        strata_free(v->order);
     }
     memset(v, 0, sizeof *v);
 }
@@ -215,6 +245,54 @@ static int literal(parser *p, const char *word) {
 
 static strata_status parse_value(parser *p, strata_json *v, int depth);
 
+/* Merges the runs a[lo, mid) and a[mid, hi) of item indices into out[lo, hi),
+ * taking from the left run on ties so equal keys keep their file order. */
+static void merge_runs(char *const *keys, const size_t *a, size_t *out, size_t lo, size_t mid, size_t hi) {
+    size_t i = lo, j = mid, k = lo;
+    while (i < mid && j < hi) out[k++] = strcmp(keys[a[j]], keys[a[i]]) < 0 ? a[j++] : a[i++];
+    while (i < mid) out[k++] = a[i++];
+    while (j < hi) out[k++] = a[j++];
+}
+
+/* Gives a parsed object its sorted key index (v->order): a bottom-up merge
+ * sort, O(n log n) comparisons whatever the keys (no hash an input could be
+ * built to collide), stable, so the first of equal keys sorts first and
+ * strata_json_get keeps "first one wins". */
+static strata_status index_object(parser *p, strata_json *v) {
+    size_t n = v->length;
+    if (n <= JSON_INDEX_MIN) return STRATA_OK;
+    /* n items already take sizeof(strata_json) bytes each, so this cannot overflow */
+    size_t bytes = n * sizeof(size_t);
+    if (charge(p, 2 * (uint64_t)bytes)) return p->status;
+    size_t *a = strata_malloc(bytes), *tmp = strata_malloc(bytes);
+    if (!a || !tmp) {
+        strata_free(a);
+        strata_free(tmp);
+        return nomem(p);
+    }
+    for (size_t i = 0; i < n; i++) a[i] = i;
+    for (size_t width = 1; width < n; width *= 2) {
+        /* one pass is O(n) comparisons; poll between passes */
+        strata_status s = strata_check_stop(p->ctx, p->what);
+        if (s) {
+            strata_free(a);
+            strata_free(tmp);
+            return p->status = s;
+        }
+        for (size_t lo = 0; lo < n; lo += 2 * width) {
+            size_t mid = n - lo > width ? lo + width : n;
+            size_t hi = n - lo > 2 * width ? lo + 2 * width : n;
+            merge_runs(v->keys, a, tmp, lo, mid, hi);
+        }
+        size_t *t = a;
+        a = tmp;
+        tmp = t;
+    }
+    strata_free(tmp);
+    v->order = a;
+    return STRATA_OK;
+}
+
 /* Arrays and objects collect their items in a doubling vector. */
 static strata_status parse_container(parser *p, strata_json *v, int depth, int is_object) {
     char close = is_object ? '}' : ']';
@@ -226,13 +304,14 @@ static strata_status parse_container(parser *p, strata_json *v, int depth, int i
     for (;;) {
         if (v->length == cap) {
             size_t ncap = cap ? cap * 2 : 4;
-            if (charge(p, ncap - cap)) return p->status;
+            if (charge(p, (uint64_t)(ncap - cap) * (sizeof(strata_json) + (is_object ? sizeof(char *) : 0))))
+                return p->status;
             strata_json *items = strata_realloc(v->items, ncap * sizeof *items);
-            if (!items) return p->status = strata_fail(p->ctx, STRATA_ERR_NOMEM, "%s: out of memory parsing JSON", p->what);
+            if (!items) return nomem(p);
             v->items = items;
             if (is_object) {
                 char **keys = strata_realloc(v->keys, ncap * sizeof *keys);
-                if (!keys) return p->status = strata_fail(p->ctx, STRATA_ERR_NOMEM, "%s: out of memory parsing JSON", p->what);
+                if (!keys) return nomem(p);
                 v->keys = keys;
             }
             cap = ncap;
@@ -258,13 +337,17 @@ static strata_status parse_container(parser *p, strata_json *v, int depth, int i
         skip_ws(p);
         if (p->pos >= p->len) return perr(p, p->pos, is_object ? "unterminated object" : "unterminated array");
         if (p->s[p->pos] == ',') { p->pos++; continue; }
-        if (p->s[p->pos] == close) { p->pos++; return STRATA_OK; }
+        if (p->s[p->pos] == close) { p->pos++; return is_object ? index_object(p, v) : STRATA_OK; }
         return perr(p, p->pos, is_object ? "',' or '}' expected" : "',' or ']' expected");
     }
 }
 
 static strata_status parse_value(parser *p, strata_json *v, int depth) {
     if (depth > STRATA_JSON_MAX_DEPTH) return perr(p, p->pos, "nesting too deep");
+    if (p->values++ % JSON_POLL_VALUES == 0) {
+        strata_status s = strata_check_stop(p->ctx, p->what);
+        if (s) return p->status = s;
+    }
     skip_ws(p);
     if (p->pos >= p->len) return perr(p, p->pos, "value expected, end of text found");
     v->offset = p->base + p->pos;
@@ -288,8 +371,7 @@ static strata_status parse_value(parser *p, strata_json *v, int depth) {
 strata_status strata_json_parse(strata_context *ctx, const char *what, const char *text, size_t len,
                                 size_t base_offset, strata_json **out) {
     *out = NULL;
-    parser p = {ctx, what ? what : "json", (const unsigned char *)text, len, 0, base_offset, 0, 0, STRATA_OK};
-    p.node_cap = ctx ? strata_context_memory_cap(ctx) : (uint64_t)1 << 30;
+    parser p = {ctx, what ? what : "json", (const unsigned char *)text, len, 0, base_offset, 0, 0, 0, STRATA_OK};
     strata_json *root = strata_calloc(1, sizeof *root);
     if (!root) return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory parsing JSON", p.what);
     if (parse_value(&p, root, 0) == STRATA_OK) {
@@ -304,11 +386,32 @@ strata_status strata_json_parse(strata_context *ctx, const char *what, const cha
     return STRATA_OK;
 }
 
+/* Per thread, so readers on several threads never race on it. */
+static _Thread_local uint64_t lookup_comparisons;
+
+uint64_t strata_json_lookup_comparisons(void) { return lookup_comparisons; }
+
 const strata_json *strata_json_get(const strata_json *v, const char *key) {
     if (!v || v->type != STRATA_JSON_OBJECT) return NULL;
-    for (size_t i = 0; i < v->length; i++)
-        if (strcmp(v->keys[i], key) == 0) return &v->items[i];
-    return NULL;
+    if (!v->order) {
+        for (size_t i = 0; i < v->length; i++) {
+            lookup_comparisons++;
+            if (strcmp(v->keys[i], key) == 0) return &v->items[i];
+        }
+        return NULL;
+    }
+    /* lower bound: the first index whose key is not less than key, which is
+     * the first occurrence of key when it is present (the sort is stable) */
+    size_t lo = 0, hi = v->length;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        lookup_comparisons++;
+        if (strcmp(v->keys[v->order[mid]], key) < 0) lo = mid + 1;
+        else hi = mid;
+    }
+    if (lo == v->length) return NULL;
+    lookup_comparisons++;
+    return strcmp(v->keys[v->order[lo]], key) == 0 ? &v->items[v->order[lo]] : NULL;
 }
 
 const strata_json *strata_json_at(const strata_json *v, size_t i) {

@@ -10,6 +10,12 @@
  * proportional to the input. Strings must be valid UTF-8 (escapes included;
  * lone surrogates are refused). Duplicate object keys are accepted and the
  * first one wins in strata_json_get (RFC 8259 section 4 leaves this open).
+ * Lookups: an object with more than a few members gets a sorted index of its
+ * keys when it is parsed (a stable merge sort, so equal keys stay in file
+ * order), and strata_json_get binary-searches it: O(log n) string comparisons,
+ * so readers that look keys up per primitive stay near linear in the file
+ * size whatever padding a file carries. Parsing polls strata_check_stop and
+ * counts its nodes and indexes against the memory cap (strata_check_memory).
  *
  * Writing: strata_strbuf appends text; numbers go through the locale-independent
  * strata_format_float / strata_format_double.
@@ -46,6 +52,8 @@ struct strata_json {
     size_t length;        /* STRING: bytes; ARRAY / OBJECT: number of items */
     strata_json *items;   /* ARRAY items / OBJECT values */
     char **keys;          /* OBJECT keys (NUL-terminated), parallel to items */
+    size_t *order;        /* OBJECT with more than a few keys: item indices sorted by key
+                             (strcmp), equal keys by index; NULL for small objects */
 };
 
 /* Parses text[0..len) as one JSON value (surrounding whitespace allowed).
@@ -58,6 +66,9 @@ void strata_json_free(strata_json *v);
 
 /* Member of an object (NULL when v is not an object or the key is absent). */
 const strata_json *strata_json_get(const strata_json *v, const char *key);
+/* Testing: key comparisons strata_json_get made on this thread so far, so a
+ * test can bound lookup work without timing it. */
+uint64_t strata_json_lookup_comparisons(void);
 /* Item i of an array (NULL when out of range or not an array). */
 const strata_json *strata_json_at(const strata_json *v, size_t i);
 /* 1 and *out when v is a number that is an integer in [0, max]; otherwise 0. */
