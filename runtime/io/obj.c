@@ -276,6 +276,7 @@ static strata_status store_corner_attr(obj_reader *r, strata_geo *g, const char 
     const float *table = (const float *)(use_vt ? r->vt.data : r->vn.data);
     size_t nc = r->corners.len, np = g->npoints;
     int any = 0, all = 1;
+    strata_status s;
     for (size_t c = 0; c < nc; c++) {
         int64_t t = use_vt ? cs[c].vt : cs[c].vn;
         if (t >= 0) any = 1; else all = 0;
@@ -288,6 +289,10 @@ static strata_status store_corner_attr(obj_reader *r, strata_geo *g, const char 
         if (!first) return nomem(r);
         for (size_t i = 0; i < np; i++) first[i] = -1;
         for (size_t c = 0; c < nc && consistent; c++) {
+            if (c % STRATA_IO_POLL == 0 && (s = strata_check_stop(r->ctx, r->path))) {
+                strata_free(first);
+                return s;
+            }
             int64_t t = use_vt ? cs[c].vt : cs[c].vn;
             int64_t *f = &first[cs[c].v];
             if (*f < 0) *f = t;
@@ -301,6 +306,10 @@ static strata_status store_corner_attr(obj_reader *r, strata_geo *g, const char 
             if (first[i] >= 0) memcpy(dst + comps * i, table + comps * first[i], (size_t)comps * 4);
     } else {
         for (size_t c = 0; c < nc; c++) {
+            if (c % STRATA_IO_POLL == 0 && (s = strata_check_stop(r->ctx, r->path))) {
+                strata_free(first);
+                return s;
+            }
             int64_t t = use_vt ? cs[c].vt : cs[c].vn;
             if (t >= 0) memcpy(dst + comps * c, table + comps * t, (size_t)comps * 4);
         }
@@ -361,7 +370,7 @@ strata_status strata_obj_read(strata_context *ctx, const char *path, strata_geo 
     *out = NULL;
     unsigned char *buf;
     size_t len;
-    strata_status s = strata_read_file(ctx, path, (size_t)strata_context_memory_cap(ctx), &buf, &len);
+    strata_status s = strata_read_file(ctx, path, SIZE_MAX, &buf, &len);
     if (s) return s;
     obj_reader r;
     memset(&r, 0, sizeof r);
@@ -375,6 +384,7 @@ strata_status strata_obj_read(strata_context *ctx, const char *path, strata_geo 
     char *p = (char *)buf, *end = (char *)buf + len;
     r.line = 0;
     while (p < end) {
+        if (r.line % STRATA_IO_POLL == 0 && (s = strata_check_stop(ctx, path))) goto done;
         r.line++;
         char *nl = memchr(p, '\n', (size_t)(end - p));
         char *le = nl ? nl : end;
@@ -394,7 +404,7 @@ done:
 
 /* ---- writer ---- */
 
-static void put_floats(FILE *fp, const char *prefix, const float *v, int n) {
+static void put_floats(strata_outfile *f, const char *prefix, const float *v, int n) {
     char line[8 + 4 * 33];
     size_t k = strlen(prefix);
     memcpy(line, prefix, k);
@@ -403,7 +413,7 @@ static void put_floats(FILE *fp, const char *prefix, const float *v, int n) {
         k += (size_t)strata_format_float(line + k, v[j]);
     }
     line[k++] = '\n';
-    fwrite(line, 1, k, fp);
+    strata_outfile_write(f, line, k);
 }
 
 static const strata_attr *float_attr(const strata_geo *g, const char *name, int min_comps, int allow_vertex) {
@@ -413,32 +423,51 @@ static const strata_attr *float_attr(const strata_geo *g, const char *name, int 
     return a;
 }
 
+/* Called before element i of a writing loop: every STRATA_IO_POLL elements a
+ * stop request ends the write (*s set); a failed write ends it too (the
+ * commit then reports its errno). Returns 1 when the loop must end. */
+static int write_poll(strata_context *ctx, strata_outfile *f, size_t i, strata_status *s) {
+    if (i % STRATA_IO_POLL == 0 && (*s = strata_check_stop(ctx, f->path)) != STRATA_OK) return 1;
+    return f->error != 0;
+}
+
 strata_status strata_obj_write(strata_context *ctx, const strata_geo *g, const char *path) {
     if (strata_geo_has_nonfinite(g, 1))
         return strata_fail(ctx, STRATA_ERR_INVALID, "%s: geometry has NaN or Inf values; not written", path);
-    strata_outfile f;
-    strata_status s = strata_outfile_open(ctx, &f, path);
+    strata_status s = strata_check_stop(ctx, path);
     if (s) return s;
-    FILE *fp = f.fp;
+    strata_outfile f;
+    if ((s = strata_outfile_open(ctx, &f, path))) return s;
     const float *P = strata_geo_P(g);
     const strata_attr *cd = float_attr(g, "Cd", 3, 0);
     const strata_attr *uv = g->kind == STRATA_MESH ? float_attr(g, "uv", 2, 1) : NULL;
     const strata_attr *N = g->kind == STRATA_MESH ? float_attr(g, "N", 3, 1) : NULL;
-    fputs("# strata " STRATA_VERSION "\n", fp);
+    strata_outfile_puts(&f, "# strata " STRATA_VERSION "\n");
     for (size_t i = 0; i < g->npoints; i++) {
+        if (write_poll(ctx, &f, i, &s)) goto end;
         float v[6];
         memcpy(v, P + 3 * i, 12);
         if (cd) memcpy(v + 3, (const float *)cd->data->data + (size_t)cd->components * i, 12);
-        put_floats(fp, "v", v, cd ? 6 : 3);
+        put_floats(&f, "v", v, cd ? 6 : 3);
     }
     size_t n_uv = uv ? strata_geo_count(g, uv->cls) : 0, n_N = N ? strata_geo_count(g, N->cls) : 0;
-    for (size_t i = 0; i < n_uv; i++) put_floats(fp, "vt", (const float *)uv->data->data + (size_t)uv->components * i, 2);
-    for (size_t i = 0; i < n_N; i++) put_floats(fp, "vn", (const float *)N->data->data + (size_t)N->components * i, 3);
+    for (size_t i = 0; i < n_uv; i++) {
+        if (write_poll(ctx, &f, i, &s)) goto end;
+        put_floats(&f, "vt", (const float *)uv->data->data + (size_t)uv->components * i, 2);
+    }
+    for (size_t i = 0; i < n_N; i++) {
+        if (write_poll(ctx, &f, i, &s)) goto end;
+        put_floats(&f, "vn", (const float *)N->data->data + (size_t)N->components * i, 3);
+    }
+    char tok[80];
     if (g->kind == STRATA_CURVE && g->npoints) {
-        fputs("l", fp);
-        for (size_t i = 0; i < g->npoints; i++) fprintf(fp, " %zu", i + 1);
-        if (g->closed) fputs(" 1", fp);
-        fputs("\n", fp);
+        strata_outfile_puts(&f, "l");
+        for (size_t i = 0; i < g->npoints; i++) {
+            if (write_poll(ctx, &f, i, &s)) goto end;
+            strata_outfile_write(&f, tok, (size_t)snprintf(tok, sizeof tok, " %zu", i + 1));
+        }
+        if (g->closed) strata_outfile_puts(&f, " 1");
+        strata_outfile_puts(&f, "\n");
     }
     /* group attributes, in attribute order */
     const strata_attr *groups[OBJ_MAX_GROUPS];
@@ -452,27 +481,39 @@ strata_status strata_obj_write(strata_context *ctx, const strata_geo *g, const c
     const uint32_t *fs = strata_geo_face_start(g), *cp = strata_geo_corners(g);
     uint64_t prev_mask = 0;
     for (size_t fi = 0; g->kind == STRATA_MESH && fi < g->nfaces; fi++) {
+        if (write_poll(ctx, &f, fi, &s)) goto end;
         uint64_t mask = 0;
         for (int k = 0; k < ngroups; k++)
             if (((const int32_t *)groups[k]->data->data)[fi]) mask |= (uint64_t)1 << k;
         if (mask != prev_mask) {
-            fputs("g", fp);
+            strata_outfile_puts(&f, "g");
             for (int k = 0; k < ngroups; k++)
-                if (mask & ((uint64_t)1 << k)) fprintf(fp, " %s", groups[k]->name + 6);
-            fputs("\n", fp);
+                if (mask & ((uint64_t)1 << k)) {
+                    strata_outfile_puts(&f, " ");
+                    strata_outfile_puts(&f, groups[k]->name + 6);
+                }
+            strata_outfile_puts(&f, "\n");
             prev_mask = mask;
         }
-        fputs("f", fp);
+        strata_outfile_puts(&f, "f");
         for (uint32_t c = fs[fi]; c < fs[fi + 1]; c++) {
+            if (c % STRATA_IO_POLL == 0 && write_poll(ctx, &f, 0, &s)) goto end; /* one huge polygon */
             unsigned long long v = (unsigned long long)cp[c] + 1;
             unsigned long long t = uv ? (uv->cls == STRATA_POINT ? v : (unsigned long long)c + 1) : 0;
             unsigned long long n = N ? (N->cls == STRATA_POINT ? v : (unsigned long long)c + 1) : 0;
-            if (uv && N) fprintf(fp, " %llu/%llu/%llu", v, t, n);
-            else if (uv) fprintf(fp, " %llu/%llu", v, t);
-            else if (N) fprintf(fp, " %llu//%llu", v, n);
-            else fprintf(fp, " %llu", v);
+            int k;
+            if (uv && N) k = snprintf(tok, sizeof tok, " %llu/%llu/%llu", v, t, n);
+            else if (uv) k = snprintf(tok, sizeof tok, " %llu/%llu", v, t);
+            else if (N) k = snprintf(tok, sizeof tok, " %llu//%llu", v, n);
+            else k = snprintf(tok, sizeof tok, " %llu", v);
+            strata_outfile_write(&f, tok, (size_t)k);
         }
-        fputs("\n", fp);
+        strata_outfile_puts(&f, "\n");
+    }
+end:
+    if (s) {
+        strata_outfile_abort(&f);
+        return s;
     }
     return strata_outfile_commit(ctx, &f);
 }

@@ -18,8 +18,9 @@
  * (point "N"), float s t (point "uv"), uchar red green blue (point "Cd",
  * clamped to [0,1]) and uchar alpha (point "Alpha"); faces as
  * `property list uchar int vertex_indices` (int count when a face has more than
- * 255 corners). PLY has no per-corner data: vertex-class "uv" / "N" are
- * dropped with a warning.
+ * 255 corners). PLY has no per-corner data: vertex-class "uv" / "N" are not
+ * written (strata_save warns about them, once, with everything else the
+ * format drops).
  */
 #include "io/io.h"
 #include <float.h>
@@ -69,6 +70,7 @@ typedef struct ply_reader {
     int ascii;
     element *elems;
     int nelems, cap;
+    uint64_t work;  /* values read, for the stop poll */
 } ply_reader;
 
 /* Errors: "path:LINE: ..." in the header and ASCII data, "path: offset N: ..." in binary data. */
@@ -232,8 +234,13 @@ static strata_status parse_header(ply_reader *r) {
 
 static int is_space(unsigned char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
 
-/* Reads one value of type t as a double. */
+/* Reads one value of type t as a double. Every STRATA_IO_POLL values it
+ * polls for a stop, which also bounds the work inside one long list. */
 static strata_status read_value(ply_reader *r, ptype t, double *out) {
+    if (r->work++ % STRATA_IO_POLL == 0) {
+        strata_status s = strata_check_stop(r->ctx, r->path);
+        if (s) return s;
+    }
     if (!r->ascii) {
         size_t k = (size_t)type_size[t];
         if (r->len - r->pos < k) return perr(r, "unexpected end of file (truncated data)");
@@ -302,7 +309,17 @@ static strata_status check_sizes(ply_reader *r) {
             if (r->ascii) per += 2; /* a digit and a separator */
             else per += (uint64_t)type_size[p->is_list ? p->count_type : p->type];
         }
-        if (!per) continue;
+        if (!per) {
+            /* items of no bytes: no file size bounds their count, and reading
+             * them would loop count times over nothing */
+            if (!e->count) continue;
+            long saved = r->line;
+            r->line = e->line;
+            strata_status s = perr(r, "element '%s' declares %llu items but has no properties", e->name,
+                                   (unsigned long long)e->count);
+            r->line = saved;
+            return s;
+        }
         if (e->count > (UINT64_MAX - need) / per) need = UINT64_MAX;
         else need += e->count * per;
         uint64_t slack = r->ascii ? 1 : 0; /* the last value may end the file without a separator */
@@ -337,7 +354,7 @@ strata_status strata_ply_read(strata_context *ctx, const char *path, strata_geo 
     *out = NULL;
     unsigned char *buf;
     size_t len;
-    strata_status s = strata_read_file(ctx, path, (size_t)strata_context_memory_cap(ctx), &buf, &len);
+    strata_status s = strata_read_file(ctx, path, SIZE_MAX, &buf, &len);
     if (s) return s;
     ply_reader r;
     memset(&r, 0, sizeof r);
@@ -512,44 +529,53 @@ static unsigned char to_u8(float v) {
     return (unsigned char)lrintf(v * 255.0f);
 }
 
-static const strata_attr *point_float(strata_context *ctx, const strata_geo *g, const char *name, int comps,
-                                      const char *path) {
+/* A point float attribute with at least comps components, or NULL. Vertex
+ * (corner) attributes PLY cannot hold are not warned about here: strata_save
+ * already lists every attribute a format drops in one warning, and a second
+ * one from the writer said the same thing twice. */
+static const strata_attr *point_float(const strata_geo *g, const char *name, int comps) {
     const strata_attr *a = strata_geo_find(g, STRATA_POINT, name);
     if (a && (a->type != STRATA_FLOAT || a->components < comps)) a = NULL;
-    if (!a && g->kind == STRATA_MESH) {
-        const strata_attr *v = strata_geo_find(g, STRATA_VERTEX, name);
-        if (v) strata_warn(ctx, "%s: PLY has no per-corner values; vertex attribute '%s' not written", path, name);
-    }
     return a;
+}
+
+/* Before element i of a writing loop: every STRATA_IO_POLL elements a stop
+ * ends the write (*s set); a failed write ends it too (the commit reports its
+ * errno). Returns 1 when the loop must end. */
+static int write_poll(strata_context *ctx, strata_outfile *f, size_t i, strata_status *s) {
+    if (i % STRATA_IO_POLL == 0 && (*s = strata_check_stop(ctx, f->path)) != STRATA_OK) return 1;
+    return f->error != 0;
 }
 
 strata_status strata_ply_write(strata_context *ctx, const strata_geo *g, const char *path, int ascii) {
     if (strata_geo_has_nonfinite(g, 1))
         return strata_fail(ctx, STRATA_ERR_INVALID, "%s: geometry has NaN or Inf values; not written", path);
-    const strata_attr *N = point_float(ctx, g, "N", 3, path);
-    const strata_attr *uv = point_float(ctx, g, "uv", 2, path);
-    const strata_attr *cd = point_float(ctx, g, "Cd", 3, path);
-    const strata_attr *alpha = point_float(ctx, g, "Alpha", 1, path);
+    const strata_attr *N = point_float(g, "N", 3);
+    const strata_attr *uv = point_float(g, "uv", 2);
+    const strata_attr *cd = point_float(g, "Cd", 3);
+    const strata_attr *alpha = point_float(g, "Alpha", 1);
     int faces = g->kind == STRATA_MESH;
     const uint32_t *fs = strata_geo_face_start(g), *cp = strata_geo_corners(g);
     int big_faces = 0;
     for (size_t f = 0; faces && f < g->nfaces; f++) big_faces |= fs[f + 1] - fs[f] > 255;
-    strata_outfile out;
-    strata_status s = strata_outfile_open(ctx, &out, path);
+    strata_status s = strata_check_stop(ctx, path);
     if (s) return s;
-    FILE *fp = out.fp;
-    fprintf(fp, "ply\nformat %s 1.0\ncomment strata %s\nelement vertex %zu\n",
-            ascii ? "ascii" : "binary_little_endian", STRATA_VERSION, g->npoints);
-    fputs("property float x\nproperty float y\nproperty float z\n", fp);
-    if (N) fputs("property float nx\nproperty float ny\nproperty float nz\n", fp);
-    if (uv) fputs("property float s\nproperty float t\n", fp);
-    if (cd) fputs("property uchar red\nproperty uchar green\nproperty uchar blue\n", fp);
-    if (alpha) fputs("property uchar alpha\n", fp);
+    strata_outfile out;
+    if ((s = strata_outfile_open(ctx, &out, path))) return s;
+    strata_outfile_printf(&out, "ply\nformat %s 1.0\ncomment strata %s\nelement vertex %zu\n",
+                          ascii ? "ascii" : "binary_little_endian", STRATA_VERSION, g->npoints);
+    strata_outfile_puts(&out, "property float x\nproperty float y\nproperty float z\n");
+    if (N) strata_outfile_puts(&out, "property float nx\nproperty float ny\nproperty float nz\n");
+    if (uv) strata_outfile_puts(&out, "property float s\nproperty float t\n");
+    if (cd) strata_outfile_puts(&out, "property uchar red\nproperty uchar green\nproperty uchar blue\n");
+    if (alpha) strata_outfile_puts(&out, "property uchar alpha\n");
     if (faces)
-        fprintf(fp, "element face %zu\nproperty list %s int vertex_indices\n", g->nfaces, big_faces ? "int" : "uchar");
-    fputs("end_header\n", fp);
+        strata_outfile_printf(&out, "element face %zu\nproperty list %s int vertex_indices\n", g->nfaces,
+                              big_faces ? "int" : "uchar");
+    strata_outfile_puts(&out, "end_header\n");
     const float *P = strata_geo_P(g);
     for (size_t i = 0; i < g->npoints; i++) {
+        if (write_poll(ctx, &out, i, &s)) goto end;
         float fv[8];
         int nf = 0;
         for (int j = 0; j < 3; j++) fv[nf++] = P[3 * i + j];
@@ -568,26 +594,39 @@ strata_status strata_ply_write(strata_context *ctx, const strata_geo *g, const c
             }
             for (int j = 0; j < nc; j++) k += (size_t)snprintf(line + k, sizeof line - k, " %u", c[j]);
             line[k++] = '\n';
-            fwrite(line, 1, k, fp);
+            strata_outfile_write(&out, line, k);
         } else {
             unsigned char rec[8 * 4 + 4];
             for (int j = 0; j < nf; j++) put_f32(rec + 4 * j, fv[j]);
             memcpy(rec + 4 * nf, c, (size_t)nc);
-            fwrite(rec, 1, (size_t)(4 * nf + nc), fp);
+            strata_outfile_write(&out, rec, (size_t)(4 * nf + nc));
         }
     }
     for (size_t f = 0; faces && f < g->nfaces; f++) {
+        if (write_poll(ctx, &out, f, &s)) goto end;
         uint32_t n = fs[f + 1] - fs[f];
-        if (ascii) {
-            fprintf(fp, "%u", n);
-            for (uint32_t c = fs[f]; c < fs[f + 1]; c++) fprintf(fp, " %u", cp[c]);
-            fputc('\n', fp);
-        } else {
+        char tok[16];
+        if (ascii) strata_outfile_write(&out, tok, (size_t)snprintf(tok, sizeof tok, "%u", n));
+        else {
             unsigned char b[4];
-            if (big_faces) { put_u32(b, n); fwrite(b, 1, 4, fp); }
-            else { b[0] = (unsigned char)n; fwrite(b, 1, 1, fp); }
-            for (uint32_t c = fs[f]; c < fs[f + 1]; c++) { put_u32(b, cp[c]); fwrite(b, 1, 4, fp); }
+            if (big_faces) { put_u32(b, n); strata_outfile_write(&out, b, 4); }
+            else { b[0] = (unsigned char)n; strata_outfile_write(&out, b, 1); }
         }
+        for (uint32_t c = fs[f]; c < fs[f + 1]; c++) {
+            if (c % STRATA_IO_POLL == 0 && write_poll(ctx, &out, 0, &s)) goto end; /* one huge polygon */
+            if (ascii) strata_outfile_write(&out, tok, (size_t)snprintf(tok, sizeof tok, " %u", cp[c]));
+            else {
+                unsigned char b[4];
+                put_u32(b, cp[c]);
+                strata_outfile_write(&out, b, 4);
+            }
+        }
+        if (ascii) strata_outfile_write(&out, "\n", 1);
+    }
+end:
+    if (s) {
+        strata_outfile_abort(&out);
+        return s;
     }
     return strata_outfile_commit(ctx, &out);
 }

@@ -264,6 +264,58 @@ static void test_oom(strata_context *ctx) {
     strata_geo_release(g);
 }
 
+/* An element with no properties has items of zero bytes, so no file size
+ * bounds its count: a huge count used to loop (the size check skipped such
+ * elements). It is refused at its header line, naming the file and element;
+ * a count of zero is harmless and still read. */
+static void test_propertyless(strata_context *ctx) {
+    const char *a = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                    "element nothing 1000000000000000000\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+    double t0 = strata_now();
+    expect_fail(ctx, "empty_elem_a.ply", a, strlen(a), ":7: element 'nothing' declares 1000000000000000000 items but has no properties");
+    bb b = {{0}, 0};
+    b_str(&b, "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+              "element nothing 4000000000\nend_header\n");
+    for (int i = 0; i < 9; i++) b_f32(&b, (float)i);
+    expect_fail(ctx, "empty_elem_b.ply", b.d, b.n, ":7: element 'nothing' declares 4000000000 items but has no properties");
+    CHECK(strata_now() - t0 < 5.0);
+    const char *z = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                    "element nothing 0\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+    strata_geo *g = NULL;
+    CHECK_OK(ctx, strata_ply_read(ctx, test_write("empty_elem_zero.ply", z, strlen(z)), &g));
+    CHECK(g && g->npoints == 3);
+    strata_geo_release(g);
+}
+
+typedef struct warnings { int n; char last[512]; } warnings;
+static void count_warning(void *user, const char *msg) {
+    warnings *w = user;
+    w->n++;
+    snprintf(w->last, sizeof w->last, "%s", msg);
+}
+
+/* Saving a mesh with per-corner uv as PLY said so twice: once in
+ * strata_save's list of dropped attributes and once from the PLY writer. */
+static void test_one_warning(strata_context *ctx) {
+    strata_geo *g = mesh(ctx);
+    if (!g) return;
+    strata_geo_remove(g, STRATA_POINT, "uv");
+    float *vuv = strata_geo_add(ctx, g, STRATA_VERTEX, "uv", STRATA_FLOAT, 2);
+    CHECK(vuv != NULL);
+    warnings w = {0, ""};
+    strata_context_set_warn(ctx, count_warning, &w);
+    for (int ascii = 0; ascii < 2; ascii++) {
+        w.n = 0;
+        strata_save_opts o = {ascii};
+        CHECK_OK(ctx, strata_save(ctx, g, test_path("corner_uv.ply"), &o));
+        CHECK(w.n == 1);
+        CHECK(strstr(w.last, "vertex uv") && strstr(w.last, "corner_uv.ply"));
+        if (w.n != 1) fprintf(stderr, "%d warnings, last: %s\n", w.n, w.last);
+    }
+    strata_context_set_warn(ctx, NULL, NULL);
+    strata_geo_release(g);
+}
+
 int main(void) {
     strata_context *ctx = strata_context_new();
     strata_context_set_warn(ctx, NULL, NULL);
@@ -271,6 +323,8 @@ int main(void) {
     test_types(ctx);
     test_malformed(ctx);
     test_oom(ctx);
+    test_propertyless(ctx);
+    test_one_warning(ctx);
     strata_context_release(ctx);
     return test_finish();
 }
