@@ -1,4 +1,6 @@
-/* Heightmap import: a grey PNG (8 or 16 bits; 16-bit precision is kept) becomes
+/* Heightmap import: a PNG (any colour type, read as grey by
+ * strata_png_read_grey: colours by their Rec. 709 luma, alpha and palette
+ * transparency ignored; 16-bit precision is kept) becomes
  * a terrain grid in the XZ plane, one point per pixel, height = low + value *
  * (high - low). Image row 0 is the far edge (-Z), column 0 the left (-X), as a
  * top view of the terrain with +X to the right and +Z toward the viewer, which
@@ -29,11 +31,18 @@ strata_status strata_heightmap_png(strata_context *ctx, const char *path, const 
     float *P = strata_geo_P_write(g);
     /* strata_grid numbers points row by row along +X, rows along +Z: point
      * (i, j) is pixel (column i, row j) */
-    for (int j = 0; j < h; j++)
+    for (int j = 0; j < h; j++) {
+        /* a row is at most 32768 points: poll once per row */
+        if ((s = strata_check_stop(ctx, path))) {
+            strata_free(grey);
+            strata_geo_release(g);
+            return s;
+        }
         for (int i = 0; i < w; i++) {
             size_t k = (size_t)j * (size_t)w + (size_t)i;
             P[3 * k + 1] = o->center[1] + o->height[0] + grey[k] * (o->height[1] - o->height[0]);
         }
+    }
     strata_free(grey);
     s = strata_geo_compute_normals(ctx, g);
     if (s) { strata_geo_release(g); return s; }

@@ -18,6 +18,12 @@
 
 /* Largest side the reader accepts (the brief of io.h: heightmaps up to 32k). */
 #define PNG_READ_MAX_SIDE 32768u
+/* Largest single allocation libpng may make for us. Its own buffers (rows,
+ * zlib state) stay far below this for 32768-pixel rows; only a chunk claiming
+ * a huge length asks for more. libpng 1.6 merely warns when a chunk passes
+ * png_set_chunk_malloc_max ("chunk data is too large", a benign error) and
+ * then allocates the claimed length anyway, so the allocator refuses too. */
+#define PNG_LIBPNG_ALLOC_MAX ((size_t)8 << 20)
 /* libpng's default user limit for written images (PNG_USER_WIDTH_MAX). */
 #define PNG_WRITE_MAX_SIDE 1000000
 /* zlib level fixed so identical pixels always give identical bytes; 6 is
@@ -29,6 +35,9 @@ typedef struct png_state {
     const char *path;
     char message[256];   /* libpng's last error message */
     int out_of_memory;   /* our allocator returned NULL */
+    size_t refused;      /* an allocation over PNG_LIBPNG_ALLOC_MAX that was refused */
+    strata_outfile *out; /* writer output */
+    png_uint_32 side_limit; /* reader: png_set_user_limits for both sides */
     png_structp png;
     png_infop info;
     /* reader input: the file and the offset of the next byte, for messages */
@@ -50,16 +59,18 @@ static void on_png_error(png_structp png, png_const_charp msg) {
 static void on_png_warning(png_structp png, png_const_charp msg) {
     png_state *st = png_get_error_ptr(png);
     /* libpng warns before it fails on a failed allocation; the error says it. */
-    if (st->out_of_memory) return;
+    if (st->out_of_memory || st->refused) return;
     strata_warn(st->ctx, "%s: libpng: %s", st->path, msg ? msg : "warning");
 }
 
 static png_voidp on_png_malloc(png_structp png, png_alloc_size_t bytes) {
-    void *p = strata_malloc(bytes);
-    if (!p) {
-        png_state *st = png_get_mem_ptr(png);
-        if (st) st->out_of_memory = 1;
+    png_state *st = png_get_mem_ptr(png);
+    if (bytes > PNG_LIBPNG_ALLOC_MAX) {
+        if (st) st->refused = bytes;
+        return NULL;
     }
+    void *p = strata_malloc(bytes);
+    if (!p && st) st->out_of_memory = 1;
     return p;
 }
 
@@ -70,10 +81,25 @@ static void on_png_free(png_structp png, png_voidp p) {
 
 /* ---- writing ---- */
 
-/* Drives libpng; returns 0, or -1 after a libpng error (message in st). */
-static int write_rgb_rows(png_state *st, FILE *fp, int width, int height, const unsigned char *rgb) {
+/* libpng's writes go through the outfile, which keeps the errno of the first
+ * failure (ENOSPC...) for the message; libpng's own stdio writer would leave
+ * only "Write Error". */
+static void write_to_outfile(png_structp png, png_bytep data, size_t length) {
+    png_state *st = png_get_io_ptr(png);
+    if (strata_outfile_write(st->out, data, length)) {
+        snprintf(st->io_message, sizeof st->io_message, "%s", strerror(st->out->error));
+        png_error(png, st->io_message);
+    }
+}
+
+/* The commit flushes and syncs; libpng's flushes need not. */
+static void flush_outfile(png_structp png) { (void)png; }
+
+/* Drives libpng; returns 0, -1 after a libpng error (message in st), or -2
+ * when a stop was requested (the error set in the context). */
+static int write_rgb_rows(png_state *st, int width, int height, const unsigned char *rgb) {
     if (setjmp(png_jmpbuf(st->png))) return -1;
-    png_init_io(st->png, fp);
+    png_set_write_fn(st->png, st, write_to_outfile, flush_outfile);
     png_set_IHDR(st->png, st->info, (png_uint_32)width, (png_uint_32)height, 8, PNG_COLOR_TYPE_RGB,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     /* Fixed compression settings; no tIME or text chunks are ever added, so
@@ -82,7 +108,11 @@ static int write_rgb_rows(png_state *st, FILE *fp, int width, int height, const 
     png_set_filter(st->png, PNG_FILTER_TYPE_BASE, PNG_ALL_FILTERS);
     png_write_info(st->png, st->info);
     size_t stride = (size_t)width * 3;
-    for (int y = 0; y < height; y++) png_write_row(st->png, rgb + (size_t)y * stride);
+    for (int y = 0; y < height; y++) {
+        /* a row is at most 3 MB of pixels: poll once per row */
+        if (strata_check_stop(st->ctx, st->path)) return -2;
+        png_write_row(st->png, rgb + (size_t)y * stride);
+    }
     png_write_end(st->png, st->info);
     return 0;
 }
@@ -111,17 +141,16 @@ strata_status strata_png_write_rgb8(strata_context *ctx, const char *path, int w
         png_destroy_write_struct(&st.png, &st.info);
         return s;
     }
-    errno = 0;
-    int failed = write_rgb_rows(&st, out.fp, width, height, rgb);
+    st.out = &out;
+    int failed = write_rgb_rows(&st, width, height, rgb);
     png_destroy_write_struct(&st.png, &st.info);
     if (failed) {
-        int e = errno;
+        int e = out.error;
         strata_outfile_abort(&out);
-        if (st.out_of_memory) return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory writing PNG", path);
-        /* libpng's "Write Error" says nothing about why; errno from the failed
-         * fwrite usually does. */
-        return strata_fail(ctx, STRATA_ERR_IO, "%s: PNG write failed: %s (%s)", path, st.message,
-                           e ? strerror(e) : "no system error");
+        if (failed == -2) return strata_last_status(ctx);
+        if (st.out_of_memory || st.refused) return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory writing PNG", path);
+        if (e) return strata_fail(ctx, STRATA_ERR_IO, "%s: write failed: %s", path, strerror(e));
+        return strata_fail(ctx, STRATA_ERR_IO, "%s: PNG write failed: %s", path, st.message);
     }
     return strata_outfile_commit(ctx, &out);
 }
@@ -160,14 +189,26 @@ static float luma(float r, float g, float b) {
  * with the error recorded in ctx. Buffers go into st for the caller to free. */
 static strata_status read_grey_pixels(png_state *st, int *width, int *height) {
     if (setjmp(png_jmpbuf(st->png))) {
+        if (st->refused) {
+            char b[32];
+            return strata_fail(st->ctx, STRATA_ERR_LIMIT, "%s: invalid PNG: libpng was asked for %s at once (%s)",
+                               st->path, strata_format_bytes((double)st->refused, b), st->message);
+        }
         if (st->out_of_memory)
             return strata_fail(st->ctx, STRATA_ERR_NOMEM, "%s: out of memory reading PNG", st->path);
         return strata_fail(st->ctx, STRATA_ERR_PARSE, "%s: invalid PNG: %s", st->path, st->message);
     }
     png_set_read_fn(st->png, st, read_from_file);
     png_set_sig_bytes(st->png, 8);
-    /* Belt and braces with the IHDR check done before libpng runs. */
-    png_set_user_limits(st->png, PNG_READ_MAX_SIDE, PNG_READ_MAX_SIDE);
+    /* Sides: belt and braces with the IHDR check done before libpng runs,
+     * and no more pixels than the memory cap leaves room for. */
+    png_set_user_limits(st->png, st->side_limit, st->side_limit);
+    /* Chunks libpng would keep for us but a heightmap never uses (text,
+     * sPLT, iCCP, eXIf, unknown ones...) are skipped unread instead of
+     * being allocated at the length they claim; only IHDR, PLTE, tRNS, IDAT
+     * and IEND are handled (libpng's rule for a negative count). */
+    png_set_keep_unknown_chunks(st->png, PNG_HANDLE_CHUNK_NEVER, NULL, -1);
+    png_set_chunk_malloc_max(st->png, PNG_LIBPNG_ALLOC_MAX);
     png_read_info(st->png, st->info);
 
     png_uint_32 w = 0, h = 0;
@@ -177,8 +218,12 @@ static strata_status read_grey_pixels(png_state *st, int *width, int *height) {
      * 16-bit samples are kept as they are (precision for heightmaps). */
     if (colour_type == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(st->png);
     if (colour_type == PNG_COLOR_TYPE_GRAY && bit_depth < 8) png_set_expand_gray_1_2_4_to_8(st->png);
-    if (colour_type & PNG_COLOR_MASK_ALPHA) png_set_strip_alpha(st->png);
-    png_set_interlace_handling(st->png);
+    /* Alpha is not height: it is dropped whether it is a channel or a tRNS
+     * chunk (which png_set_palette_to_rgb turns into a fourth channel), so a
+     * palette image with transparency reads like the same image without. */
+    if ((colour_type & PNG_COLOR_MASK_ALPHA) || png_get_valid(st->png, st->info, PNG_INFO_tRNS))
+        png_set_strip_alpha(st->png);
+    int passes = png_set_interlace_handling(st->png);
     png_read_update_info(st->png, st->info);
 
     size_t channels = png_get_channels(st->png, st->info);
@@ -194,11 +239,10 @@ static strata_status read_grey_pixels(png_state *st, int *width, int *height) {
         strata_mul_overflow(pixels, sizeof(float), &grey_bytes) || image_bytes + grey_bytes < image_bytes)
         return strata_fail(st->ctx, STRATA_ERR_LIMIT, "%s: %ux%u PNG is too large to address", st->path,
                            (unsigned)w, (unsigned)h);
-    uint64_t cap = strata_context_memory_cap(st->ctx);
-    if ((uint64_t)image_bytes + (uint64_t)grey_bytes > cap)
-        return strata_fail(st->ctx, STRATA_ERR_LIMIT,
-                           "%s: %ux%u PNG needs %zu bytes to decode, over the %llu byte memory cap", st->path,
-                           (unsigned)w, (unsigned)h, image_bytes + grey_bytes, (unsigned long long)cap);
+    char what[300];
+    snprintf(what, sizeof what, "%s: decoding a %ux%u PNG", st->path, (unsigned)w, (unsigned)h);
+    strata_status s = strata_check_memory(st->ctx, what, (double)image_bytes + (double)grey_bytes + (double)h * sizeof *st->rows, NULL);
+    if (s) return s;
 
     st->image = strata_malloc(image_bytes);
     st->rows = strata_malloc((size_t)h * sizeof *st->rows);
@@ -207,11 +251,18 @@ static strata_status read_grey_pixels(png_state *st, int *width, int *height) {
         return strata_fail(st->ctx, STRATA_ERR_NOMEM, "%s: out of memory for a %ux%u image", st->path,
                            (unsigned)w, (unsigned)h);
     for (png_uint_32 y = 0; y < h; y++) st->rows[y] = st->image + (size_t)y * rowbytes;
-    png_read_image(st->png, st->rows);
+    /* what png_read_image does, with a stop poll per row (a row is at most
+     * 32768 pixels) */
+    for (int pass = 0; pass < passes; pass++)
+        for (png_uint_32 y = 0; y < h; y++) {
+            if ((s = strata_check_stop(st->ctx, st->path))) return s;
+            png_read_row(st->png, st->rows[y], NULL);
+        }
     /* Reading to IEND makes a file truncated after its pixel data an error too. */
     png_read_end(st->png, NULL);
 
     for (png_uint_32 y = 0; y < h; y++) {
+        if ((s = strata_check_stop(st->ctx, st->path))) return s;
         const unsigned char *row = st->rows[y];
         float *dst = st->grey + (size_t)y * w;
         for (png_uint_32 x = 0; x < w; x++) {
@@ -240,8 +291,9 @@ strata_status strata_png_read_grey(strata_context *ctx, const char *path, int *w
 
     /* Check the signature and the IHDR size ourselves before libpng allocates
      * anything: bytes 0-7 signature, 8-11 chunk length, 12-15 "IHDR", 16-19
-     * width, 20-23 height (PNG spec, sections 5.2 and 11.2.2). */
-    unsigned char head[24];
+     * width, 20-23 height, 24 bit depth, 25 colour type (PNG spec, sections
+     * 5.2 and 11.2.2). */
+    unsigned char head[26];
     size_t got = fread(head, 1, sizeof head, fp);
     if (got < 8 || png_sig_cmp(head, 0, 8) != 0) {
         fclose(fp);
@@ -265,6 +317,34 @@ strata_status strata_png_read_grey(strata_context *ctx, const char *path, int *w
         return strata_fail(ctx, STRATA_ERR_LIMIT, "%s: %ux%u PNG is larger than the %ux%u limit", path,
                            (unsigned)w, (unsigned)h, PNG_READ_MAX_SIDE, PNG_READ_MAX_SIDE);
     }
+    /* The decoded size, known from IHDR alone: rows of 1 (grey) or 3 (any
+     * colour; alpha is dropped) samples of 1 or 2 bytes, the float grey
+     * result and the row pointers. Checked against the memory cap before
+     * libpng allocates anything; libpng's own side limit then allows just
+     * the sides an image of this layout could have under the cap. */
+    int channels = (head[25] & PNG_COLOR_MASK_COLOR) ? 3 : 1;
+    int sample = head[24] == 16 ? 2 : 1;
+    double pixel_bytes = (double)(channels * sample) + sizeof(float);
+    double decode_bytes = (double)w * h * pixel_bytes + (double)h * sizeof(png_bytep);
+    char what[300];
+    snprintf(what, sizeof what, "%s: decoding a %ux%u PNG", path, (unsigned)w, (unsigned)h);
+    strata_status s = strata_check_memory(ctx, what, decode_bytes, NULL);
+    if (s) {
+        fclose(fp);
+        return s;
+    }
+    /* the longest row (1 pixel high) that fits: a binary search over the
+     * side, 15 steps at most */
+    png_uint_32 side_limit = PNG_READ_MAX_SIDE;
+    if (!strata_memory_fits(ctx, (double)side_limit * (pixel_bytes + sizeof(png_bytep)))) {
+        png_uint_32 lo = 1, hi = side_limit;
+        while (lo < hi) {
+            png_uint_32 mid = lo + (hi - lo + 1) / 2;
+            if (strata_memory_fits(ctx, (double)mid * (pixel_bytes + sizeof(png_bytep)))) lo = mid;
+            else hi = mid - 1;
+        }
+        side_limit = lo;
+    }
     if (fseek(fp, 8, SEEK_SET) != 0) {
         int e = errno;
         fclose(fp);
@@ -277,10 +357,10 @@ strata_status strata_png_read_grey(strata_context *ctx, const char *path, int *w
     st.path = path;
     st.fp = fp;
     st.offset = 8;
+    st.side_limit = side_limit;
     st.png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, &st, on_png_error, on_png_warning, &st,
                                       on_png_malloc, on_png_free);
     if (st.png) st.info = png_create_info_struct(st.png);
-    strata_status s;
     if (!st.png || !st.info)
         s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory starting libpng", path);
     else

@@ -28,6 +28,42 @@ static void write_grey16(const char *path, int w, int h, const unsigned short *v
     fclose(f);
 }
 
+/* A 2 x 2 palette PNG with a tRNS chunk (index 0 fully transparent): read
+ * as a heightmap, transparency is ignored and every pixel's height comes from
+ * its colour (docs/formats.md: palette images are accepted). */
+static void test_palette_alpha(strata_context *ctx) {
+    const char *path = test_path("pal-trns.png");
+    FILE *f = fopen(path, "wb");
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
+    png_infop info = png_create_info_struct(png);
+    png_init_io(png, f);
+    png_set_IHDR(png, info, 2, 2, 8, PNG_COLOR_TYPE_PALETTE, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+                 PNG_FILTER_TYPE_DEFAULT);
+    png_color pal[2] = {{0, 0, 0}, {255, 255, 255}};
+    png_byte alpha[2] = {0, 255};
+    png_set_PLTE(png, info, pal, 2);
+    png_set_tRNS(png, info, alpha, 2, NULL);
+    png_write_info(png, info);
+    png_byte rows[2][2] = {{0, 1}, {1, 0}};
+    png_write_row(png, rows[0]);
+    png_write_row(png, rows[1]);
+    png_write_end(png, NULL);
+    png_destroy_write_struct(&png, &info);
+    fclose(f);
+    strata_heightmap_opts o = {{1, 1}, {0, 2}, {0, 0, 0}};
+    strata_geo *g = NULL;
+    CHECK_OK(ctx, strata_heightmap_png(ctx, path, &o, &g));
+    CHECK(g && g->npoints == 4);
+    if (g) {
+        const float *P = strata_geo_P(g);
+        CHECK_NEAR(P[1], 0, 1e-6);  /* transparent black: low */
+        CHECK_NEAR(P[4], 2, 1e-6);  /* opaque white: high */
+        CHECK_NEAR(P[7], 2, 1e-6);
+        CHECK_NEAR(P[10], 0, 1e-6);
+    }
+    strata_geo_release(g);
+}
+
 int main(void) {
     strata_context *ctx = strata_context_new();
     const unsigned short v[6] = {0, 1, 65535, 30000, 30001, 32768};
@@ -62,6 +98,7 @@ int main(void) {
     CHECK(strata_heightmap_png(ctx, tiny, &o, &g) == STRATA_ERR_INVALID);
     strata_heightmap_opts bad = {{0, 10}, {0, 1}, {0, 0, 0}};
     CHECK(strata_heightmap_png(ctx, path, &bad, &g) == STRATA_ERR_INVALID);
+    test_palette_alpha(ctx);
     strata_context_release(ctx);
     return test_finish();
 }

@@ -7,6 +7,13 @@
 #include <png.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <zlib.h>
+
+/* Set around a write_png_any call: a tRNS chunk (palette alphas) and tEXt /
+ * zTXt chunks. */
+static const png_byte *trns_alpha;
+static int trns_count, with_text;
 
 /* Writes a PNG with libpng directly (any colour type / bit depth), for
  * inputs the strata writer does not produce. samples: big-endian as in PNG. */
@@ -24,6 +31,18 @@ static const char *write_png_any(const char *name, int w, int h, int bit_depth, 
                  interlace ? PNG_INTERLACE_ADAM7 : PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                  PNG_FILTER_TYPE_DEFAULT);
     if (palette) png_set_PLTE(png, info, palette, npalette);
+    if (trns_alpha) png_set_tRNS(png, info, trns_alpha, trns_count, NULL);
+    if (with_text) {
+        png_text t[2];
+        memset(t, 0, sizeof t);
+        t[0].compression = PNG_TEXT_COMPRESSION_NONE;
+        t[0].key = (char *)"Comment";
+        t[0].text = (char *)"a heightmap with ancillary chunks";
+        t[1].compression = PNG_TEXT_COMPRESSION_zTXt;
+        t[1].key = (char *)"Software";
+        t[1].text = (char *)"test_png";
+        png_set_text(png, info, t, 2);
+    }
     png_write_info(png, info);
     png_bytep *rows = malloc((size_t)h * sizeof *rows);
     for (int y = 0; y < h; y++) rows[y] = (png_bytep)samples + (size_t)y * rowbytes;
@@ -313,9 +332,113 @@ static void test_write_failures(strata_context *ctx) {
     CHECK(job.failures > 2);
 }
 
+static void be32(unsigned char *d, uint32_t v) {
+    d[0] = (unsigned char)(v >> 24); d[1] = (unsigned char)(v >> 16); d[2] = (unsigned char)(v >> 8); d[3] = (unsigned char)v;
+}
+
+static long peak_rss_kib(void) {
+    struct rusage r;
+    getrusage(RUSAGE_SELF, &r);
+    return r.ru_maxrss;
+}
+
+/* 45 bytes: the signature, a 1 x 1 grey IHDR (correct CRC) and an sPLT chunk
+ * claiming 1.9 GB of which 4 bytes follow. libpng 1.6 only warns that the
+ * chunk passes png_set_chunk_malloc_max and then allocates the claimed size;
+ * that took 1.9 GB under a 0.05 GiB cap. Run first, while the process's peak
+ * resident set is still small, so growth would show. */
+static void test_hostile_chunk(strata_context *ctx) {
+    const char *types[2] = {"sPLT", "tEXt"};
+    for (int k = 0; k < 2; k++) {
+        unsigned char f[45];
+        memcpy(f, "\x89PNG\r\n\x1a\n", 8);
+        be32(f + 8, 13);
+        memcpy(f + 12, "IHDR", 4);
+        be32(f + 16, 1);
+        be32(f + 20, 1);
+        f[24] = 8; f[25] = 0; f[26] = 0; f[27] = 0; f[28] = 0; /* 8-bit grey, no interlace */
+        be32(f + 29, (uint32_t)crc32(crc32(0, NULL, 0), f + 12, 17));
+        be32(f + 33, 1900000000u);
+        memcpy(f + 37, types[k], 4);
+        memcpy(f + 41, "ab\0\x08", 4);
+        char name[32];
+        snprintf(name, sizeof name, "hostile-%s.png", types[k]);
+        const char *path = test_write(name, f, sizeof f);
+        uint64_t old_cap = strata_context_memory_cap(ctx);
+        strata_context_set_memory_cap(ctx, (uint64_t)(0.05 * 1073741824.0));
+        long before = peak_rss_kib();
+        int w = 0, h = 0;
+        float *grey = NULL;
+        strata_status s = strata_png_read_grey(ctx, path, &w, &h, &grey);
+        long grew = peak_rss_kib() - before;
+        strata_context_set_memory_cap(ctx, old_cap);
+        CHECK(s != STRATA_OK && grey == NULL);
+        CHECK(mentions(ctx, path));
+        CHECK(grew < 4 * 1024);
+        if (grew >= 4 * 1024 || s == STRATA_OK)
+            fprintf(stderr, "  %s: peak RSS grew by %ld KiB: %s\n", name, grew, strata_last_error(ctx));
+        strata_free(grey);
+    }
+}
+
+/* docs/formats.md accepts palette images; one with a tRNS chunk was refused
+ * ("4 channels after conversion"). Alpha is not height: it is ignored, so the
+ * grey is the colour's luma whatever its transparency. */
+static void test_palette_trns(strata_context *ctx) {
+    png_color pal[3] = {{0, 0, 255}, {90, 90, 90}, {255, 255, 255}};
+    static const png_byte alpha[3] = {0, 128, 255};
+    unsigned char idx[4] = {1, 0, 2, 1};
+    trns_alpha = alpha;
+    trns_count = 3;
+    const char *path = write_raw_png("pal-trns.png", 4, 1, 8, PNG_COLOR_TYPE_PALETTE, idx, 4, pal, 3);
+    trns_alpha = NULL;
+    trns_count = 0;
+    int w = 0, h = 0;
+    float *grey = NULL;
+    CHECK_OK(ctx, strata_png_read_grey(ctx, path, &w, &h, &grey));
+    CHECK(w == 4 && h == 1);
+    if (grey && w == 4 && h == 1) {
+        CHECK_NEAR(grey[0], 90 / 255.0, 1e-7);
+        CHECK_NEAR(grey[1], 0.0722, 1e-6);  /* fully transparent blue: still its luma */
+        CHECK_NEAR(grey[2], 1.0, 0);
+        CHECK_NEAR(grey[3], 90 / 255.0, 1e-7);
+    }
+    strata_free(grey);
+    grey = NULL;
+    /* 4-bit palette with tRNS shorter than the palette (the rest opaque) */
+    png_color pal16[16];
+    for (int i = 0; i < 16; i++) pal16[i].red = pal16[i].green = pal16[i].blue = (png_byte)(i * 17);
+    static const png_byte a1[1] = {0};
+    unsigned char nib[2] = {0x0F, 0x58}; /* indices 0 15 5 8 */
+    trns_alpha = a1;
+    trns_count = 1;
+    path = write_raw_png("pal4-trns.png", 4, 1, 4, PNG_COLOR_TYPE_PALETTE, nib, 2, pal16, 16);
+    trns_alpha = NULL;
+    trns_count = 0;
+    CHECK_OK(ctx, strata_png_read_grey(ctx, path, &w, &h, &grey));
+    if (grey && w == 4 && h == 1) {
+        CHECK_NEAR(grey[0], 0.0, 0);
+        CHECK_NEAR(grey[1], 1.0, 0);
+        CHECK_NEAR(grey[2], 85 / 255.0, 1e-7);
+        CHECK_NEAR(grey[3], 136 / 255.0, 1e-7);
+    }
+    strata_free(grey);
+    grey = NULL;
+    /* grey with tEXt and zTXt chunks */
+    static const png_byte g8[3] = {10, 20, 30};
+    with_text = 1; /* and tEXt / zTXt chunks, skipped unread */
+    path = write_raw_png("grey-text.png", 3, 1, 8, PNG_COLOR_TYPE_GRAY, g8, 3, NULL, 0);
+    with_text = 0;
+    CHECK_OK(ctx, strata_png_read_grey(ctx, path, &w, &h, &grey));
+    if (grey && w == 3 && h == 1) CHECK_NEAR(grey[2], 30 / 255.0, 1e-7);
+    strata_free(grey);
+}
+
 int main(void) {
     strata_context *ctx = strata_context_new();
+    test_hostile_chunk(ctx);
     test_round_trip(ctx);
+    test_palette_trns(ctx);
     test_16bit_grey(ctx);
     test_colour_types(ctx);
     test_malformed(ctx);
