@@ -15,7 +15,13 @@ static void usage(FILE *f) {
             "  --params FILE        read key.path=value lines from FILE (then -p wins)\n"
             "  --threads N          threads for every stage (default: all cores)\n"
             "  --preview            also write preview.png beside the outputs\n"
-            "  --memory-cap GIB     refuse any step estimated to need more (default 3/4 of RAM)\n"
+            "  --memory-cap GIB     the most memory the whole run may hold, Lua included; steps\n"
+            "                       that would pass it are refused (default 3/4 of RAM)\n"
+            "  --timeout SECONDS    stop the run (no outputs committed, exit 124) after this long\n"
+            "  --sandbox            run the recipe with allow-listed Lua: no io, os, debug, C modules\n"
+            "                       or bytecode; reads only under its folder and --allow-read paths,\n"
+            "                       writes only its outputs\n"
+            "  --allow-read PATH    with --sandbox: a file or folder the recipe may also read (repeatable)\n"
             "  --quiet              print only warnings and errors\n"
             "  --version            print the version\n");
 }
@@ -24,14 +30,15 @@ int main(int argc, char **argv) {
     strata_host_opts o = {0};
     o.recipe = "recipes/canyon.lua";
     const char **params = calloc((size_t)argc + 1, sizeof *params);
+    const char **allow = calloc((size_t)argc + 1, sizeof *allow);
     int i = 1;
     if (i < argc && strcmp(argv[i], "run") == 0) i++;
     int have_recipe = 0;
     for (; i < argc; i++) {
         const char *a = argv[i];
         int more = i + 1 < argc;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(stdout); free(params); return 0; }
-        else if (!strcmp(a, "--version")) { printf("strata %s\n", STRATA_VERSION); free(params); return 0; }
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) { usage(stdout); free(params); free(allow); return 0; }
+        else if (!strcmp(a, "--version")) { printf("strata %s\n", STRATA_VERSION); free(params); free(allow); return 0; }
         else if (!strcmp(a, "--out") && more) o.out_dir = argv[++i];
         else if (!strcmp(a, "-p") && more) params[o.nparams++] = argv[++i];
         else if (!strncmp(a, "-p", 2) && a[2]) params[o.nparams++] = a + 2;
@@ -41,7 +48,7 @@ int main(int argc, char **argv) {
             long n = strtol(argv[++i], &end, 10);
             if (*end || n < 1 || n > 1024) {
                 fprintf(stderr, "strata: --threads %s: expected a whole number from 1 to 1024\n", argv[i]);
-                free(params);
+                free(params); free(allow);
                 return 2;
             }
             o.threads = (int)n;
@@ -50,22 +57,41 @@ int main(int argc, char **argv) {
             double gib = strtod(argv[++i], &end);
             if (*end || !(gib > 0) || gib > 1e6) {
                 fprintf(stderr, "strata: --memory-cap %s: expected a positive number of GiB\n", argv[i]);
-                free(params);
+                free(params); free(allow);
                 return 2;
             }
             o.memory_cap_bytes = (unsigned long long)(gib * 1073741824.0);
+            if (o.memory_cap_bytes < (16ull << 20)) {
+                fprintf(stderr, "strata: --memory-cap %s: that is %llu bytes; a run needs at least 16 MiB (0.016 GiB)\n",
+                        argv[i], o.memory_cap_bytes);
+                free(params); free(allow);
+                return 2;
+            }
+        } else if (!strcmp(a, "--timeout") && more) {
+            char *end;
+            double t = strtod(argv[++i], &end);
+            if (*end || end == argv[i] || !(t > 0) || t > 1e7) {
+                fprintf(stderr, "strata: --timeout %s: expected a positive number of seconds\n", argv[i]);
+                free(params); free(allow);
+                return 2;
+            }
+            o.timeout_seconds = t;
+        } else if (!strcmp(a, "--sandbox")) o.sandbox = 1;
+        else if (!strcmp(a, "--allow-read") && more) {
+            allow[o.nallow_read++] = argv[++i];
         } else if (!strcmp(a, "--preview")) o.preview = 1;
         else if (!strcmp(a, "--quiet")) o.quiet = 1;
         else if (a[0] == '-' ) {
             fprintf(stderr, "strata: unknown option '%s'%s\n", a, more ? "" : " (or missing value)");
             usage(stderr);
-            free(params);
+            free(params); free(allow);
             return 2;
         } else if (!have_recipe) { o.recipe = a; have_recipe = 1; }
-        else { fprintf(stderr, "strata: only one recipe per run (got '%s' and '%s')\n", o.recipe, a); free(params); return 2; }
+        else { fprintf(stderr, "strata: only one recipe per run (got '%s' and '%s')\n", o.recipe, a); free(params); free(allow); return 2; }
     }
     o.params = params;
+    o.allow_read = allow;
     int rc = strata_host_run(&o);
-    free(params);
+    free(params); free(allow);
     return rc;
 }

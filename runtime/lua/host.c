@@ -1,8 +1,20 @@
 /* Runs a recipe: a Lua 5.4 state with the embedded standard library, the run's
- * settings in the registry, outputs written to a staging folder and moved into
- * place only when the whole recipe succeeded (a failed run never leaves a mix
- * of old and new outputs). */
-#define _POSIX_C_SOURCE 200809L
+ * settings in the registry, outputs written to a staging folder beside the
+ * output folder and committed as one set when the whole recipe succeeded.
+ *
+ * Stops: SIGINT, SIGTERM, SIGHUP and --timeout set one process-wide flag
+ * (strata_request_stop). Lua code sees it through a count hook that every
+ * coroutine inherits from the main thread (lua_newthread copies the hook), C
+ * code polls it in its loops. Once set, the hook fires at every instruction
+ * and raises again, so a pcall cannot swallow the stop.
+ *
+ * Memory: Lua allocates through a counting allocator; the Lua heap and what
+ * the whole process holds are checked against --memory-cap.
+ *
+ * Outputs: the new folder is complete before it replaces the old one in a
+ * single rename (renameat2 RENAME_EXCHANGE), so a kill at any moment leaves
+ * either the old run's outputs or the new run's, never a mix. */
+#define _GNU_SOURCE
 #include "lua/host.h"
 #include "lua/lstrata.h"
 #include "bridge/vdb.h"
@@ -10,39 +22,184 @@
 #include <lualib.h>
 #include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/time.h>
 #include <unistd.h>
 
 extern const struct strata_embedded_module { const char *name, *chunkname, *source; size_t len; } strata_embedded_modules[];
 void strata_lua_set_ctx(lua_State *L, strata_context *ctx);
 
-static volatile sig_atomic_t interrupted;
+static volatile sig_atomic_t stop_signal;   /* the signal that asked to stop, 0 if none */
+static volatile sig_atomic_t timed_out;     /* SIGALRM: the --timeout passed (1), the grace too (2) */
+static double timeout_seconds;
+
+/* ---- Lua's heap, counted against the memory cap ---- */
+typedef struct lua_heap {
+    size_t used;        /* bytes Lua holds now */
+    size_t peak;
+    uint64_t cap;       /* the memory cap (0: none) */
+    size_t since_check; /* bytes allocated since the process was last measured */
+    size_t refused;     /* the size of the last allocation refused, for the message */
+    char where[320];    /* the recipe's line when it was refused */
+} lua_heap;
+
 static lua_State *running_state;
 
-/* Stays armed: a recipe's pcall may catch the error, and the next instruction
- * raises it again, so a signal always ends the run. */
-static void stop_hook(lua_State *L, lua_Debug *ar) {
-    (void)ar;
-    strata_lua_error(L, "interrupted by a signal; no outputs were written");
+/* Notes the recipe line of a refused allocation: Lua raises memory errors
+ * without a message handler, so this is the only chance to know it. Reading
+ * the call stack does not allocate. */
+static void note_refusal(lua_heap *h, size_t grow) {
+    h->refused = grow;
+    h->where[0] = 0;
+    lua_Debug d;
+    for (int level = 0; running_state && lua_getstack(running_state, level, &d); level++) {
+        lua_getinfo(running_state, "Sl", &d);
+        if (d.currentline > 0 && d.source[0] == '@' && strncmp(d.source, "@lua/strata/", 12) != 0) {
+            snprintf(h->where, sizeof h->where, "%s:%d", d.source + 1, d.currentline);
+            break;
+        }
+    }
+    strata_request_stop(STRATA_STOP_MEMORY);
 }
 
-/* SIGINT, SIGTERM and SIGHUP all stop the run cleanly (the staging folder is
- * removed); a second signal ends the process at once. */
+#define HEAP_CHECK_EVERY ((size_t)1 << 20)  /* measure the process every 1 MiB Lua allocates */
+#define HEAP_MARGIN ((size_t)4 << 20)       /* stop this far below the cap, so the stop itself fits */
+
+/* Lua requires that shrinking never fails. Growing is measured against the
+ * cap: past cap - margin the run is asked to stop (the count hook then raises
+ * the error at the recipe's line, within a thousand instructions, also inside
+ * a pcall); an allocation that would pass the cap itself is refused (NULL: a
+ * Lua memory error). The test failure switch applies through strata_realloc. */
+static void *lua_alloc(void *ud, void *ptr, size_t osize, size_t nsize) {
+    lua_heap *h = ud;
+    size_t old = ptr ? osize : 0;
+    if (nsize == 0) {
+        strata_free(ptr);
+        h->used -= old;
+        return NULL;
+    }
+    if (nsize <= old) {
+        void *p = realloc(ptr, nsize);
+        if (!p) return ptr; /* keep the larger block: shrinking must not fail */
+        h->used -= old - nsize;
+        return p;
+    }
+    size_t grow = nsize - old;
+    if (h->cap) {
+        h->since_check += grow;
+        if (h->used + grow > h->cap) {
+            note_refusal(h, grow);
+            return NULL;
+        }
+        if (h->since_check >= HEAP_CHECK_EVERY) {
+            h->since_check = 0;
+            double rss = (double)strata_memory_in_use();
+            if (rss + (double)grow > (double)h->cap) {
+                note_refusal(h, grow);
+                return NULL;
+            }
+            if (rss + (double)grow + (double)HEAP_MARGIN > (double)h->cap) strata_request_stop(STRATA_STOP_MEMORY);
+        }
+    }
+    void *p = strata_realloc(ptr, nsize);
+    if (!p) return NULL;
+    h->used += grow;
+    if (h->used > h->peak) h->peak = h->used;
+    return p;
+}
+
+static void stop_message(lua_State *L, int why) {
+    char cap[32], used[32], rss[32];
+    void *ud;
+    lua_getallocf(L, &ud);
+    const lua_heap *h = ud;
+    switch (why) {
+    case STRATA_STOP_TIMEOUT: {
+        char t[32];
+        snprintf(t, sizeof t, "%g", timeout_seconds);
+        lua_pushfstring(L, "stopped: the --timeout of %s s passed; no outputs were written", t);
+        break;
+    }
+    case STRATA_STOP_MEMORY:
+        if (h->refused)
+            lua_pushfstring(L, "stopped: Lua asked for %s more (at %s) while the run held %s; the memory cap is %s "
+                               "(--memory-cap); no outputs were written",
+                            strata_format_bytes((double)h->refused, used), h->where[0] ? h->where : "?",
+                            strata_format_bytes((double)strata_memory_in_use(), rss), strata_format_bytes((double)h->cap, cap));
+        else
+            lua_pushfstring(L, "stopped: the recipe's Lua data (%s) and the rest of the run (%s in all) reached the "
+                               "memory cap of %s (--memory-cap); no outputs were written",
+                            strata_format_bytes((double)h->used, used),
+                            strata_format_bytes((double)strata_memory_in_use(), rss), strata_format_bytes((double)h->cap, cap));
+        break;
+    default:
+        lua_pushliteral(L, "interrupted by a signal; no outputs were written");
+    }
+}
+
+/* The count hook, on every Lua thread: raises the stop at the recipe's line,
+ * and re-arms at every instruction of this thread so pcall cannot hide it. */
+static void watch_hook(lua_State *L, lua_Debug *ar) {
+    (void)ar;
+    int why = strata_stop_requested();
+    if (!why) return;
+    lua_sethook(L, watch_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
+    /* the innermost frame of the recipe, from level 0: in a hook, level 0 is
+     * the function that was running */
+    lua_Debug d;
+    int found = 0;
+    for (int level = 0; !found && lua_getstack(L, level, &d); level++) {
+        lua_getinfo(L, "Sl", &d);
+        if (d.currentline > 0 && d.source[0] == '@' && strncmp(d.source, "@lua/strata/", 12) != 0) {
+            lua_pushfstring(L, "%s:%d: ", d.source + 1, d.currentline);
+            found = 1;
+        }
+    }
+    if (!found) strata_lua_where(L);
+    stop_message(L, why);
+    lua_concat(L, 2);
+    lua_error(L);
+}
+
+/* SIGINT, SIGTERM and SIGHUP stop the run cleanly (no outputs are committed);
+ * a second signal ends the process at once (the next run removes what it left). */
 static void on_stop_signal(int sig) {
     signal(sig, SIG_DFL);
-    interrupted = 1;
+    if (!stop_signal) stop_signal = sig;
     strata_request_stop(STRATA_STOP_SIGNAL); /* long C loops poll this */
-    /* as lua.c does: a hook stops the Lua code at its next instruction */
-    if (running_state) lua_sethook(running_state, stop_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
+    /* as lua.c does: the main thread stops at its next instruction */
+    if (running_state) lua_sethook(running_state, watch_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
+}
+
+/* --timeout: the first alarm asks the run to stop like a signal; if it has
+ * not stopped 10 s later (a C call that cannot be interrupted, such as a
+ * pathological pattern in Lua's string library), the process exits at once. */
+static void on_alarm(int sig) {
+    (void)sig;
+    if (!timed_out) {
+        timed_out = 1;
+        strata_request_stop(STRATA_STOP_TIMEOUT);
+        if (running_state) lua_sethook(running_state, watch_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
+        struct itimerval grace = {{0, 0}, {10, 0}};
+        setitimer(ITIMER_REAL, &grace, NULL);
+    } else {
+        static const char msg[] = "strata: the run did not stop within 10 s of its --timeout; exiting at once "
+                                  "(no outputs were committed)\n";
+        ssize_t w = write(2, msg, sizeof msg - 1);
+        (void)w;
+        _exit(124);
+    }
 }
 
 static int on_progress(void *user, const char *what, double fraction) {
     (void)user; (void)what; (void)fraction;
-    return interrupted;
+    return strata_stop_requested() != 0;
 }
 
 static int load_embedded(lua_State *L) {
@@ -86,30 +243,6 @@ static int mkdirs(const char *path) {
     return 0;
 }
 
-/* Moves every entry of src into dst (merging folders), then removes src. */
-static int move_tree(const char *src, const char *dst) {
-    DIR *d = opendir(src);
-    if (!d) return -1;
-    int rc = 0;
-    struct dirent *e;
-    while ((e = readdir(d))) {
-        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
-        char s[4096], t[4096];
-        snprintf(s, sizeof s, "%s/%s", src, e->d_name);
-        snprintf(t, sizeof t, "%s/%s", dst, e->d_name);
-        struct stat st, tt;
-        if (stat(s, &st)) { rc = -1; continue; }
-        if (S_ISDIR(st.st_mode) && stat(t, &tt) == 0 && S_ISDIR(tt.st_mode)) {
-            if (move_tree(s, t)) rc = -1;
-        } else if (rename(s, t)) {
-            fprintf(stderr, "strata: cannot move %s to %s: %s\n", s, t, strerror(errno));
-            rc = -1;
-        }
-    }
-    closedir(d);
-    rmdir(src);
-    return rc;
-}
 
 static void remove_tree(const char *path) {
     DIR *d = opendir(path);
@@ -128,30 +261,6 @@ static void remove_tree(const char *path) {
     rmdir(path);
 }
 
-/* Removes staging folders and temporary files left in out by runs that were
- * killed outright (SIGKILL, power loss): their process id no longer exists. */
-static void remove_stale(const char *out) {
-    DIR *d = opendir(out);
-    if (!d) return;
-    struct dirent *e;
-    while ((e = readdir(d))) {
-        long pid = 0;
-        const char *p = NULL;
-        if (!strncmp(e->d_name, ".staging-", 9)) p = e->d_name + 9;
-        else if (e->d_name[0] == '.' && (p = strstr(e->d_name, ".tmp."))) p += 5;
-        if (!p) continue;
-        char *end;
-        pid = strtol(p, &end, 10);
-        if (pid <= 0 || end == p || pid == (long)getpid()) continue;
-        if (kill((pid_t)pid, 0) == 0 || errno != ESRCH) continue; /* alive, or not ours to judge */
-        char path[4096];
-        if (snprintf(path, sizeof path, "%s/%s", out, e->d_name) >= (int)sizeof path) continue;
-        struct stat st;
-        if (lstat(path, &st) == 0 && S_ISDIR(st.st_mode)) remove_tree(path);
-        else remove(path);
-    }
-    closedir(d);
-}
 
 /* Prints a message with the staging folder replaced by the output folder, so
  * errors name the place the user will look. */
@@ -180,10 +289,7 @@ static void on_note_paths(void *user, const char *msg) {
     print_message("strata: note: ", msg, w->staging, w->out);
 }
 
-/* ---- the output manifest: out/.strata-outputs lists the files the last
- * successful run wrote, so the next run can remove the ones it no longer
- * writes (a renamed output must not leave the old file behind to be picked up
- * by a build pipeline). Only files strata itself wrote are ever removed. ---- */
+
 typedef struct name_list { char **v; size_t n, cap; } name_list;
 
 static void list_add(name_list *l, const char *s) {
@@ -226,38 +332,285 @@ static void collect_files(const char *root, const char *rel, name_list *out) {
 
 static int name_cmp(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
 
+
+/* ---- the output folder ---- */
+
+/* Splits out into its folder and last name after resolving it (realpath of the
+ * folder when out does not exist yet). */
+typedef struct out_paths {
+    char out[PATH_MAX];      /* the resolved output folder */
+    char parent[PATH_MAX];
+    char base[NAME_MAX + 1];
+    char staging[PATH_MAX];  /* parent/.base.staging-PID: the new outputs */
+    char old[PATH_MAX];      /* parent/.base.old-PID: the old outputs, while they are removed */
+} out_paths;
+
+static int is_ancestor_or_same(const char *a, const char *b) {
+    size_t n = strlen(a);
+    if (n == 1 && a[0] == '/') return 1;
+    return strncmp(a, b, n) == 0 && (b[n] == 0 || b[n] == '/');
+}
+
+/* Checks --out and fills p; prints the reason and returns -1 when refused. */
+static int resolve_out(const char *given, const char *recipe, out_paths *p) {
+    if (!given || !*given) {
+        fprintf(stderr, "strata: --out \"\": the output folder is empty; give a folder (such as out/level)\n");
+        return -1;
+    }
+    struct stat st;
+    if (stat(given, &st) == 0) {
+        if (!S_ISDIR(st.st_mode)) {
+            fprintf(stderr, "strata: --out %s: exists and is not a folder\n", given);
+            return -1;
+        }
+        if (!realpath(given, p->out)) {
+            fprintf(stderr, "strata: --out %s: %s\n", given, strerror(errno));
+            return -1;
+        }
+    } else {
+        /* not there yet: make its parent, then resolve that */
+        char tmp[PATH_MAX];
+        if (snprintf(tmp, sizeof tmp, "%s", given) >= (int)sizeof tmp) {
+            fprintf(stderr, "strata: --out: path too long\n");
+            return -1;
+        }
+        size_t n = strlen(tmp);
+        while (n > 1 && tmp[n - 1] == '/') tmp[--n] = 0;
+        char *slash = strrchr(tmp, '/');
+        const char *base = slash ? slash + 1 : tmp;
+        char parent[PATH_MAX];
+        if (!slash) snprintf(parent, sizeof parent, ".");
+        else if (slash == tmp) snprintf(parent, sizeof parent, "/");
+        else snprintf(parent, sizeof parent, "%.*s", (int)(slash - tmp), tmp);
+        if (!strcmp(base, ".") || !strcmp(base, "..")) {
+            fprintf(stderr, "strata: --out %s: name the output folder itself\n", given);
+            return -1;
+        }
+        if (mkdirs(parent) != 0) {
+            fprintf(stderr, "strata: --out %s: cannot create %s: %s\n", given, parent, strerror(errno));
+            return -1;
+        }
+        char rp[PATH_MAX];
+        if (!realpath(parent, rp) ||
+            snprintf(p->out, sizeof p->out, "%s%s%s", rp, strcmp(rp, "/") ? "/" : "", base) >= (int)sizeof p->out) {
+            fprintf(stderr, "strata: --out %s: %s\n", given, strerror(errno ? errno : ENAMETOOLONG));
+            return -1;
+        }
+    }
+    if (!strcmp(p->out, "/")) {
+        fprintf(stderr, "strata: --out %s: the root folder cannot be an output folder\n", given);
+        return -1;
+    }
+    /* the output folder is replaced as a whole at the end of a run: it must not
+     * hold the working folder or the recipe */
+    char cwd[PATH_MAX], rr[PATH_MAX];
+    if (getcwd(cwd, sizeof cwd) && is_ancestor_or_same(p->out, cwd)) {
+        fprintf(stderr, "strata: --out %s: that folder holds the current folder; outputs replace their folder as a "
+                        "whole, so give a folder of their own (such as out/level)\n", given);
+        return -1;
+    }
+    if (realpath(recipe, rr) && is_ancestor_or_same(p->out, rr)) {
+        fprintf(stderr, "strata: --out %s: that folder holds the recipe; give the outputs a folder of their own\n",
+                given);
+        return -1;
+    }
+    char *slash = strrchr(p->out, '/');
+    snprintf(p->base, sizeof p->base, "%s", slash + 1);
+    if (slash == p->out) snprintf(p->parent, sizeof p->parent, "/");
+    else snprintf(p->parent, sizeof p->parent, "%.*s", (int)(slash - p->out), p->out);
+    long pid = (long)getpid();
+    if (snprintf(p->staging, sizeof p->staging, "%s/.%s.staging-%ld", p->parent, p->base, pid) >= (int)sizeof p->staging ||
+        snprintf(p->old, sizeof p->old, "%s/.%s.old-%ld", p->parent, p->base, pid) >= (int)sizeof p->old) {
+        fprintf(stderr, "strata: --out %s: path too long\n", given);
+        return -1;
+    }
+    return 0;
+}
+
+/* A pid from "PREFIX<pid>" when that process is gone (killed outright). */
+static long dead_pid(const char *name, const char *prefix) {
+    size_t n = strlen(prefix);
+    if (strncmp(name, prefix, n) != 0) return 0;
+    char *end;
+    long pid = strtol(name + n, &end, 10);
+    if (pid <= 0 || *end || pid == (long)getpid()) return 0;
+    if (kill((pid_t)pid, 0) == 0 || errno != ESRCH) return 0; /* alive, or not ours to judge */
+    return pid;
+}
+
+/* Finishes what runs killed outright (SIGKILL, power loss) left: their staging
+ * folders are removed; an old output folder set aside by the two-rename
+ * fallback is put back when the new one never arrived, else removed; inside
+ * the output folder, temporary files and staging folders of older versions. */
+static void remove_stale(const out_paths *p) {
+    char staging_prefix[NAME_MAX + 32], old_prefix[NAME_MAX + 32];
+    snprintf(staging_prefix, sizeof staging_prefix, ".%s.staging-", p->base);
+    snprintf(old_prefix, sizeof old_prefix, ".%s.old-", p->base);
+    DIR *d = opendir(p->parent);
+    if (d) {
+        struct dirent *e;
+        while ((e = readdir(d))) {
+            int staging = dead_pid(e->d_name, staging_prefix) != 0;
+            int old = !staging && dead_pid(e->d_name, old_prefix) != 0;
+            if (!staging && !old) continue;
+            char path[PATH_MAX + NAME_MAX + 2];
+            snprintf(path, sizeof path, "%s/%s", p->parent, e->d_name);
+            struct stat st;
+            if (old && stat(p->out, &st) != 0 && rename(path, p->out) == 0) continue;
+            remove_tree(path);
+        }
+        closedir(d);
+    }
+    d = opendir(p->out);
+    if (!d) return;
+    struct dirent *e;
+    while ((e = readdir(d))) {
+        const char *q = NULL;
+        if (!strncmp(e->d_name, ".staging-", 9)) q = e->d_name + 9;
+        else if (e->d_name[0] == '.' && (q = strstr(e->d_name, ".tmp."))) q += 5;
+        if (!q) continue;
+        char *end;
+        long pid = strtol(q, &end, 10);
+        if (pid <= 0 || end == q || pid == (long)getpid()) continue;
+        if (kill((pid_t)pid, 0) == 0 || errno != ESRCH) continue;
+        char path[PATH_MAX + NAME_MAX + 2];
+        snprintf(path, sizeof path, "%s/%s", p->out, e->d_name);
+        struct stat st;
+        if (lstat(path, &st) == 0 && S_ISDIR(st.st_mode)) remove_tree(path);
+        else remove(path);
+    }
+    closedir(d);
+}
+
+
 #define MANIFEST ".strata-outputs"
 
-/* Removes files of the previous run's manifest that this run did not write,
- * then records this run's files. */
-static void update_manifest(strata_context *ctx, const char *out, name_list *now) {
-    if (now->n) qsort(now->v, now->n, sizeof *now->v, name_cmp); /* v is NULL when nothing was written */
-    char path[4200];
+/* The previous run's manifest: the files strata wrote there. */
+static void read_manifest(const char *out, name_list *l) {
+    char path[PATH_MAX + 32];
     snprintf(path, sizeof path, "%s/" MANIFEST, out);
     FILE *f = fopen(path, "r");
-    if (f) {
-        char line[4096];
-        while (fgets(line, sizeof line, f)) {
-            line[strcspn(line, "\n")] = 0;
-            if (!*line || strstr(line, "..") || line[0] == '/' || list_has(now, line)) continue;
-            char old[8200];
-            snprintf(old, sizeof old, "%s/%s", out, line);
-            struct stat st;
-            if (lstat(old, &st) == 0 && S_ISREG(st.st_mode)) remove(old);
-            for (char *slash = strrchr(old, '/'); slash && slash > old + strlen(out); slash = strrchr(old, '/')) {
-                *slash = 0;
-                if (rmdir(old) != 0) break; /* stops at the first folder that is not empty */
-            }
-        }
-        fclose(f);
+    if (!f) return;
+    char line[4096];
+    while (fgets(line, sizeof line, f)) {
+        line[strcspn(line, "\n")] = 0;
+        if (*line) list_add(l, line);
     }
+    fclose(f);
+}
+
+/* Copies into the new folder what the old one holds that strata did not write
+ * (a designer's notes, a folder another tool fills): hard links, so nothing is
+ * copied; symbolic links are recreated. Strata's own files of the last run
+ * that this run did not write are left behind: a renamed output must not
+ * linger to be picked up by a build pipeline. */
+static int carry_foreign(const char *old_root, const char *new_root, const char *rel, const name_list *ours) {
+    char dir[PATH_MAX];
+    snprintf(dir, sizeof dir, "%s%s%s", old_root, *rel ? "/" : "", rel);
+    DIR *d = opendir(dir);
+    if (!d) return 0;
+    int rc = 0;
+    struct dirent *e;
+    while ((e = readdir(d))) {
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
+        if (!*rel && !strcmp(e->d_name, MANIFEST)) continue;
+        char r[PATH_MAX], from[2 * PATH_MAX], to[2 * PATH_MAX];
+        snprintf(r, sizeof r, "%s%s%s", rel, *rel ? "/" : "", e->d_name);
+        snprintf(from, sizeof from, "%s/%s", old_root, r);
+        snprintf(to, sizeof to, "%s/%s", new_root, r);
+        struct stat st, tt;
+        if (lstat(from, &st) != 0) continue;
+        if (S_ISDIR(st.st_mode)) {
+            int made = lstat(to, &tt) != 0;
+            if (made && mkdir(to, st.st_mode & 07777) != 0) { rc = -1; continue; }
+            if (carry_foreign(old_root, new_root, r, ours)) rc = -1;
+            /* a folder that held only strata's old files goes with them; an
+             * empty folder someone made stays */
+            if (made && rmdir(to) == 0) {
+                DIR *od = opendir(from);
+                int empty = 1;
+                struct dirent *oe;
+                while (od && (oe = readdir(od)))
+                    if (strcmp(oe->d_name, ".") && strcmp(oe->d_name, "..")) { empty = 0; break; }
+                if (od) closedir(od);
+                if (empty) mkdir(to, st.st_mode & 07777);
+            }
+            continue;
+        }
+        if (list_has(ours, r) || lstat(to, &tt) == 0) continue; /* strata's, or replaced by this run */
+        if (S_ISLNK(st.st_mode)) {
+            char target[PATH_MAX];
+            ssize_t n = readlink(from, target, sizeof target - 1);
+            if (n < 0) { rc = -1; continue; }
+            target[n] = 0;
+            if (symlink(target, to) != 0) rc = -1;
+        } else if (link(from, to) != 0) {
+            rc = -1;
+        }
+        if (rc) fprintf(stderr, "strata: cannot keep %s in the new outputs: %s\n", from, strerror(errno));
+    }
+    closedir(d);
+    return rc;
+}
+
+static void fsync_dir(const char *path) {
+    int fd = open(path, O_RDONLY | O_DIRECTORY);
+    if (fd >= 0) { fsync(fd); close(fd); }
+}
+
+/* Commits the staging folder as the output folder, in one step. */
+static int commit_outputs(strata_context *ctx, const out_paths *p) {
+    name_list written = {0}, ours = {0};
+    collect_files(p->staging, "", &written);
+    if (written.n) qsort(written.v, written.n, sizeof *written.v, name_cmp);
+    struct stat st;
+    int had_old = stat(p->out, &st) == 0;
+    int rc = 0;
+    if (had_old) {
+        read_manifest(p->out, &ours);
+        rc = carry_foreign(p->out, p->staging, "", &ours);
+    }
+    /* the manifest of this run, inside the new folder before it goes live */
     size_t len = 0;
-    for (size_t i = 0; i < now->n; i++) len += strlen(now->v[i]) + 1;
-    char *text = malloc(len + 1), *p = text;
-    for (size_t i = 0; i < now->n; i++) p += sprintf(p, "%s\n", now->v[i]);
-    if (strata_write_file_atomic(ctx, path, text, (size_t)(p - text)) != STRATA_OK)
-        fprintf(stderr, "strata: warning: %s\n", strata_last_error(ctx));
+    for (size_t i = 0; i < written.n; i++) len += strlen(written.v[i]) + 1;
+    char *text = malloc(len + 1), *q = text;
+    for (size_t i = 0; i < written.n; i++) q += sprintf(q, "%s\n", written.v[i]);
+    char mpath[PATH_MAX + 32];
+    snprintf(mpath, sizeof mpath, "%s/" MANIFEST, p->staging);
+    if (rc == 0 && strata_write_file_atomic(ctx, mpath, text, (size_t)(q - text)) != STRATA_OK) {
+        fprintf(stderr, "strata: %s\n", strata_last_error(ctx));
+        rc = -1;
+    }
     free(text);
+    list_free(&written);
+    list_free(&ours);
+    if (rc) return -1;
+    fsync_dir(p->staging);
+    if (strata_stop_requested()) return 1; /* a stop before the switch: nothing is committed */
+    if (!had_old) {
+        if (rename(p->staging, p->out) != 0) {
+            fprintf(stderr, "strata: cannot move the outputs into %s: %s\n", p->out, strerror(errno));
+            return -1;
+        }
+    } else if (renameat2(AT_FDCWD, p->staging, AT_FDCWD, p->out, RENAME_EXCHANGE) == 0) {
+        /* p->staging now holds the old outputs */
+        remove_tree(p->staging);
+    } else if (errno == EINVAL || errno == ENOSYS || errno == ENOTSUP) {
+        /* a file system without the exchange: set the old folder aside, put the
+         * new one in place; a kill in between leaves the old one set aside,
+         * and the next run puts it back (remove_stale) */
+        if (rename(p->out, p->old) != 0 || rename(p->staging, p->out) != 0) {
+            fprintf(stderr, "strata: cannot move the outputs into %s: %s\n", p->out, strerror(errno));
+            rename(p->old, p->out);
+            return -1;
+        }
+        remove_tree(p->old);
+    } else {
+        fprintf(stderr, "strata: cannot switch %s to the new outputs: %s\n", p->out, strerror(errno));
+        return -1;
+    }
+    fsync_dir(p->parent);
+    return 0;
 }
 
 static char *recipe_name(const char *recipe) {
@@ -303,6 +656,21 @@ static int read_params_file(lua_State *L, const char *path) {
     return 0;
 }
 
+
+/* The realpath of a path given on the command line, kept for the sandbox. */
+static void add_read_root(char ***roots, int *n, const char *path) {
+    char real[PATH_MAX];
+    if (!path || !realpath(path, real)) return;
+    *roots = realloc(*roots, (size_t)(*n + 1) * sizeof **roots);
+    (*roots)[(*n)++] = strdup(real);
+}
+
+static int exit_status(void) {
+    if (timed_out) return 124; /* as timeout(1) */
+    if (stop_signal) return 128 + stop_signal;
+    return 1;
+}
+
 int strata_host_run(const strata_host_opts *o) {
     strata_context *ctx = strata_context_new();
     if (!ctx) { fprintf(stderr, "strata: out of memory\n"); return 1; }
@@ -310,33 +678,82 @@ int strata_host_run(const strata_host_opts *o) {
     if (o->memory_cap_bytes > 0) strata_context_set_memory_cap(ctx, o->memory_cap_bytes);
     strata_context_set_progress(ctx, on_progress, NULL);
     strata_vdb_set_threads(strata_context_threads(ctx));
+    uint64_t cap = strata_context_memory_cap(ctx);
+    uint64_t start_rss = strata_memory_in_use();
+    if (o->memory_cap_bytes > 0 && start_rss >= cap) {
+        char a[32], b[32];
+        fprintf(stderr, "strata: --memory-cap: %s is below what strata holds before running anything (%s)\n",
+                strata_format_bytes((double)cap, a), strata_format_bytes((double)start_rss, b));
+        strata_context_release(ctx);
+        return 2;
+    }
 
     char *name = recipe_name(o->recipe);
-    char out[4096], staging[4200];
-    if (o->out_dir) snprintf(out, sizeof out, "%s", o->out_dir);
-    else snprintf(out, sizeof out, "out/%s", name);
-    snprintf(staging, sizeof staging, "%s/.staging-%ld", out, (long)getpid());
-    warn_paths wp = {staging, out};
+    char given[PATH_MAX];
+    if (o->out_dir) snprintf(given, sizeof given, "%s", o->out_dir);
+    else snprintf(given, sizeof given, "out/%s", name);
+    static out_paths paths; /* large: not on the stack */
+    out_paths *p = &paths;
+    struct stat st;
+    if (stat(o->recipe, &st) != 0 || !S_ISREG(st.st_mode)) {
+        fprintf(stderr, "strata: %s: recipe not found (run from the repository root, or give a path)\n", o->recipe);
+        free(name);
+        strata_context_release(ctx);
+        return 2;
+    }
+    if (resolve_out(given, o->recipe, p) != 0) {
+        free(name);
+        strata_context_release(ctx);
+        return 2;
+    }
+    /* messages name the folder as the user gave it */
+    const char *shown = o->out_dir ? o->out_dir : given;
+    warn_paths wp = {p->staging, shown};
     strata_context_set_warn(ctx, on_warn_paths, &wp);
     if (!o->quiet) strata_context_set_note(ctx, on_note_paths, &wp);
-    struct stat out_st;
-    int out_existed = stat(out, &out_st) == 0;
-    if (out_existed) remove_stale(out);
+    remove_stale(p);
 
-    lua_State *L = luaL_newstate();
+    static lua_heap heap;
+    heap.cap = cap;
+    lua_State *L = lua_newstate(lua_alloc, &heap);
     if (!L) { fprintf(stderr, "strata: cannot create a Lua state\n"); free(name); strata_context_release(ctx); return 1; }
     luaL_openlibs(L);
+    strata_lua_text_only(L);
     strata_lua_set_ctx(L, ctx);
     preload(L);
 
+    /* the sandbox's view of the file system */
+    char recipe_dir[PATH_MAX] = "";
+    {
+        char rr[PATH_MAX];
+        if (realpath(o->recipe, rr)) {
+            char *slash = strrchr(rr, '/');
+            if (slash == rr) snprintf(recipe_dir, sizeof recipe_dir, "/");
+            else if (slash) snprintf(recipe_dir, sizeof recipe_dir, "%.*s", (int)(slash - rr), rr);
+        }
+    }
+    char **roots = NULL;
+    int nroots = 0;
+    for (int i = 0; i < o->nallow_read; i++) add_read_root(&roots, &nroots, o->allow_read[i]);
+    add_read_root(&roots, &nroots, o->params_file);
+    for (int i = 0; i < o->nparams; i++) { /* a -p value that names an existing file may be read */
+        const char *eq = strchr(o->params[i], '=');
+        struct stat ps;
+        if (eq && eq[1] && stat(eq + 1, &ps) == 0 && S_ISREG(ps.st_mode)) add_read_root(&roots, &nroots, eq + 1);
+    }
+    strata_sandbox sb = {o->sandbox, recipe_dir[0] ? recipe_dir : NULL, p->out, p->staging,
+                         (const char *const *)roots, nroots};
+    strata_lua_set_sandbox(L, &sb);
+
     /* run settings for lua/strata: registry["strata.run"] */
-    lua_createtable(L, 0, 8);
+    lua_createtable(L, 0, 10);
     lua_pushstring(L, o->recipe); lua_setfield(L, -2, "recipe");
     lua_pushstring(L, name); lua_setfield(L, -2, "name");
-    lua_pushstring(L, out); lua_setfield(L, -2, "out");
-    lua_pushstring(L, staging); lua_setfield(L, -2, "staging");
+    lua_pushstring(L, shown); lua_setfield(L, -2, "out");
+    lua_pushstring(L, p->staging); lua_setfield(L, -2, "staging");
     lua_pushboolean(L, o->preview); lua_setfield(L, -2, "preview");
     lua_pushboolean(L, o->quiet); lua_setfield(L, -2, "quiet");
+    lua_pushboolean(L, o->sandbox); lua_setfield(L, -2, "sandboxed");
     lua_pushinteger(L, strata_context_threads(ctx)); lua_setfield(L, -2, "threads");
     lua_newtable(L);
     int status = 0;
@@ -359,25 +776,36 @@ int strata_host_run(const strata_host_opts *o) {
     lua_setfield(L, -2, "overrides");
     lua_setfield(L, LUA_REGISTRYINDEX, "strata.run");
 
-    if (status == 0) {
-        struct stat st;
-        if (stat(o->recipe, &st) != 0 || !S_ISREG(st.st_mode)) {
-            fprintf(stderr, "strata: %s: recipe not found (run from the repository root, or give a path)\n", o->recipe);
-            status = 2;
-        } else if (mkdirs(staging) != 0) {
-            fprintf(stderr, "strata: %s: cannot create the output folder: %s\n", out, strerror(errno));
-            status = 1;
-        }
+    struct stat out_st;
+    int out_existed = stat(p->out, &out_st) == 0;
+    if (status == 0 && mkdirs(p->staging) != 0) {
+        fprintf(stderr, "strata: %s: cannot create the output folder: %s\n", shown, strerror(errno));
+        status = 1;
     }
     if (status == 0) {
         signal(SIGINT, on_stop_signal);
         signal(SIGTERM, on_stop_signal);
         signal(SIGHUP, on_stop_signal);
+        if (o->timeout_seconds > 0) {
+            timeout_seconds = o->timeout_seconds;
+            signal(SIGALRM, on_alarm);
+            double whole = (double)(long)o->timeout_seconds;
+            struct itimerval t = {{0, 0}, {(long)whole, (long)((o->timeout_seconds - whole) * 1e6)}};
+            if (t.it_value.tv_sec == 0 && t.it_value.tv_usec == 0) t.it_value.tv_usec = 1;
+            setitimer(ITIMER_REAL, &t, NULL);
+        }
+        /* every thread made from here on inherits the count hook */
+        lua_sethook(L, watch_hook, LUA_MASKCOUNT, 1000);
         running_state = L;
+        if (strata_stop_requested()) on_stop_signal(SIGINT); /* a signal before the handlers: stop now */
         lua_pushcfunction(L, msghandler);
         int base = lua_gettop(L);
         /* text chunks only: a recipe is never precompiled bytecode */
         int rc = luaL_loadfilex(L, o->recipe, "t");
+        if (rc == LUA_OK && o->sandbox) {
+            strata_lua_push_sandbox_env(L);
+            if (!lua_setupvalue(L, -2, 1)) lua_pop(L, 1);
+        }
         if (rc == LUA_OK) {
             lua_pushstring(L, o->recipe);
             rc = lua_pcall(L, 1, 0, base);
@@ -392,39 +820,60 @@ int strata_host_run(const strata_host_opts *o) {
                 rc = lua_pcall(L, 0, 0, base);
             }
         }
+        int why = strata_stop_requested();
+        if (rc == LUA_OK && why) { /* a pcall swallowed the stop: still no outputs */
+            stop_message(L, why);
+            rc = LUA_ERRRUN;
+        } else if (rc == LUA_ERRMEM) {
+            char a[32], b[32];
+            char c[32];
+            lua_pushfstring(L, "%s: Lua could not allocate %s more (it holds %s) under the memory cap of %s "
+                               "(--memory-cap); no outputs were written", heap.where[0] ? heap.where : o->recipe,
+                            strata_format_bytes((double)heap.refused, c), strata_format_bytes((double)heap.used, a),
+                            strata_format_bytes((double)heap.cap, b));
+        }
         running_state = NULL;
         lua_sethook(L, NULL, 0, 0);
-        if (rc == LUA_OK && interrupted) { /* a pcall swallowed the stop: still no outputs */
-            lua_pushliteral(L, "interrupted by a signal; no outputs were written");
-            rc = LUA_ERRRUN;
-        }
         if (rc != LUA_OK) {
             const char *msg = lua_tostring(L, -1);
-            print_message("strata: ", msg ? msg : "error", staging, out);
-            status = 1;
+            print_message("strata: ", msg ? msg : "error", p->staging, shown);
+            status = why || stop_signal || timed_out ? exit_status() : 1;
         }
     }
     lua_close(L); /* finalizers run: every object is released before files move */
+    for (int i = 0; i < nroots; i++) free(roots[i]);
+    free(roots);
+    int committed = 0;
     if (status == 0) {
-        name_list written = {0};
-        collect_files(staging, "", &written);
-        int moved = move_tree(staging, out);
-        if (moved == 0) update_manifest(ctx, out, &written);
-        list_free(&written);
-        if (moved != 0) {
-            fprintf(stderr, "strata: could not move every output into %s\n", out);
+        int c = commit_outputs(ctx, p);
+        if (c == 0) {
+            committed = 1;
+            if (!o->quiet) fprintf(stderr, "strata: outputs in %s\n", shown);
+        } else if (c > 0) {
+            fprintf(stderr, "strata: %s; no outputs were written\n",
+                    timed_out ? "stopped: the --timeout passed" : "interrupted by a signal");
+            status = exit_status();
+        } else {
+            fprintf(stderr, "strata: could not commit the outputs into %s; the previous outputs are as they were\n", shown);
             status = 1;
-        } else if (!o->quiet) {
-            fprintf(stderr, "strata: outputs in %s\n", out);
         }
-    } else {
-        remove_tree(staging);
-        if (!out_existed) rmdir(out); /* only if empty: a failed run leaves no new folder */
     }
-    /* signals keep stopping cleanly until the outputs are in place */
+    if (!committed) {
+        remove_tree(p->staging);
+        if (!out_existed) rmdir(p->out); /* only if empty: a failed run leaves no new folder */
+    }
+    /* a stop that lands after the switch cannot undo it: say so */
+    struct itimerval off = {{0, 0}, {0, 0}};
+    if (o->timeout_seconds > 0) setitimer(ITIMER_REAL, &off, NULL);
+    if (committed && strata_stop_requested()) {
+        fprintf(stderr, "strata: %s after the outputs were committed: the outputs in %s are complete\n",
+                timed_out ? "the --timeout passed" : "a signal arrived", shown);
+        status = exit_status();
+    }
     signal(SIGINT, SIG_DFL);
     signal(SIGTERM, SIG_DFL);
     signal(SIGHUP, SIG_DFL);
+    signal(SIGALRM, SIG_DFL);
     free(name);
     strata_context_release(ctx);
     return status;

@@ -12,6 +12,10 @@ typedef struct strata_host_opts {
     const char *params_file;  /* NULL or a file of key.path=value lines */
     int quiet;
     unsigned long long memory_cap_bytes; /* 0: 3/4 of the machine's memory */
+    int sandbox;              /* --sandbox: allow-listed Lua, reads and writes checked */
+    int nallow_read;
+    const char **allow_read;  /* --allow-read PATH: more places a sandboxed recipe may read */
+    double timeout_seconds;   /* --timeout: > 0 stops the run after this long */
 } strata_host_opts;
 
 /* Runs the recipe; returns the process exit status (0 on success). Errors are

@@ -46,6 +46,7 @@ static int l_heightmap(lua_State *L) {
     lua_getfield(L, 1, "path");
     const char *path = lua_tostring(L, -1);
     if (!path) strata_lua_error(L, "heightmap: 'path' (a grey PNG file) is required");
+    strata_lua_check_read(L, "heightmap", path);
     double size[2] = {100, 100}, height[2] = {0, 10}, c[3] = {0, 0, 0};
     strata_lua_opt_vec(L, 1, "size", size, 2);
     strata_lua_opt_vec(L, 1, "height", height, 2);
@@ -147,7 +148,9 @@ static int l_curve(lua_State *L) {
 
 static int l_load(lua_State *L) {
     strata_geo *g = NULL;
-    if (strata_load(strata_lua_ctx(L), luaL_checkstring(L, 1), &g)) return strata_lua_raise(L);
+    const char *path = luaL_checkstring(L, 1);
+    strata_lua_check_read(L, "load", path);
+    if (strata_load(strata_lua_ctx(L), path, &g)) return strata_lua_raise(L);
     strata_lua_push_geo(L, g);
     return 1;
 }
@@ -267,6 +270,7 @@ static int l_peak_memory(lua_State *L) {
 static int l_preview(lua_State *L) {
     const char *path = luaL_checkstring(L, 1);
     luaL_checktype(L, 2, LUA_TTABLE);
+    strata_lua_check_write(L, "preview", path);
     lua_Integer n = luaL_len(L, 2);
     if (n > 1024) strata_lua_error(L, "preview: at most 1024 meshes");
     const strata_geo *meshes[1024];
@@ -302,6 +306,7 @@ static int l_mkdirs(lua_State *L) {
     char buf[4096];
     const char *path = luaL_checkstring(L, 1);
     if (!*path) strata_lua_error(L, "mkdirs: empty path");
+    strata_lua_check_write(L, "mkdirs", path);
     if (snprintf(buf, sizeof buf, "%s", path) >= (int)sizeof buf) strata_lua_error(L, "path too long: %s", path);
     for (char *p = buf + 1; ; p++) {
         if (*p == '/' || !*p) {

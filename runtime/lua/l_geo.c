@@ -329,6 +329,7 @@ static int l_save(lua_State *L) {
     strata_geo *g = strata_lua_check_geo(L, 1);
     const char *path = luaL_checkstring(L, 2);
     strata_lua_check_keys(L, 3, "save", STRATA_KEYS("ascii"), 0);
+    strata_lua_check_write(L, "save", path);
     strata_save_opts o = {strata_lua_opt_bool(L, 3, "ascii", 0)};
     if (strata_save(strata_lua_ctx(L), g, path, &o)) return strata_lua_raise(L);
     if (g->kind == STRATA_MESH) {

@@ -43,6 +43,19 @@ int strata_lua_error(lua_State *L, const char *fmt, ...) {
     lua_pushvfstring(L, fmt, ap);
     va_end(ap);
     lua_concat(L, 3);
+    /* the staging folder is the host's business: messages name the output
+     * folder the user will look in, also when a recipe catches them (pcall) */
+    if (lua_getfield(L, LUA_REGISTRYINDEX, "strata.run") == LUA_TTABLE) {
+        lua_getfield(L, -1, "staging");
+        lua_getfield(L, -2, "out");
+        const char *staging = lua_tostring(L, -2), *out = lua_tostring(L, -1);
+        if (staging && out && *staging && strstr(lua_tostring(L, -4), staging)) {
+            luaL_gsub(L, lua_tostring(L, -4), staging, out);
+            lua_replace(L, -5);
+        }
+        lua_pop(L, 2);
+    }
+    lua_pop(L, 1);
     return lua_error(L);
 }
 

@@ -77,6 +77,30 @@ void strata_lua_open_surface(lua_State *L); /* l_surface.c: fuse, keep_sourced *
 void strata_lua_open_noise(lua_State *L);   /* l_noise.c: the noise library, displacement */
 void strata_lua_open_detail(lua_State *L);  /* l_detail.c: primitives, subdivision */
 
+/* ---- what a recipe may load and touch (l_sandbox.c) ---- */
+typedef struct strata_sandbox {
+    int enabled;                    /* --sandbox */
+    const char *recipe_dir;         /* realpaths, or NULL */
+    const char *out_dir;
+    const char *write_root;         /* the staging folder: the only place a sandboxed recipe writes */
+    const char *const *read_roots;  /* files or folders given on the command line */
+    int nread;
+} strata_sandbox;
+/* The sandbox settings of this state (sb must outlive the state). */
+void strata_lua_set_sandbox(lua_State *L, const strata_sandbox *sb);
+int strata_lua_sandboxed(lua_State *L);
+/* Raise "what: sandbox: reading 'path' is not allowed ..." when sandboxed and
+ * path lies outside what the recipe may read / write; no-ops otherwise. Every
+ * binding that opens a file calls one of them first. */
+void strata_lua_check_read(lua_State *L, const char *what, const char *path);
+void strata_lua_check_write(lua_State *L, const char *what, const char *path);
+/* Replaces load, loadfile, dofile and require's Lua searcher with text-only
+ * versions (always: bytecode is never loaded). Call after luaL_openlibs. */
+void strata_lua_text_only(lua_State *L);
+/* Pushes the sandbox's environment for the recipe chunk (call once, after
+ * strata_lua_text_only and strata_lua_set_sandbox). */
+void strata_lua_push_sandbox_env(lua_State *L);
+
 /* the raw C module "strata.core" */
 int luaopen_strata_core(lua_State *L);
 

@@ -49,7 +49,7 @@ check "list index, params file, -p wins" "$bin" run "$tmp/params.lua" --out "$tm
 printf 'flag\n' > "$tmp/bad_look.txt"
 expect_fail "bad params file line" "bad_look.txt:1: expected key.path=value" -- "$bin" run "$tmp/params.lua" --params "$tmp/bad_look.txt"
 expect_fail "bad --memory-cap" "--memory-cap" -- "$bin" run "$tmp/params.lua" --memory-cap -1
-expect_fail "memory cap refuses the volume" "over the memory cap" -- "$bin" run recipes/canyon.lua --memory-cap 0.01 --quiet --out "$tmp/o"
+expect_fail "memory cap refuses the volume" "(--memory-cap)" -- "$bin" run recipes/canyon.lua --memory-cap 0.06 --quiet --out "$tmp/o"
 check "refusals keep peak memory under the cap" "$bin" run tests/recipes/check_cap.lua --memory-cap 0.25 --quiet --out "$tmp/cap"
 
 # a failed run into a new folder leaves no folder
