@@ -139,11 +139,29 @@ static void test_padded_glb(strata_context *ctx) {
     strata_geo_release(g);
 }
 
+/* Parses an object big enough to be indexed; every allocation failure
+ * (including the index and its sort buffer) is an out-of-memory error. */
+static strata_status parse_indexed(strata_context *ctx, void *user) {
+    const char *t = user;
+    strata_json *v = NULL;
+    strata_status s = strata_json_parse(ctx, "oom", t, strlen(t), 0, &v);
+    if (s == STRATA_OK) CHECK(v && v->order && strata_json_get(v, "m")->number == 13);
+    strata_json_free(v);
+    return s;
+}
+
+static void test_oom(strata_context *ctx) {
+    const char *t = "{\"a\":1,\"b\":2,\"c\":3,\"d\":4,\"e\":5,\"f\":6,\"g\":7,\"h\":8,\"i\":9,\"j\":10,"
+                    "\"k\":{\"x\":[1,2],\"y\":1,\"z\":2,\"w\":3,\"v\":4,\"u\":5,\"t\":6,\"s\":7,\"r\":8},\"l\":12,\"m\":13}";
+    CHECK(test_survives_oom(ctx, 200, parse_indexed, (void *)t));
+}
+
 int main(void) {
     strata_context *ctx = strata_context_new();
     strata_context_set_warn(ctx, NULL, NULL);
     test_lookup(ctx);
     test_padded_glb(ctx);
+    test_oom(ctx);
     strata_context_release(ctx);
     return test_finish();
 }
