@@ -99,14 +99,6 @@ static size_t corner_key(const split_ctx *s, size_t c, unsigned char *key) {
     return n;
 }
 
-typedef struct order_item { uint32_t point, id; } order_item;
-
-static int order_cmp(const void *x, const void *y) {
-    const order_item *a = x, *b = y;
-    if (a->point != b->point) return a->point < b->point ? -1 : 1;
-    return a->id < b->id ? -1 : a->id > b->id;
-}
-
 /* Assigns a glTF vertex to every corner: unique (point, corner values), in
  * order of point index and then first use. Returns the vertex count and the
  * representative corner of each vertex. */
@@ -116,7 +108,7 @@ static strata_status split_vertices(strata_context *ctx, const strata_geo *t, sp
     while (cap < nc * 2) cap *= 2;
     uint32_t *table = strata_malloc(cap * 4);
     uint32_t *rep = strata_malloc((nc ? nc : 1) * 4);
-    order_item *items = NULL;
+    uint32_t *first = NULL; /* per point: where its vertices start in the final order */
     uint32_t *final_id = NULL;
     strata_status s = STRATA_OK;
     if (!table || !rep) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "out of memory splitting glTF vertices"); goto done; }
@@ -140,19 +132,32 @@ static strata_status split_vertices(strata_context *ctx, const strata_geo *t, sp
             h = (h + 1) & (cap - 1);
         }
     }
-    items = strata_malloc((n ? n : 1) * sizeof *items);
+    /* Final order: by point, then by first use. Vertex ids are handed out in
+     * order of first use, so a counting sort by point (stable) gives exactly
+     * that, in O(n + points) and with stop polls (qsort, used before, gives
+     * the same order but cannot poll while it sorts millions of vertices). */
+    size_t np = t->npoints;
+    first = strata_calloc(np + 1, 4);
     final_id = strata_malloc((n ? n : 1) * 4);
-    if (!items || !final_id) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "out of memory splitting glTF vertices"); goto done; }
-    for (size_t i = 0; i < n; i++) { items[i].point = sc->cp[rep[i]]; items[i].id = (uint32_t)i; }
-    qsort(items, n, sizeof *items, order_cmp);
+    if (!first || !final_id) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "out of memory splitting glTF vertices"); goto done; }
+    for (size_t i = 0; i < n; i++) first[sc->cp[rep[i]] + 1]++;
+    for (size_t p = 0; p < np; p++) first[p + 1] += first[p];
     uint32_t *sorted_rep = table; /* reuse: cap >= n */
-    for (size_t i = 0; i < n; i++) { final_id[items[i].id] = (uint32_t)i; sorted_rep[i] = rep[items[i].id]; }
-    for (size_t c = 0; c < nc; c++) corner_vertex[c] = final_id[corner_vertex[c]];
+    for (size_t i = 0; i < n; i++) {
+        if (i % STRATA_IO_POLL == 0 && (s = strata_check_stop(ctx, "glTF vertex split"))) goto done;
+        uint32_t at = first[sc->cp[rep[i]]]++;
+        final_id[i] = at;
+        sorted_rep[at] = rep[i];
+    }
+    for (size_t c = 0; c < nc; c++) {
+        if (c % STRATA_IO_POLL == 0 && (s = strata_check_stop(ctx, "glTF vertex split"))) goto done;
+        corner_vertex[c] = final_id[corner_vertex[c]];
+    }
     memcpy(rep, sorted_rep, n * 4);
     *nverts = n;
 done:
     strata_free(table);
-    strata_free(items);
+    strata_free(first);
     strata_free(final_id);
     if (s) { strata_free(rep); return s; }
     *rep_out = rep;
