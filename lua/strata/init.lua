@@ -148,6 +148,9 @@ function S.out(name)
   return run.staging .. "/" .. name
 end
 S.output_dir = run.out
+-- true when the recipe runs in the sandbox (--sandbox): a library can tell
+-- what it may do (no io, os or debug; files only through strata)
+S.sandboxed = run.sandboxed and true or false
 -- true when the run renders previews (--preview): skip work only views need
 S.previewing = run.preview and true or false
 

@@ -133,10 +133,36 @@ strata_status strata_check_memory(strata_context *ctx, const char *what, double 
                        strata_format_bytes((double)ctx->memory_cap, limit), hint ? "; " : "", hint ? hint : "");
 }
 
+/* printf writes NaN as "nan" or "-nan" (the sign bit of 0/0 on x86): a
+ * message says "NaN", whatever the sign. Rewrites in place, only a number
+ * standing alone (after a space or an opening bracket, before a space, a
+ * closing bracket, a comma or the end), so a file named nan.obj keeps its name. */
+static int nan_before(char c) { return c == ' ' || c == '(' || c == '[' || c == '{' || c == '=' || c == ','; }
+static int nan_after(char c) { return !c || c == ' ' || c == ')' || c == ']' || c == '}' || c == ',' || c == ';' || c == '\n'; }
+
+void strata_spell_nan(char *msg) {
+    char *w = msg;
+    for (const char *r = msg; *r;) {
+        const char *q = r;
+        if (r == msg || nan_before(r[-1])) {
+            if (*q == '-' || *q == '+') q++;
+            if (!strncmp(q, "nan", 3) && nan_after(q[3])) {
+                memcpy(w, "NaN", 3);
+                w += 3;
+                r = q + 3;
+                continue;
+            }
+        }
+        *w++ = *r++;
+    }
+    *w = 0;
+}
+
 strata_status strata_failv(strata_context *ctx, strata_status status, const char *fmt, va_list ap) {
     if (!ctx) return status;
     ctx->status = status;
     vsnprintf(ctx->message, sizeof ctx->message, fmt, ap);
+    strata_spell_nan(ctx->message);
     return status;
 }
 
@@ -163,6 +189,7 @@ void strata_warn(strata_context *ctx, const char *fmt, ...) {
     va_start(ap, fmt);
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
+    strata_spell_nan(buf);
     if (ctx && ctx->warn) ctx->warn(ctx->warn_user, buf);
     else fprintf(stderr, "strata: warning: %s\n", buf);
 }

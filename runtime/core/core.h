@@ -100,6 +100,9 @@ strata_status strata_fail(strata_context *ctx, strata_status status, const char 
     ;
 strata_status strata_failv(strata_context *ctx, strata_status status, const char *fmt, va_list ap);
 const char *strata_last_error(const strata_context *ctx);
+/* Spells NaN "NaN" in a message (printf writes "nan" or "-nan"), in place;
+ * strata_fail and strata_warn apply it to every message. */
+void strata_spell_nan(char *msg);
 strata_status strata_last_status(const strata_context *ctx);
 void strata_clear_error(strata_context *ctx);
 

@@ -1,6 +1,7 @@
 /* Context lookup, recipe-located errors and option-table helpers. */
 #include "lua/lstrata.h"
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 static const char CTX_KEY = 'c';
@@ -43,6 +44,18 @@ int strata_lua_error(lua_State *L, const char *fmt, ...) {
     lua_pushvfstring(L, fmt, ap);
     va_end(ap);
     lua_concat(L, 3);
+    if (strstr(lua_tostring(L, -1), "nan")) { /* "NaN", never "-nan" (lua_pushfstring's %f is printf's) */
+        size_t n;
+        const char *m = lua_tolstring(L, -1, &n);
+        char *copy = malloc(n + 1);
+        if (copy) {
+            memcpy(copy, m, n + 1);
+            strata_spell_nan(copy);
+            lua_pushstring(L, copy);
+            free(copy);
+            lua_replace(L, -2);
+        }
+    }
     /* the staging folder is the host's business: messages name the output
      * folder the user will look in, also when a recipe catches them (pcall) */
     if (lua_getfield(L, LUA_REGISTRYINDEX, "strata.run") == LUA_TTABLE) {
