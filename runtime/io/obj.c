@@ -70,7 +70,15 @@ typedef struct obj_reader {
     char groups[OBJ_MAX_GROUPS][STRATA_ATTR_NAME_MAX];
     int ngroups;
     int warned_groups, warned_unknown;
+    uint64_t work;  /* face corners and group names read, for the stop poll */
 } obj_reader;
+
+/* One line can hold millions of face corners or group names; poll inside it
+ * too, every STRATA_IO_POLL of them. */
+static strata_status poll_line(obj_reader *r) {
+    if (++r->work % STRATA_IO_POLL) return STRATA_OK;
+    return strata_check_stop(r->ctx, r->path);
+}
 
 static strata_status rerr(obj_reader *r, const char *msg, const char *detail) {
     return strata_fail(r->ctx, STRATA_ERR_PARSE, "%s:%ld: %s%s%s", r->path, r->line, msg,
@@ -149,6 +157,8 @@ static strata_status parse_face(obj_reader *r, const char *s) {
         if (*s == 0 || *s == '#') break;
         corner c = {0, -1, -1};
         int64_t idx;
+        strata_status ps = poll_line(r);
+        if (ps) return ps;
         if (read_index(r, &s, nv, "vertex", &idx)) return STRATA_ERR_PARSE;
         c.v = (uint32_t)idx;
         if (*s == '/') {
@@ -187,6 +197,8 @@ static strata_status parse_group(obj_reader *r, const char *s) {
     for (;;) {
         s = skip_space(s);
         if (*s == 0 || *s == '#') break;
+        strata_status ps = poll_line(r);
+        if (ps) return ps;
         size_t k = 0;
         while (!is_end(s[k]) && s[k] != '#') k++;
         char name[STRATA_ATTR_NAME_MAX];
