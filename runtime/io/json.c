@@ -151,7 +151,12 @@ static strata_status parse_string(parser *p, char **out, size_t *out_len) {
     char *d = strata_malloc(end - p->pos + 1);
     if (!d) return p->status = strata_fail(p->ctx, STRATA_ERR_NOMEM, "%s: out of memory parsing JSON", p->what);
     size_t n = 0;
-    while (p->pos < end) {
+    for (size_t step = 1; p->pos < end; step++) {
+        /* one string can be most of the file: poll every Mi characters */
+        if (step % ((size_t)1 << 20) == 0) {
+            strata_status s = strata_check_stop(p->ctx, p->what);
+            if (s) { strata_free(d); return p->status = s; }
+        }
         unsigned char c = p->s[p->pos];
         if (c < 0x20) { strata_free(d); return perr(p, p->pos, "control character in string"); }
         if (c == '\\') {
