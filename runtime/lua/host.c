@@ -146,10 +146,12 @@ static void stop_message(lua_State *L, int why) {
 /* The count hook, on every Lua thread: raises the stop at the recipe's line,
  * and re-arms at every instruction of this thread so pcall cannot hide it. */
 static void watch_hook(lua_State *L, lua_Debug *ar) {
-    (void)ar;
     int why = strata_stop_requested();
     if (!why) return;
     lua_sethook(L, watch_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
+    /* raise only in Lua code: a call or return of a C function (the host's
+     * own frames, the message handler) lets the next Lua instruction do it */
+    if (lua_getinfo(L, "S", ar) && ar->what[0] == 'C') return;
     /* the innermost frame of the recipe, from level 0: in a hook, level 0 is
      * the function that was running */
     lua_Debug d;
@@ -671,6 +673,90 @@ static int exit_status(void) {
     return 1;
 }
 
+typedef struct run_args {
+    const strata_host_opts *o;
+    strata_context *ctx;
+    const char *name, *shown;
+    const out_paths *p;
+    const strata_sandbox *sb;
+    int status; /* setup_state: non-zero when the command line was wrong */
+    int rc;     /* run_recipe: the recipe's status */
+} run_args;
+
+/* The Lua state's setup, in a protected call. */
+static int setup_state(lua_State *L) {
+    run_args *a = lua_touserdata(L, 1);
+    const strata_host_opts *o = a->o;
+    luaL_openlibs(L);
+    strata_lua_text_only(L);
+    strata_lua_set_ctx(L, a->ctx);
+    preload(L);
+    strata_lua_set_sandbox(L, a->sb);
+    if (o->sandbox) {
+        strata_lua_push_sandbox_env(L);
+        lua_pop(L, 1);
+    }
+    /* run settings for lua/strata: registry["strata.run"] */
+    lua_createtable(L, 0, 10);
+    lua_pushstring(L, o->recipe); lua_setfield(L, -2, "recipe");
+    lua_pushstring(L, a->name); lua_setfield(L, -2, "name");
+    lua_pushstring(L, a->shown); lua_setfield(L, -2, "out");
+    lua_pushstring(L, a->p->staging); lua_setfield(L, -2, "staging");
+    lua_pushboolean(L, o->preview); lua_setfield(L, -2, "preview");
+    lua_pushboolean(L, o->quiet); lua_setfield(L, -2, "quiet");
+    lua_pushboolean(L, o->sandbox); lua_setfield(L, -2, "sandboxed");
+    lua_pushinteger(L, strata_context_threads(a->ctx)); lua_setfield(L, -2, "threads");
+    lua_newtable(L);
+    if (o->params_file && read_params_file(L, o->params_file)) a->status = 2;
+    for (int i = 0; a->status == 0 && i < o->nparams; i++) {
+        const char *kv = o->params[i], *eq = strchr(kv, '=');
+        if (!eq || eq == kv) {
+            fprintf(stderr, "strata: -p %s: expected key.path=value\n", kv);
+            a->status = 2;
+            break;
+        }
+        lua_pushlstring(L, kv, (size_t)(eq - kv));
+        lua_createtable(L, 0, 2);
+        lua_pushstring(L, eq + 1);
+        lua_setfield(L, -2, "value");
+        lua_pushfstring(L, "-p %s", kv);
+        lua_setfield(L, -2, "origin");
+        lua_settable(L, -3);
+    }
+    lua_setfield(L, -2, "overrides");
+    lua_setfield(L, LUA_REGISTRYINDEX, "strata.run");
+    return 0;
+}
+
+/* Runs the recipe, then the library's finish (unused -p keys, previews), each
+ * with the traceback handler; returns the error message when one failed. */
+static int run_recipe(lua_State *L) {
+    run_args *a = lua_touserdata(L, 1);
+    lua_pushcfunction(L, msghandler);
+    int base = lua_gettop(L);
+    /* text chunks only: a recipe is never precompiled bytecode */
+    int rc = luaL_loadfilex(L, a->o->recipe, "t");
+    if (rc == LUA_OK && a->o->sandbox) {
+        strata_lua_push_sandbox_env(L);
+        if (!lua_setupvalue(L, -2, 1)) lua_pop(L, 1);
+    }
+    if (rc == LUA_OK) {
+        lua_pushstring(L, a->o->recipe);
+        rc = lua_pcall(L, 1, 0, base);
+    }
+    if (rc == LUA_OK) {
+        lua_getglobal(L, "require");
+        lua_pushliteral(L, "strata");
+        rc = lua_pcall(L, 1, 1, base);
+        if (rc == LUA_OK) {
+            lua_getfield(L, -1, "_finish");
+            rc = lua_pcall(L, 0, 0, base);
+        }
+    }
+    a->rc = rc;
+    return rc == LUA_OK ? 0 : 1;
+}
+
 int strata_host_run(const strata_host_opts *o) {
     strata_context *ctx = strata_context_new();
     if (!ctx) { fprintf(stderr, "strata: out of memory\n"); return 1; }
@@ -714,13 +800,11 @@ int strata_host_run(const strata_host_opts *o) {
     remove_stale(p);
 
     static lua_heap heap;
+    memset(&heap, 0, sizeof heap);
     heap.cap = cap;
-    lua_State *L = lua_newstate(lua_alloc, &heap);
-    if (!L) { fprintf(stderr, "strata: cannot create a Lua state\n"); free(name); strata_context_release(ctx); return 1; }
-    luaL_openlibs(L);
-    strata_lua_text_only(L);
-    strata_lua_set_ctx(L, ctx);
-    preload(L);
+    stop_signal = 0;
+    timed_out = 0;
+    strata_clear_stop();
 
     /* the sandbox's view of the file system */
     char recipe_dir[PATH_MAX] = "";
@@ -743,38 +827,23 @@ int strata_host_run(const strata_host_opts *o) {
     }
     strata_sandbox sb = {o->sandbox, recipe_dir[0] ? recipe_dir : NULL, p->out, p->staging,
                          (const char *const *)roots, nroots};
-    strata_lua_set_sandbox(L, &sb);
+    run_args args = {o, ctx, name, shown, p, &sb, 0, 0};
 
-    /* run settings for lua/strata: registry["strata.run"] */
-    lua_createtable(L, 0, 10);
-    lua_pushstring(L, o->recipe); lua_setfield(L, -2, "recipe");
-    lua_pushstring(L, name); lua_setfield(L, -2, "name");
-    lua_pushstring(L, shown); lua_setfield(L, -2, "out");
-    lua_pushstring(L, p->staging); lua_setfield(L, -2, "staging");
-    lua_pushboolean(L, o->preview); lua_setfield(L, -2, "preview");
-    lua_pushboolean(L, o->quiet); lua_setfield(L, -2, "quiet");
-    lua_pushboolean(L, o->sandbox); lua_setfield(L, -2, "sandboxed");
-    lua_pushinteger(L, strata_context_threads(ctx)); lua_setfield(L, -2, "threads");
-    lua_newtable(L);
     int status = 0;
-    if (o->params_file && read_params_file(L, o->params_file)) status = 2;
-    for (int i = 0; status == 0 && i < o->nparams; i++) {
-        const char *kv = o->params[i], *eq = strchr(kv, '=');
-        if (!eq || eq == kv) {
-            fprintf(stderr, "strata: -p %s: expected key.path=value\n", kv);
-            status = 2;
-            break;
+    lua_State *L = lua_newstate(lua_alloc, &heap);
+    if (!L) { fprintf(stderr, "strata: cannot create a Lua state (out of memory)\n"); status = 1; }
+    if (L) {
+        /* setting up allocates: protected, so running out of memory here is an
+         * error message, never Lua's panic (abort) */
+        lua_pushcfunction(L, setup_state);
+        lua_pushlightuserdata(L, &args);
+        if (lua_pcall(L, 1, 0, 0) != LUA_OK) {
+            fprintf(stderr, "strata: cannot set up the Lua state: %s\n", lua_tostring(L, -1) ? lua_tostring(L, -1) : "error");
+            status = 1;
+        } else if (args.status) {
+            status = args.status;
         }
-        lua_pushlstring(L, kv, (size_t)(eq - kv));
-        lua_createtable(L, 0, 2);
-        lua_pushstring(L, eq + 1);
-        lua_setfield(L, -2, "value");
-        lua_pushfstring(L, "-p %s", kv);
-        lua_setfield(L, -2, "origin");
-        lua_settable(L, -3);
     }
-    lua_setfield(L, -2, "overrides");
-    lua_setfield(L, LUA_REGISTRYINDEX, "strata.run");
 
     struct stat out_st;
     int out_existed = stat(p->out, &out_st) == 0;
@@ -798,39 +867,23 @@ int strata_host_run(const strata_host_opts *o) {
         lua_sethook(L, watch_hook, LUA_MASKCOUNT, 1000);
         running_state = L;
         if (strata_stop_requested()) on_stop_signal(SIGINT); /* a signal before the handlers: stop now */
-        lua_pushcfunction(L, msghandler);
-        int base = lua_gettop(L);
-        /* text chunks only: a recipe is never precompiled bytecode */
-        int rc = luaL_loadfilex(L, o->recipe, "t");
-        if (rc == LUA_OK && o->sandbox) {
-            strata_lua_push_sandbox_env(L);
-            if (!lua_setupvalue(L, -2, 1)) lua_pop(L, 1);
-        }
-        if (rc == LUA_OK) {
-            lua_pushstring(L, o->recipe);
-            rc = lua_pcall(L, 1, 0, base);
-        }
-        if (rc == LUA_OK) {
-            /* lua/strata checks unused -p keys and renders the preview */
-            lua_getglobal(L, "require");
-            lua_pushliteral(L, "strata");
-            rc = lua_pcall(L, 1, 1, base);
-            if (rc == LUA_OK) {
-                lua_getfield(L, -1, "_finish");
-                rc = lua_pcall(L, 0, 0, base);
-            }
-        }
+        lua_pushcfunction(L, run_recipe);
+        lua_pushlightuserdata(L, &args);
+        int rc = lua_pcall(L, 1, 1, 0); /* run_recipe returns the recipe's error, or nothing */
+        if (rc == LUA_OK) rc = args.rc;
         int why = strata_stop_requested();
         if (rc == LUA_OK && why) { /* a pcall swallowed the stop: still no outputs */
             stop_message(L, why);
             rc = LUA_ERRRUN;
         } else if (rc == LUA_ERRMEM) {
-            char a[32], b[32];
-            char c[32];
-            lua_pushfstring(L, "%s: Lua could not allocate %s more (it holds %s) under the memory cap of %s "
-                               "(--memory-cap); no outputs were written", heap.where[0] ? heap.where : o->recipe,
-                            strata_format_bytes((double)heap.refused, c), strata_format_bytes((double)heap.used, a),
-                            strata_format_bytes((double)heap.cap, b));
+            char a[32], b[32], c[32];
+            if (heap.refused)
+                lua_pushfstring(L, "%s: Lua could not allocate %s more (it holds %s) under the memory cap of %s "
+                                   "(--memory-cap); no outputs were written", heap.where[0] ? heap.where : o->recipe,
+                                strata_format_bytes((double)heap.refused, c), strata_format_bytes((double)heap.used, a),
+                                strata_format_bytes((double)heap.cap, b));
+            else
+                lua_pushfstring(L, "%s: out of memory; no outputs were written", o->recipe);
         }
         running_state = NULL;
         lua_sethook(L, NULL, 0, 0);
@@ -840,7 +893,7 @@ int strata_host_run(const strata_host_opts *o) {
             status = why || stop_signal || timed_out ? exit_status() : 1;
         }
     }
-    lua_close(L); /* finalizers run: every object is released before files move */
+    if (L) lua_close(L); /* finalizers run: every object is released before files move */
     for (int i = 0; i < nroots; i++) free(roots[i]);
     free(roots);
     int committed = 0;

@@ -342,6 +342,8 @@ static const char *const BASE[] = {"assert", "error", "getmetatable", "ipairs", 
                                    "xpcall", "_VERSION", "warn", NULL};
 
 void strata_lua_push_sandbox_env(lua_State *L) {
+    if (lua_rawgetp(L, LUA_REGISTRYINDEX, &ENV_KEY) == LUA_TTABLE) return; /* made already */
+    lua_pop(L, 1);
     lua_newtable(L); /* env */
     int env = lua_gettop(L);
     lua_newtable(L); /* built-ins */

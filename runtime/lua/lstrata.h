@@ -97,8 +97,8 @@ void strata_lua_check_write(lua_State *L, const char *what, const char *path);
 /* Replaces load, loadfile, dofile and require's Lua searcher with text-only
  * versions (always: bytecode is never loaded). Call after luaL_openlibs. */
 void strata_lua_text_only(lua_State *L);
-/* Pushes the sandbox's environment for the recipe chunk (call once, after
- * strata_lua_text_only and strata_lua_set_sandbox). */
+/* Pushes the sandbox's environment for the recipe's chunks: made by the first
+ * call (after strata_lua_text_only and strata_lua_set_sandbox), then the same. */
 void strata_lua_push_sandbox_env(lua_State *L);
 
 /* the raw C module "strata.core" */

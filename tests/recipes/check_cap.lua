@@ -8,7 +8,7 @@ local cap = 0.25 * 1024 ^ 3
 local ball = S.sphere { radius = 20, segments = 32 }
 -- 5 mm voxels on a 40 m sphere: billions of voxels
 local ok, err = pcall(S.volume.from_mesh, ball, { voxel = 0.005 })
-assert(not ok and tostring(err):find("over the memory cap", 1, true), "expected a refusal, got " .. tostring(err))
+assert(not ok and tostring(err):find("the memory cap is", 1, true), "expected a refusal, got " .. tostring(err))
 assert(tostring(err):find("smallest voxel size that fits", 1, true), "the refusal names a voxel size that fits")
 -- a smooth blend whose widened bands would not fit is refused too
 local v = S.volume.from_mesh(ball, { voxel = 0.25 })
