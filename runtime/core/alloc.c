@@ -5,11 +5,14 @@
 #include <string.h>
 
 static _Thread_local long fail_countdown; /* per thread: tests stay deterministic */
+static _Thread_local int fail_sticky;     /* once failing, every later allocation fails too */
 
-void strata_alloc_fail_after(long n) { fail_countdown = n; }
+void strata_alloc_fail_after(long n) { fail_countdown = n; fail_sticky = 0; }
+void strata_alloc_fail_from(long n) { fail_countdown = n; fail_sticky = n > 0; }
 
 static int should_fail(void) {
     if (fail_countdown <= 0) return 0;
+    if (fail_countdown == 1 && fail_sticky) return 1; /* stays at 1: fails until reset */
     return --fail_countdown == 0;
 }
 

@@ -132,6 +132,10 @@ void *strata_realloc(void *p, size_t bytes);
 void strata_free(void *p);
 /* Testing: the n-th allocation from now fails (n >= 1); 0 disables. */
 void strata_alloc_fail_after(long n);
+/* Testing: the n-th allocation from now and every one after it fail, until
+ * strata_alloc_fail_after(0) (code that retries once, as Lua's allocator
+ * does after a full collection, cannot hide the failure). */
+void strata_alloc_fail_from(long n);
 /* n * size with overflow check; returns 0 and sets *out on success, -1 on overflow. */
 int strata_mul_overflow(size_t a, size_t b, size_t *out);
 

@@ -114,33 +114,32 @@ static void *lua_alloc(void *ud, void *ptr, size_t osize, size_t nsize) {
     return p;
 }
 
-static void stop_message(lua_State *L, int why) {
+/* Why the run stopped, into buf (no Lua allocation: also used after a memory error). */
+static const char *stop_text(lua_State *L, int why, char *buf, size_t n) {
     char cap[32], used[32], rss[32];
     void *ud;
     lua_getallocf(L, &ud);
     const lua_heap *h = ud;
     switch (why) {
-    case STRATA_STOP_TIMEOUT: {
-        char t[32];
-        snprintf(t, sizeof t, "%g", timeout_seconds);
-        lua_pushfstring(L, "stopped: the --timeout of %s s passed; no outputs were written", t);
+    case STRATA_STOP_TIMEOUT:
+        snprintf(buf, n, "stopped: the --timeout of %g s passed; no outputs were written", timeout_seconds);
         break;
-    }
     case STRATA_STOP_MEMORY:
         if (h->refused)
-            lua_pushfstring(L, "stopped: Lua asked for %s more (at %s) while the run held %s; the memory cap is %s "
-                               "(--memory-cap); no outputs were written",
-                            strata_format_bytes((double)h->refused, used), h->where[0] ? h->where : "?",
-                            strata_format_bytes((double)strata_memory_in_use(), rss), strata_format_bytes((double)h->cap, cap));
+            snprintf(buf, n, "stopped: Lua asked for %s more (at %s) while the run held %s; the memory cap is %s "
+                             "(--memory-cap); no outputs were written",
+                     strata_format_bytes((double)h->refused, used), h->where[0] ? h->where : "?",
+                     strata_format_bytes((double)strata_memory_in_use(), rss), strata_format_bytes((double)h->cap, cap));
         else
-            lua_pushfstring(L, "stopped: the recipe's Lua data (%s) and the rest of the run (%s in all) reached the "
-                               "memory cap of %s (--memory-cap); no outputs were written",
-                            strata_format_bytes((double)h->used, used),
-                            strata_format_bytes((double)strata_memory_in_use(), rss), strata_format_bytes((double)h->cap, cap));
+            snprintf(buf, n, "stopped: the recipe's Lua data (%s) and the rest of the run (%s in all) reached the "
+                             "memory cap of %s (--memory-cap); no outputs were written",
+                     strata_format_bytes((double)h->used, used),
+                     strata_format_bytes((double)strata_memory_in_use(), rss), strata_format_bytes((double)h->cap, cap));
         break;
     default:
-        lua_pushliteral(L, "interrupted by a signal; no outputs were written");
+        snprintf(buf, n, "interrupted by a signal; no outputs were written");
     }
+    return buf;
 }
 
 /* The count hook, on every Lua thread: raises the stop at the recipe's line,
@@ -163,8 +162,9 @@ static void watch_hook(lua_State *L, lua_Debug *ar) {
             found = 1;
         }
     }
-    if (!found) strata_lua_where(L);
-    stop_message(L, why);
+    if (!found) lua_pushliteral(L, "");
+    char buf[600];
+    lua_pushstring(L, stop_text(L, why, buf, sizeof buf));
     lua_concat(L, 2);
     lua_error(L);
 }
@@ -838,7 +838,7 @@ int strata_host_run(const strata_host_opts *o) {
         lua_pushcfunction(L, setup_state);
         lua_pushlightuserdata(L, &args);
         if (lua_pcall(L, 1, 0, 0) != LUA_OK) {
-            fprintf(stderr, "strata: cannot set up the Lua state: %s\n", lua_tostring(L, -1) ? lua_tostring(L, -1) : "error");
+            fprintf(stderr, "strata: cannot set up the Lua state: %s\n", lua_type(L, -1) == LUA_TSTRING ? lua_tostring(L, -1) : "error");
             status = 1;
         } else if (args.status) {
             status = args.status;
@@ -872,24 +872,31 @@ int strata_host_run(const strata_host_opts *o) {
         int rc = lua_pcall(L, 1, 1, 0); /* run_recipe returns the recipe's error, or nothing */
         if (rc == LUA_OK) rc = args.rc;
         int why = strata_stop_requested();
+        /* no Lua allocation from here on: the state may be out of memory */
+        char buf[900];
+        const char *msg = NULL;
         if (rc == LUA_OK && why) { /* a pcall swallowed the stop: still no outputs */
-            stop_message(L, why);
+            char t[600];
+            snprintf(buf, sizeof buf, "%s: %s", o->recipe, stop_text(L, why, t, sizeof t));
+            msg = buf;
             rc = LUA_ERRRUN;
         } else if (rc == LUA_ERRMEM) {
             char a[32], b[32], c[32];
             if (heap.refused)
-                lua_pushfstring(L, "%s: Lua could not allocate %s more (it holds %s) under the memory cap of %s "
-                                   "(--memory-cap); no outputs were written", heap.where[0] ? heap.where : o->recipe,
-                                strata_format_bytes((double)heap.refused, c), strata_format_bytes((double)heap.used, a),
-                                strata_format_bytes((double)heap.cap, b));
+                snprintf(buf, sizeof buf, "%s: Lua could not allocate %s more (it holds %s) under the memory cap of %s "
+                                          "(--memory-cap); no outputs were written", heap.where[0] ? heap.where : o->recipe,
+                         strata_format_bytes((double)heap.refused, c), strata_format_bytes((double)heap.used, a),
+                         strata_format_bytes((double)heap.cap, b));
             else
-                lua_pushfstring(L, "%s: out of memory; no outputs were written", o->recipe);
+                snprintf(buf, sizeof buf, "%s: out of memory; no outputs were written", o->recipe);
+            msg = buf;
+        } else if (rc != LUA_OK) {
+            msg = lua_type(L, -1) == LUA_TSTRING ? lua_tostring(L, -1) : "error (the error object is not a string)";
         }
         running_state = NULL;
         lua_sethook(L, NULL, 0, 0);
         if (rc != LUA_OK) {
-            const char *msg = lua_tostring(L, -1);
-            print_message("strata: ", msg ? msg : "error", p->staging, shown);
+            print_message("strata: ", msg, p->staging, shown);
             status = why || stop_signal || timed_out ? exit_status() : 1;
         }
     }
