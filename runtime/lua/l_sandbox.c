@@ -72,14 +72,14 @@ void strata_lua_check_read(lua_State *L, const char *what, const char *path) {
     const strata_sandbox *sb = sandbox(L);
     if (!sb) return;
     char real[PATH_MAX];
-    if (realpath(path, real)) {
+    /* a missing file is judged by where it would be, so the answer never
+     * tells whether something exists outside */
+    if (resolve(path, real) == 0) {
         if (sb->recipe_dir && inside(real, sb->recipe_dir)) return;
         if (sb->write_root && inside(real, sb->write_root)) return;
         if (sb->out_dir && inside(real, sb->out_dir)) return;
         for (int i = 0; i < sb->nread; i++)
             if (inside(real, sb->read_roots[i])) return;
-    } else if (errno == ENOENT) {
-        return; /* the reader says "not found" itself, naming the path */
     }
     strata_lua_error(L, "%s: sandbox: reading '%s' is not allowed (a sandboxed recipe reads only under its own "
                      "folder, the paths given on the command line (--allow-read) and its outputs)", what, path);
