@@ -24,6 +24,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
+#include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -37,6 +38,13 @@ void strata_lua_set_ctx(lua_State *L, strata_context *ctx);
 
 static volatile sig_atomic_t stop_signal;   /* the signal that asked to stop, 0 if none */
 static volatile sig_atomic_t timed_out;     /* SIGALRM: the --timeout passed (1), the grace too (2) */
+static pthread_t main_thread;
+
+/* From a signal handler: make the main thread's Lua code stop at its next
+ * instruction (as lua.c does). Only on the main thread itself: a signal taken
+ * by a worker thread must not touch the Lua state while the main thread runs
+ * it; there the count hook sees the flag within a thousand instructions. */
+static void hook_main_now(void);
 static double timeout_seconds;
 
 /* ---- Lua's heap, counted against the memory cap ---- */
@@ -169,14 +177,18 @@ static void watch_hook(lua_State *L, lua_Debug *ar) {
     lua_error(L);
 }
 
+static void hook_main_now(void) {
+    if (running_state && pthread_equal(pthread_self(), main_thread))
+        lua_sethook(running_state, watch_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
+}
+
 /* SIGINT, SIGTERM and SIGHUP stop the run cleanly (no outputs are committed);
  * a second signal ends the process at once (the next run removes what it left). */
 static void on_stop_signal(int sig) {
     signal(sig, SIG_DFL);
     if (!stop_signal) stop_signal = sig;
     strata_request_stop(STRATA_STOP_SIGNAL); /* long C loops poll this */
-    /* as lua.c does: the main thread stops at its next instruction */
-    if (running_state) lua_sethook(running_state, watch_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
+    hook_main_now();
 }
 
 /* --timeout: the first alarm asks the run to stop like a signal; if it has
@@ -187,7 +199,7 @@ static void on_alarm(int sig) {
     if (!timed_out) {
         timed_out = 1;
         strata_request_stop(STRATA_STOP_TIMEOUT);
-        if (running_state) lua_sethook(running_state, watch_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
+        hook_main_now();
         struct itimerval grace = {{0, 0}, {10, 0}};
         setitimer(ITIMER_REAL, &grace, NULL);
     } else {
@@ -865,6 +877,7 @@ int strata_host_run(const strata_host_opts *o) {
         }
         /* every thread made from here on inherits the count hook */
         lua_sethook(L, watch_hook, LUA_MASKCOUNT, 1000);
+        main_thread = pthread_self();
         running_state = L;
         if (strata_stop_requested()) on_stop_signal(SIGINT); /* a signal before the handlers: stop now */
         lua_pushcfunction(L, run_recipe);
