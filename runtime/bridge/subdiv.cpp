@@ -327,9 +327,10 @@ void estimate(const strata_geo *g, Plan *p) {
 
 strata_status check_cap(strata_context *ctx, const char *what, const strata_geo *g, Plan *p) {
     const Counts &out = p->level[p->levels];
-    double cap = (double)strata_context_memory_cap(ctx);
     bool idx_over = out.c > (double)INT_MAX || out.v > (double)INT_MAX;
-    if (p->bytes <= cap && !idx_over) return STRATA_OK;
+    if (strata_memory_fits(ctx, p->bytes) && !idx_over) return STRATA_OK;
+    /* what fits is the cap less what the process already holds */
+    double cap = (double)strata_context_memory_cap(ctx) - (double)strata_memory_in_use();
     /* the most levels that fit, for the message */
     Plan q = *p;
     int fit = 0;
@@ -342,16 +343,16 @@ strata_status check_cap(strata_context *ctx, const char *what, const strata_geo 
     char hint[96];
     if (fit > 0) snprintf(hint, sizeof hint, "; at most %d level%s fit%s", fit, fit == 1 ? "" : "s", fit == 1 ? "s" : "");
     else snprintf(hint, sizeof hint, "; even 1 level does not fit");
-    if (idx_over)
-        return strata_fail(ctx, STRATA_ERR_LIMIT,
-                           "%s: %d levels of %s on %zu faces would make an estimated %.4g faces, %.4g points and "
-                           "%.4g corners, past the 31-bit index limit%s",
-                           what, p->levels, scheme_name(p->scheme), g->nfaces, out.f, out.v, out.c, hint);
+    if (!idx_over) {
+        char who[256];
+        snprintf(who, sizeof who, "%s: %d levels of %s on %zu faces (an estimated %.4g faces and %.4g points)", what,
+                 p->levels, scheme_name(p->scheme), g->nfaces, out.f, out.v);
+        return strata_check_memory(ctx, who, p->bytes, hint + 2);
+    }
     return strata_fail(ctx, STRATA_ERR_LIMIT,
-                       "%s: %d levels of %s on %zu faces would make an estimated %.4g faces and %.4g points "
-                       "needing about %.2f GiB, over the memory cap of %.2f GiB%s",
-                       what, p->levels, scheme_name(p->scheme), g->nfaces, out.f, out.v, p->bytes / kGiB, cap / kGiB,
-                       hint);
+                       "%s: %d levels of %s on %zu faces would make an estimated %.4g faces, %.4g points and "
+                       "%.4g corners, past the 31-bit index limit%s",
+                       what, p->levels, scheme_name(p->scheme), g->nfaces, out.f, out.v, out.c, hint);
 }
 
 /* ---- face-varying channels: weld the corners of one point that carry the
@@ -535,6 +536,8 @@ strata_status run(strata_context *ctx, const strata_geo *g, const strata_subdiv_
         return strata_fail(ctx, STRATA_ERR_INVALID, "%s: OpenSubdiv rejected the mesh topology: %s", what,
                            t_osd_error.empty() ? "no reason given" : t_osd_error.c_str());
     vert_indices = std::vector<Far::Index>();
+    /* RefineUniform takes no interrupter: poll right before it */
+    if ((s = strata_check_stop(ctx, what))) return s;
     Far::TopologyRefiner::UniformOptions uo(L);
     uo.fullTopologyInLastLevel = false; /* the last level only needs face-vertices and fvar values */
     refiner->RefineUniform(uo);
@@ -560,6 +563,7 @@ strata_status run(strata_context *ctx, const strata_geo *g, const strata_subdiv_
         uint32_t *ofs = (uint32_t *)bfs.b->data, *ocp = (uint32_t *)bcp.b->data;
         uint32_t at = 0;
         for (size_t f = 0; f < nf; f++) {
+            if ((f & 0xffff) == 0xffff && (s = strata_check_stop(ctx, what))) return s;
             ofs[f] = at;
             Far::ConstIndexArray fv = last.GetFaceVertices((Far::Index)f);
             for (int i = 0; i < fv.size(); i++) ocp[at++] = (uint32_t)fv[i];
@@ -582,6 +586,7 @@ strata_status run(strata_context *ctx, const strata_geo *g, const strata_subdiv_
         root_next.assign((size_t)refiner->GetLevel(l).GetNumFaces(), 0);
         pr.InterpolateFaceUniform(l, root, root_next);
         root.swap(root_next);
+        if ((s = strata_check_stop(ctx, what))) return s;
     }
     root_next = std::vector<int32_t>();
 
@@ -633,6 +638,7 @@ strata_status run(strata_context *ctx, const strata_geo *g, const strata_subdiv_
                     cur.swap(nxt);
                 }
                 if (l < L && (s = strata_progress(ctx, what, 0.2 + 0.8 * (done + (double)l / L) / total))) return s;
+                if ((s = strata_check_stop(ctx, what))) return s;
             }
             if (strata_geo_set_buffer(ctx, res.g, STRATA_POINT, a->name, a->type, n, buf.b)) return strata_last_status(ctx);
             break;
@@ -647,6 +653,7 @@ strata_status run(strata_context *ctx, const strata_geo *g, const strata_subdiv_
                 interp_fvar_n(pr, l, n, cur.data(), nxt.data(), ch);
                 cur.swap(nxt);
                 if (l < L && (s = strata_progress(ctx, what, 0.2 + 0.8 * (done + (double)l / L) / total))) return s;
+                if ((s = strata_check_stop(ctx, what))) return s;
             }
             nxt = std::vector<float>();
             buf.b = strata_buffer_new(nc * (size_t)n * 4);
@@ -655,6 +662,7 @@ strata_status run(strata_context *ctx, const strata_geo *g, const strata_subdiv_
             const size_t w = (size_t)n;
             size_t at = 0;
             for (size_t f = 0; f < nf; f++) {
+                if ((f & 0xffff) == 0xffff && (s = strata_check_stop(ctx, what))) return s;
                 Far::ConstIndexArray vals = last.GetFaceFVarValues((Far::Index)f, ch);
                 for (int i = 0; i < vals.size(); i++, at++) memcpy(dst + w * at, cur.data() + w * (size_t)vals[i], 4 * w);
             }
@@ -669,8 +677,10 @@ strata_status run(strata_context *ctx, const strata_geo *g, const strata_subdiv_
         }
         }
         done += 1;
+        if ((s = strata_check_stop(ctx, what))) return s;
     }
     refiner.reset();
+    if ((s = strata_check_stop(ctx, what))) return s;
     if (had_n && (s = strata_geo_compute_normals(ctx, res.g))) return s;
     double t2 = strata_now();
     if ((s = strata_progress(ctx, what, 1.0))) return s;

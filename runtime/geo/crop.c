@@ -23,6 +23,14 @@ strata_status strata_mesh_crop_xz(strata_context *ctx, const strata_geo *mesh, c
     }
     for (size_t i = 0; i < mesh->npoints; i++) map[i] = UINT32_MAX;
     for (size_t f = 0; f < mesh->nfaces; f++) {
+        if ((f & 0xffff) == 0xffff) {
+            strata_status st = strata_check_stop(ctx, "crop");
+            if (st) {
+                strata_free(keep);
+                strata_free(map);
+                return st;
+            }
+        }
         double x = 0, z = 0;
         unsigned n = fs[f + 1] - fs[f];
         for (uint32_t k = fs[f]; k < fs[f + 1]; k++) { x += P[3 * cp[k]]; z += P[3 * cp[k] + 2]; }

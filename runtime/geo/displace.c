@@ -111,6 +111,7 @@ strata_status strata_displace(strata_context *ctx, const float *P, const float *
     j.stats = strata_calloc(nchunks, sizeof *j.stats);
     if (!j.stats) return strata_fail(ctx, STRATA_ERR_NOMEM, "displace: out of memory");
     strata_status s = strata_parallel_for(ctx, n, GRAIN, displace_range, &j);
+    if (s == STRATA_ERR_INTERRUPTED && strata_stop_requested()) s = strata_check_stop(ctx, "displace");
     if (s == STRATA_OK && stats) {
         stats->min = j.stats[0].min;
         stats->max = j.stats[0].max;

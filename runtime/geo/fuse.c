@@ -42,6 +42,7 @@ strata_status strata_mesh_remap(strata_context *ctx, const strata_geo *mesh, con
     size_t kf = 0, kc = 0;
     new_fs[0] = 0;
     for (size_t f = 0; f < nf; f++) {
+        if ((f & 0xffff) == 0xffff && (s = strata_check_stop(ctx, "remap"))) goto done;
         if (keep_face && !keep_face[f]) continue;
         size_t start = kc;
         for (uint32_t c = fs[f]; c < fs[f + 1]; c++) {
@@ -190,6 +191,47 @@ static size_t find_cell(const cell_entry *e, size_t n, const int64_t *key) {
     return lo < n && cmp_cell_key(e[lo].c, key) == 0 ? lo : n;
 }
 
+/* Sorts e[0..n) by cmp_entry, polling the stop flag: runs of SORT_RUN
+ * entries are sorted by qsort (a few ms each), then merged pairwise, a pass
+ * at a time, checking for a stop every SORT_RUN entries merged. cmp_entry is
+ * a total order, so the result is the one qsort of the whole array gives. */
+#define SORT_RUN 32768
+static strata_status sort_entries(strata_context *ctx, cell_entry *e, size_t n) {
+    strata_status s;
+    for (size_t b = 0; b < n; b += SORT_RUN) {
+        if ((s = strata_check_stop(ctx, "fuse"))) return s;
+        qsort(e + b, n - b < SORT_RUN ? n - b : SORT_RUN, sizeof *e, cmp_entry);
+    }
+    if (n <= SORT_RUN) return STRATA_OK;
+    cell_entry *tmp = strata_malloc(n * sizeof *tmp);
+    if (!tmp) return strata_fail(ctx, STRATA_ERR_NOMEM, "fuse: out of memory for %zu points", n);
+    cell_entry *src = e, *dst = tmp;
+    size_t since = 0;
+    for (size_t width = SORT_RUN; width < n; width *= 2) {
+        for (size_t lo = 0; lo < n; lo += 2 * width) {
+            size_t mid = lo + width < n ? lo + width : n, hi = lo + 2 * width < n ? lo + 2 * width : n;
+            size_t i = lo, j = mid, k = lo;
+            while (i < mid && j < hi) dst[k++] = cmp_entry(&src[j], &src[i]) < 0 ? src[j++] : src[i++];
+            while (i < mid) dst[k++] = src[i++];
+            while (j < hi) dst[k++] = src[j++];
+            since += hi - lo;
+            if (since >= SORT_RUN) {
+                since = 0;
+                if ((s = strata_check_stop(ctx, "fuse"))) {
+                    strata_free(tmp);
+                    return s;
+                }
+            }
+        }
+        cell_entry *t = src;
+        src = dst;
+        dst = t;
+    }
+    if (src != e) memcpy(e, src, n * sizeof *e);
+    strata_free(tmp);
+    return STRATA_OK;
+}
+
 static uint32_t uf_find(uint32_t *parent, uint32_t i) {
     uint32_t r = i;
     while (parent[r] != r) r = parent[r];
@@ -254,11 +296,12 @@ strata_status strata_mesh_fuse(strata_context *ctx, const strata_geo *mesh, floa
         e[i].point = (uint32_t)i;
         parent[i] = (uint32_t)i;
     }
-    qsort(e, np, sizeof *e, cmp_entry);
+    if ((s = sort_entries(ctx, e, np))) goto done;
     /* Each point looks at the 27 cells around its own; a pair is tested from
      * both ends, which is harmless (union is idempotent). Distances in double
      * from the float positions: the same test on every machine. */
     for (size_t i = 0; i < np; i++) {
+        if ((i & 0x3fff) == 0x3fff && (s = strata_check_stop(ctx, "fuse"))) goto done;
         const uint32_t pi = e[i].point;
         const float *a = P + 3 * (size_t)pi;
         for (int dx = -1; dx <= 1; dx++)
@@ -287,6 +330,7 @@ strata_status strata_mesh_fuse(strata_context *ctx, const strata_geo *mesh, floa
     const uint32_t *fs = strata_geo_face_start(mesh), *cp = strata_geo_corners(mesh);
     size_t removed_faces = 0, removed_corners = 0;
     for (size_t f = 0; f < mesh->nfaces; f++) {
+        if ((f & 0xffff) == 0xffff && (s = strata_check_stop(ctx, "fuse"))) goto done;
         const uint32_t b = fs[f], en = fs[f + 1];
         size_t kept = 0;
         uint32_t first = 0, prev = 0;

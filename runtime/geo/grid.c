@@ -1,6 +1,7 @@
 /* A regular grid in the XZ plane: the usual terrain source (report 2.1.1). */
 #include "geo/geo.h"
 #include <math.h>
+#include <stdio.h>
 
 strata_status strata_grid(strata_context *ctx, const strata_grid_opts *o, strata_geo **out) {
     int nx = o->cells[0], nz = o->cells[1];
@@ -10,9 +11,10 @@ strata_status strata_grid(strata_context *ctx, const strata_grid_opts *o, strata
     if (nx < 1 || nz < 1 || nx > 65535 || nz > 65535)
         return strata_fail(ctx, STRATA_ERR_INVALID, "grid: cells must be 1 to 65535 per side (got %d x %d)", nx, nz);
     size_t np = (size_t)(nx + 1) * (size_t)(nz + 1), nt = (size_t)nx * (size_t)nz * 2;
-    if (np * 40 + nt * 12 > strata_context_memory_cap(ctx))
-        return strata_fail(ctx, STRATA_ERR_LIMIT, "grid: %d x %d cells need about %.1f GiB, over the memory cap",
-                           nx, nz, (double)(np * 40 + nt * 12) / (1 << 30));
+    char what[64];
+    snprintf(what, sizeof what, "grid: %d x %d cells", nx, nz);
+    strata_status cs = strata_check_memory(ctx, what, (double)np * 40 + (double)nt * 12, "use fewer cells");
+    if (cs != STRATA_OK) return cs;
     strata_geo *g = strata_geo_new(STRATA_MESH, np);
     if (!g) return strata_fail(ctx, STRATA_ERR_NOMEM, "grid: out of memory for %zu points", np);
     float *P = strata_geo_P_write(g);

@@ -1,6 +1,7 @@
 /* Closed primitives (runtime/geo/primitives.h): box, quad sphere, torus. */
 #include "geo/primitives.h"
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 static const double PI = 3.14159265358979323846;
@@ -24,12 +25,9 @@ static strata_status check_size(strata_context *ctx, const char *what, double nf
     if (nf * 4 > (double)INT32_MAX || np > (double)INT32_MAX)
         return strata_fail(ctx, STRATA_ERR_LIMIT, "%s: %.4g faces and %.4g points exceed the 31-bit index limit", what,
                            nf, np);
-    if (bytes > (double)strata_context_memory_cap(ctx))
-        return strata_fail(ctx, STRATA_ERR_LIMIT,
-                           "%s: %.4g faces and %.4g points need an estimated %.2f GiB, over the memory cap of %.2f GiB",
-                           what, nf, np, bytes / (1024.0 * 1024 * 1024),
-                           (double)strata_context_memory_cap(ctx) / (1024.0 * 1024 * 1024));
-    return STRATA_OK;
+    char who[160];
+    snprintf(who, sizeof who, "%s: %.4g faces and %.4g points", what, nf, np);
+    return strata_check_memory(ctx, who, bytes, "use fewer divisions");
 }
 
 /* Sets quad faces (4 corners each) and the vertex uv; frees nothing. */

@@ -140,7 +140,10 @@ strata_status strata_curve_sweep(strata_context *ctx, const strata_geo *path, co
 
     float *P = strata_geo_P_write(g);
     const double deg = 3.14159265358979323846 / 180.0;
+    /* the loops over path points poll the stop flag every 256 rings (at most
+     * MAX_SWEEP_POINTS points in all, so a ring is short) */
     for (size_t i = 0; i < n; i++) {
+        if ((i & 255) == 255 && (s = strata_check_stop(ctx, "sweep"))) goto done;
         const double *U = frames + 9 * i + 3, *R = frames + 9 * i + 6;
         double w = width ? width[i] : 1.0, th = tilt ? tilt[i] * deg : 0.0, c = cos(th), sn = sin(th);
         /* rotation about the tangent by the right-hand rule: T x R = -U, T x U = R */
@@ -152,8 +155,10 @@ strata_status strata_curve_sweep(strata_context *ctx, const strata_geo *path, co
         }
     }
     size_t t = 0;
+    if ((s = strata_check_stop(ctx, "sweep"))) goto done;
     for (size_t i = 0; i < ns; i++)
         for (size_t j = 0; j < ms; j++) {
+            if (j == 0 && (i & 255) == 255 && (s = strata_check_stop(ctx, "sweep"))) goto done;
             uint32_t a = (uint32_t)(i * m + j), b = (uint32_t)(i * m + (j + 1) % m);
             uint32_t d = (uint32_t)(((i + 1) % n) * m + j), c = (uint32_t)(((i + 1) % n) * m + (j + 1) % m);
             uint32_t q[6] = {a, b, c, a, c, d};
@@ -191,8 +196,10 @@ strata_status strata_curve_sweep(strata_context *ctx, const strata_geo *path, co
     int *gcaps = strata_geo_add(ctx, g, STRATA_FACE, "group:caps", STRATA_INT, 1);
     if (!uv || !gside || !gcaps) { s = strata_last_status(ctx); goto done; }
     t = 0;
+    if ((s = strata_check_stop(ctx, "sweep"))) goto done;
     for (size_t i = 0; i < ns; i++)
         for (size_t j = 0; j < ms; j++) {
+            if (j == 0 && (i & 255) == 255 && (s = strata_check_stop(ctx, "sweep"))) goto done;
             /* corners a, b, c, d of the quad as (u, v) */
             double qa[2] = {u[j], v[i]}, qb[2] = {u[j + 1], v[i]}, qc[2] = {u[j + 1], v[i + 1]}, qd[2] = {u[j], v[i + 1]};
             const double *k6[6] = {qa, qb, qc, qa, qc, qd};
@@ -211,7 +218,7 @@ strata_status strata_curve_sweep(strata_context *ctx, const strata_geo *path, co
         }
         gcaps[t] = 1;
     }
-    s = strata_geo_compute_normals(ctx, g);
+    if (!(s = strata_check_stop(ctx, "sweep"))) s = strata_geo_compute_normals(ctx, g);
 done:
     strata_free(frames);
     strata_free(xy);

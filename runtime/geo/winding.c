@@ -130,10 +130,22 @@ strata_status strata_winding_build(strata_context *ctx, const float *P, size_t n
     size_t sp = 0, nn = 1;
     stack[sp].node = 0; stack[sp].first = 0; stack[sp].count = (uint32_t)ntris; sp++;
     /* the coordinates are copied in the final order after the split, so the
-     * nodes' sums are computed from a temporary order-independent pass below */
+     * nodes' sums are computed from a temporary order-independent pass below.
+     * Every node sorts its range; the stop flag is polled every 64K triangles
+     * sorted (a level of the hierarchy over a million triangles is ~20 polls). */
+    size_t work = 0;
     while (sp > 0) {
         sp--;
         uint32_t node = stack[sp].node, first = stack[sp].first, count = stack[sp].count;
+        work += count;
+        if (work >= (1u << 16)) {
+            work = 0;
+            strata_status st = strata_check_stop(ctx, "winding");
+            if (st) {
+                strata_free(w); strata_free(items); strata_free(tri); strata_free(nodes);
+                return st;
+            }
+        }
         nodes[node].first = first;
         nodes[node].count = count;
         nodes[node].left = nodes[node].right = 0;
@@ -162,6 +174,15 @@ strata_status strata_winding_build(strata_context *ctx, const float *P, size_t n
     }
     for (size_t i = 0; i < nn; i++) {
         uint32_t l = nodes[i].left, r = nodes[i].right;
+        work += nodes[i].count;
+        if (work >= (1u << 18)) {
+            work = 0;
+            strata_status st = strata_check_stop(ctx, "winding");
+            if (st) {
+                strata_free(w); strata_free(items); strata_free(tri); strata_free(nodes);
+                return st;
+            }
+        }
         fill_node(&nodes[i], tri, nodes[i].first, nodes[i].count);
         nodes[i].left = l;
         nodes[i].right = r;

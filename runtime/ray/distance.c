@@ -84,7 +84,10 @@ strata_status strata_distance_to(strata_context *ctx, const strata_geo *geo, con
     float *mask = strata_geo_add(ctx, result, STRATA_POINT, name, STRATA_FLOAT, 1);
     if (!mask && result->npoints) { st = strata_last_status(ctx) ? strata_last_status(ctx) : STRATA_ERR_NOMEM; goto done; }
     distance_job job = {scene, boundary, opts->mode, opts->blend_m, strata_geo_P(result), mask};
-    if ((st = strata_parallel_for(ctx, result->npoints, DISTANCE_GRAIN, distance_range, &job))) goto done;
+    if ((st = strata_parallel_for(ctx, result->npoints, DISTANCE_GRAIN, distance_range, &job))) {
+        if (st == STRATA_ERR_INTERRUPTED && strata_stop_requested()) st = strata_check_stop(ctx, "distance_to");
+        goto done;
+    }
     *out = result;
     result = NULL;
 done:

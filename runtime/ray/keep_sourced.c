@@ -120,7 +120,8 @@ strata_status strata_keep_sourced(strata_context *ctx, const strata_geo *mesh, c
     classify_job job = {mesh, P, strata_geo_face_start(mesh), strata_geo_corners(mesh), scenes, nsources,
                         tolerance_m, source};
     if ((st = strata_parallel_for(ctx, nf, KEEP_SOURCED_GRAIN, classify_range, &job))) {
-        st = strata_fail(ctx, st, "keep_sourced: classifying faces failed (%s)", strata_status_name(st));
+        if (st == STRATA_ERR_INTERRUPTED && strata_stop_requested()) st = strata_check_stop(ctx, "keep_sourced");
+        else st = strata_fail(ctx, st, "keep_sourced: classifying faces failed (%s)", strata_status_name(st));
         goto done;
     }
     if ((st = strata_progress(ctx, "keep_sourced", 0.9))) goto done;

@@ -59,6 +59,13 @@
  * spatial splits), for the memory cap estimate only. */
 #define PREVIEW_EMBREE_BYTES_PER_TRIANGLE 160u
 
+/* Embree build progress monitor: keeps building unless a stop was requested. */
+static bool keep_building(void *user, double fraction) {
+    (void)user;
+    (void)fraction;
+    return !strata_stop_requested();
+}
+
 static const float pi_f = 3.14159265358979f;
 
 typedef struct vec3 { float x, y, z; } vec3;
@@ -403,10 +410,8 @@ strata_status strata_render_preview(strata_context *ctx, const strata_geo *const
         if (meshes[i]->kind == STRATA_MESH && meshes[i]->nfaces > 0)
             estimate += (uint64_t)(meshes[i]->ncorners - 2 * meshes[i]->nfaces) * PREVIEW_EMBREE_BYTES_PER_TRIANGLE +
                         (uint64_t)meshes[i]->npoints * 16;
-    uint64_t cap = strata_context_memory_cap(ctx);
-    if (estimate > cap)
-        return strata_fail(ctx, STRATA_ERR_LIMIT, "preview: about %.2f GiB needed, over the memory cap of %.2f GiB",
-                           (double)estimate / 1073741824.0, (double)cap / 1073741824.0);
+    strata_status cs = strata_check_memory(ctx, "preview", (double)estimate, "use a smaller image or fewer triangles");
+    if (cs) return cs;
 
     strata_status s = strata_progress(ctx, "preview", 0.0);
     if (s) return s;
@@ -490,7 +495,10 @@ strata_status strata_render_preview(strata_context *ctx, const strata_geo *const
             rtcReleaseGeometry(geom);
             if ((s = embree_status(ctx, device, &errors, "setting up a triangle geometry"))) goto done;
         }
+        /* Embree's builder calls the monitor as it goes; false cancels the build */
+        rtcSetSceneProgressMonitorFunction(scene, keep_building, NULL);
         rtcCommitScene(scene);
+        if ((s = strata_check_stop(ctx, "preview"))) goto done;
         if ((s = embree_status(ctx, device, &errors, "building the scene"))) goto done;
         job.scene = scene;
     } else {
@@ -508,6 +516,7 @@ strata_status strata_render_preview(strata_context *ctx, const strata_geo *const
     job.shadow_offset = 1e-4f * magnitude;
 
     s = strata_parallel_for(ctx, (size_t)o.height, PREVIEW_ROWS_PER_CHUNK, render_rows, &job);
+    if (s == STRATA_ERR_INTERRUPTED && strata_stop_requested()) s = strata_check_stop(ctx, "preview");
     if (s) goto done;
     s = strata_progress(ctx, "preview", 1.0);
 

@@ -36,6 +36,13 @@ struct strata_ray_scene {
     scene_errors errors;
 };
 
+/* Embree build progress monitor: keeps building unless a stop was requested. */
+static bool keep_building(void *user, double fraction) {
+    (void)user;
+    (void)fraction;
+    return !strata_stop_requested();
+}
+
 static void on_embree_error(void *user, enum RTCError code, const char *str) {
     scene_errors *e = user;
     if (__atomic_exchange_n(&e->recorded, 1, __ATOMIC_ACQ_REL)) return;
@@ -102,10 +109,10 @@ strata_status strata_ray_scene_new(strata_context *ctx, const strata_geo *const 
             estimate += (uint64_t)(meshes[i]->ncorners - 2 * meshes[i]->nfaces) * SCENE_EMBREE_BYTES_PER_TRIANGLE +
                         (uint64_t)meshes[i]->npoints * 16;
     }
-    uint64_t cap = strata_context_memory_cap(ctx);
-    if (estimate > cap)
-        return strata_fail(ctx, STRATA_ERR_LIMIT, "%s: the ray scene needs about %.3f GiB, over the memory cap of %.3f GiB",
-                           who, (double)estimate / 1073741824.0, (double)cap / 1073741824.0);
+    char what[160];
+    snprintf(what, sizeof what, "%s: the ray scene", who);
+    strata_status cs = strata_check_memory(ctx, what, (double)estimate, NULL);
+    if (cs) return cs;
 
     strata_ray_scene *s = strata_calloc(1, sizeof *s);
     if (!s) return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", who);
@@ -153,7 +160,10 @@ strata_status strata_ray_scene_new(strata_context *ctx, const strata_geo *const 
         rtcReleaseGeometry(geom);
         if ((st = embree_status(ctx, s, who, "setting up a triangle geometry"))) goto fail;
     }
+    /* Embree's builder calls the monitor as it goes; false cancels the build */
+    rtcSetSceneProgressMonitorFunction(s->scene, keep_building, NULL);
     rtcCommitScene(s->scene);
+    if ((st = strata_check_stop(ctx, who))) goto fail;
     if ((st = embree_status(ctx, s, who, "building the scene"))) goto fail;
     *out = s;
     return STRATA_OK;

@@ -167,7 +167,10 @@ strata_status strata_stamp(strata_context *ctx, const strata_geo *terrain, const
         goto done;
     }
     stamp_job job = {scene, boundary, o.blend_m, o.mode, P, flags};
-    if ((st = strata_parallel_for(ctx, terrain->npoints, STAMP_GRAIN, stamp_range, &job))) goto done;
+    if ((st = strata_parallel_for(ctx, terrain->npoints, STAMP_GRAIN, stamp_range, &job))) {
+        if (st == STRATA_ERR_INTERRUPTED && strata_stop_requested()) st = strata_check_stop(ctx, "stamp");
+        goto done;
+    }
     for (size_t i = 0; i < terrain->npoints; i++) {
         rep.moved += (flags[i] & POINT_MOVED) != 0;
         rep.blended += (flags[i] & POINT_BLENDED) != 0;

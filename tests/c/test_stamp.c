@@ -6,9 +6,13 @@
 #include "testutil.h"
 #include "ray/stamp.h"
 #include "ray/scene.h"
+#include "ray/keep_sourced.h"
+#include "geo/fuse.h"
 #include "geo/noise.h"
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 /* A grid of size x size metres centred at (cx, cz) with `cells` cells a side,
  * its height set to a + bx * x + bz * z. */
@@ -363,6 +367,94 @@ static void test_determinism(strata_context *ctx) {
     strata_geo_release(terrain);
 }
 
+/* ---- stops: a second thread asks for a stop (as the signal handler does)
+ * after ~50 ms of a big operation; it must return STRATA_ERR_INTERRUPTED,
+ * naming itself, within a second ---- */
+typedef struct stopper {
+    pthread_t thread;
+    double delay, sent;
+} stopper;
+
+static void *stop_later(void *user) {
+    stopper *s = user;
+    struct timespec ts = {0, (long)(s->delay * 1e9)};
+    nanosleep(&ts, NULL);
+    s->sent = strata_now();
+    strata_request_stop(STRATA_STOP_SIGNAL);
+    return NULL;
+}
+
+/* Runs op with a stop after 50 ms; checks the status, the latency and the message. */
+static void check_stop(strata_context *ctx, const char *name, strata_status (*op)(strata_context *, void *),
+                       void *user) {
+    stopper s = {0};
+    s.delay = 0.05;
+    strata_clear_stop();
+    if (pthread_create(&s.thread, NULL, stop_later, &s) != 0) {
+        CHECK(!"pthread_create");
+        return;
+    }
+    strata_status st = op(ctx, user);
+    double done = strata_now();
+    pthread_join(s.thread, NULL);
+    strata_clear_stop();
+    double latency = done - s.sent;
+    if (st != STRATA_ERR_INTERRUPTED || !(latency >= 0 && latency < 1.0))
+        fprintf(stderr, "%s: %s (%s), %.3f s after the stop request\n", name, strata_status_name(st),
+                strata_last_error(ctx), latency);
+    CHECK(st == STRATA_ERR_INTERRUPTED);
+    CHECK(latency >= 0 && latency < 1.0);
+    CHECK(strstr(strata_last_error(ctx), name) != NULL);
+    CHECK(strstr(strata_last_error(ctx), "stopped by a signal") != NULL);
+    CHECK(strata_stop_requested() == 0);
+}
+
+typedef struct big_job {
+    const strata_geo *terrain, *target;
+} big_job;
+
+static strata_status op_stamp(strata_context *ctx, void *user) {
+    big_job *j = user;
+    const strata_geo *targets[1] = {j->target};
+    strata_stamp_opts o = {4.0f, STRATA_STAMP_BOTH};
+    strata_geo *out = NULL;
+    strata_status s = strata_stamp(ctx, j->terrain, targets, 1, &o, &out, NULL);
+    strata_geo_release(out);
+    return s;
+}
+
+static strata_status op_fuse(strata_context *ctx, void *user) {
+    big_job *j = user;
+    strata_geo *out = NULL;
+    strata_status s = strata_mesh_fuse(ctx, j->terrain, 0.01f, &out, NULL);
+    strata_geo_release(out);
+    return s;
+}
+
+static strata_status op_keep_sourced(strata_context *ctx, void *user) {
+    big_job *j = user;
+    const strata_geo *meshes[1] = {j->terrain};
+    strata_source src = {"terrain", meshes, 1};
+    strata_geo *out = NULL;
+    strata_status s = strata_keep_sourced(ctx, j->terrain, &src, 1, 0.5f, &out, NULL, NULL);
+    strata_geo_release(out);
+    return s;
+}
+
+/* Stamping, fusing and keep_sourced on a 1000 x 1000 cell terrain (1M
+ * points, 2M triangles): each stops within a second of a request. */
+static void test_stops(strata_context *ctx) {
+    strata_geo *terrain = plane(ctx, 500, 1000, 0, 0, 0, 0.01f, 0.02f);
+    strata_geo *target = plane(ctx, 300, 300, 0, 0, 3, 0, 0);
+    if (!terrain || !target) return;
+    big_job j = {terrain, target};
+    check_stop(ctx, "stamp", op_stamp, &j);
+    check_stop(ctx, "fuse", op_fuse, &j);
+    check_stop(ctx, "keep_sourced", op_keep_sourced, &j);
+    strata_geo_release(terrain);
+    strata_geo_release(target);
+}
+
 int main(void) {
     strata_context *ctx = strata_context_new();
     test_closest_point();
@@ -371,6 +463,7 @@ int main(void) {
     test_project(ctx);
     test_distance(ctx);
     test_determinism(ctx);
+    test_stops(ctx);
     strata_context_release(ctx);
     return test_finish();
 }

@@ -5,11 +5,14 @@
  * int attributes, the memory cap refused before any work, determinism,
  * interrupts; primitives closed, manifold, outward, with the right Euler
  * characteristic, and bad primitive options. */
+#define _POSIX_C_SOURCE 200809L
 #include "testutil.h"
 #include "bridge/subdiv.h"
 #include "geo/primitives.h"
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 static int warnings;
 static void count_warn(void *user, const char *message) { (void)user; (void)message; warnings++; }
@@ -392,7 +395,7 @@ static void test_memory_cap(strata_context *ctx) {
     }
     /* 6 levels would be 144M triangles: refused at once, with the estimate */
     uint64_t cap = strata_context_memory_cap(ctx);
-    strata_context_set_memory_cap(ctx, 256ull << 20);
+    strata_context_set_memory_cap(ctx, strata_memory_in_use() + (256ull << 20)); /* the cap counts what is in use */
     o.levels = 6;
     double t0 = strata_now();
     strata_status s = strata_subdivide(ctx, g, &o, &r, NULL);
@@ -516,6 +519,74 @@ static void test_interrupt(strata_context *ctx) {
     CHECK(strata_subdivide(ctx, cube, &o, &r, NULL) == STRATA_ERR_INTERRUPTED && r == NULL);
     strata_context_set_progress(ctx, NULL, NULL);
     strata_geo_release(cube);
+}
+
+/* ---- stops: a second thread asks for a stop (as the signal handler does)
+ * after ~50 ms of a big operation; it must return STRATA_ERR_INTERRUPTED,
+ * naming itself, within a second ---- */
+typedef struct stopper {
+    pthread_t thread;
+    double delay, sent;
+} stopper;
+
+static void *stop_later(void *user) {
+    stopper *s = user;
+    struct timespec ts = {0, (long)(s->delay * 1e9)};
+    nanosleep(&ts, NULL);
+    s->sent = strata_now();
+    strata_request_stop(STRATA_STOP_SIGNAL);
+    return NULL;
+}
+
+/* Runs op with a stop after 50 ms; checks the status, the latency and the message. */
+static void check_stop(strata_context *ctx, const char *name, strata_status (*op)(strata_context *, void *),
+                       void *user) {
+    stopper s = {0};
+    s.delay = 0.05;
+    strata_clear_stop();
+    if (pthread_create(&s.thread, NULL, stop_later, &s) != 0) {
+        CHECK(!"pthread_create");
+        return;
+    }
+    strata_status st = op(ctx, user);
+    double done = strata_now();
+    pthread_join(s.thread, NULL);
+    strata_clear_stop();
+    double latency = done - s.sent;
+    if (st != STRATA_ERR_INTERRUPTED || !(latency >= 0 && latency < 1.0))
+        fprintf(stderr, "%s: %s (%s), %.3f s after the stop request\n", name, strata_status_name(st),
+                strata_last_error(ctx), latency);
+    CHECK(st == STRATA_ERR_INTERRUPTED);
+    CHECK(latency >= 0 && latency < 1.0);
+    CHECK(strstr(strata_last_error(ctx), name) != NULL);
+    CHECK(strstr(strata_last_error(ctx), "stopped by a signal") != NULL);
+    CHECK(strata_stop_requested() == 0);
+}
+
+typedef struct subdiv_job {
+    const strata_geo *g;
+    strata_subdiv_opts o;
+} subdiv_job;
+
+static strata_status op_subdivide(strata_context *ctx, void *user) {
+    subdiv_job *j = user;
+    strata_geo *r = NULL;
+    strata_status s = strata_subdivide(ctx, j->g, &j->o, &r, NULL);
+    strata_geo_release(r);
+    return s;
+}
+
+/* A stop lands within a second in the refinement and in the attribute
+ * levels of a big subdivision (about 2.6M faces out). */
+static void test_stop(strata_context *ctx) {
+    const double c[3] = {0, 0, 0};
+    strata_geo *sphere = test_uv_sphere(ctx, c, 10, 200, 400, 0.02);
+    if (!sphere) return;
+    subdiv_job j = {sphere, {2, STRATA_SUBDIV_LOOP, 0, 0}};
+    check_stop(ctx, "subdivide", op_subdivide, &j);
+    j.o.scheme = STRATA_SUBDIV_CATMARK;
+    check_stop(ctx, "subdivide", op_subdivide, &j);
+    strata_geo_release(sphere);
 }
 
 static int no_degenerate_faces(const strata_geo *g) {
@@ -665,6 +736,7 @@ int main(void) {
     test_memory_cap(ctx);
     test_determinism_and_errors(ctx);
     test_interrupt(ctx);
+    test_stop(ctx);
     test_odd_topology(ctx);
     test_primitives(ctx);
     test_oom(ctx);
