@@ -3,10 +3,12 @@
  * output folder and committed as one set when the whole recipe succeeded.
  *
  * Stops: SIGINT, SIGTERM, SIGHUP and --timeout set one process-wide flag
- * (strata_request_stop). Lua code sees it through a count hook that every
- * coroutine inherits from the main thread (lua_newthread copies the hook), C
- * code polls it in its loops. Once set, the hook fires at every instruction
- * and raises again, so a pcall cannot swallow the stop.
+ * (strata_request_stop), which C code polls in its loops. For Lua code the
+ * handler arms a hook on the thread running now: strata's coroutine.resume
+ * and coroutine.wrap keep track of it, so an endless loop in a coroutine
+ * stops too. Once armed, the hook fires at every instruction and raises
+ * again, so a pcall cannot swallow the stop. (A permanent count hook would
+ * do the same at a price: Lua 5.4 then traps every instruction.)
  *
  * Memory: Lua allocates through a counting allocator; the Lua heap and what
  * the whole process holds are checked against --memory-cap.
@@ -40,11 +42,13 @@ static volatile sig_atomic_t stop_signal;   /* the signal that asked to stop, 0 
 static volatile sig_atomic_t timed_out;     /* SIGALRM: the --timeout passed (1), the grace too (2) */
 static pthread_t main_thread;
 
-/* From a signal handler: make the main thread's Lua code stop at its next
- * instruction (as lua.c does). Only on the main thread itself: a signal taken
- * by a worker thread must not touch the Lua state while the main thread runs
- * it; there the count hook sees the flag within a thousand instructions. */
+/* From a signal handler: make the running Lua thread stop at its next
+ * instruction (as lua.c does for its one thread). Only when the signal is
+ * taken on the process's main thread, the one running Lua: a worker thread
+ * must not touch the Lua state while it runs; there the flag alone is set, and
+ * the next poll (a C loop, a strata call, a coroutine switch) arms the hook. */
 static void hook_main_now(void);
+static void arm_hook(lua_State *L);
 static double timeout_seconds;
 
 /* ---- Lua's heap, counted against the memory cap ---- */
@@ -57,7 +61,10 @@ typedef struct lua_heap {
     char where[320];    /* the recipe's line when it was refused */
 } lua_heap;
 
-static lua_State *running_state;
+/* The Lua thread running now: the main thread, or the coroutine it (or a
+ * coroutine) resumed. strata's coroutine.resume and coroutine.wrap keep it,
+ * so a stop arms the hook on the thread that is actually looping. */
+static lua_State *volatile running_state;
 
 /* Notes the recipe line of a refused allocation: Lua raises memory errors
  * without a message handler, so this is the only chance to know it. Reading
@@ -74,6 +81,7 @@ static void note_refusal(lua_heap *h, size_t grow) {
         }
     }
     strata_request_stop(STRATA_STOP_MEMORY);
+    arm_hook(running_state);
 }
 
 #define HEAP_CHECK_EVERY ((size_t)1 << 20)  /* measure the process every 1 MiB Lua allocates */
@@ -112,7 +120,10 @@ static void *lua_alloc(void *ud, void *ptr, size_t osize, size_t nsize) {
                 note_refusal(h, grow);
                 return NULL;
             }
-            if (rss + (double)grow + (double)HEAP_MARGIN > (double)h->cap) strata_request_stop(STRATA_STOP_MEMORY);
+            if (rss + (double)grow + (double)HEAP_MARGIN > (double)h->cap) {
+                strata_request_stop(STRATA_STOP_MEMORY);
+                arm_hook(running_state);
+            }
         }
     }
     void *p = strata_realloc(ptr, nsize);
@@ -177,14 +188,112 @@ static void watch_hook(lua_State *L, lua_Debug *ar) {
     lua_error(L);
 }
 
+static void arm_hook(lua_State *L) {
+    if (L) lua_sethook(L, watch_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
+}
+
 static void hook_main_now(void) {
-    if (running_state && pthread_equal(pthread_self(), main_thread))
-        lua_sethook(running_state, watch_hook, LUA_MASKCALL | LUA_MASKRET | LUA_MASKCOUNT, 1);
+    if (pthread_equal(pthread_self(), main_thread)) arm_hook(running_state);
+}
+static int forward_to_main(int sig);
+
+/* ---- coroutines. Lua 5.4's hooks are per thread, and a count hook traps
+ * every instruction (luaG_traceexec runs before each one: measured 2.6 times
+ * slower on a Lua loop), so instead of a permanent count hook on every
+ * coroutine, resume and wrap record which thread runs, and a stop arms the
+ * hook on that thread at once; after a resume returns, the resumer is armed
+ * too if a stop came meanwhile. The same semantics as lcorolib's. ---- */
+static int resume_thread(lua_State *L, lua_State *co, int narg) {
+    if (!lua_checkstack(co, narg)) {
+        lua_pushliteral(L, "too many arguments to resume");
+        return -1;
+    }
+    lua_xmove(L, co, narg);
+    lua_State *prev = running_state;
+    running_state = co;
+    if (strata_stop_requested()) arm_hook(co);
+    int nres = 0;
+    int status = lua_resume(co, L, narg, &nres);
+    running_state = prev;
+    if (strata_stop_requested()) arm_hook(L);
+    if (status == LUA_OK || status == LUA_YIELD) {
+        if (!lua_checkstack(L, nres + 1)) {
+            lua_pop(co, nres);
+            lua_pushliteral(L, "too many results to resume");
+            return -1;
+        }
+        lua_xmove(co, L, nres);
+        return nres;
+    }
+    lua_xmove(co, L, 1); /* the error */
+    return -1;
+}
+
+static int co_resume(lua_State *L) {
+    lua_State *co = lua_tothread(L, 1);
+    luaL_argexpected(L, co, 1, "coroutine");
+    int r = resume_thread(L, co, lua_gettop(L) - 1);
+    if (r < 0) {
+        lua_pushboolean(L, 0);
+        lua_insert(L, -2);
+        return 2;
+    }
+    lua_pushboolean(L, 1);
+    lua_insert(L, -(r + 1));
+    return r + 1;
+}
+
+static int co_wrapped(lua_State *L) {
+    lua_State *co = lua_tothread(L, lua_upvalueindex(1));
+    int r = resume_thread(L, co, lua_gettop(L));
+    if (r < 0) {
+        int stat = lua_status(co);
+        if (stat != LUA_OK && stat != LUA_YIELD) { /* an error in the coroutine: close its variables */
+            stat = lua_resetthread(co);
+            lua_xmove(co, L, 1);
+        }
+        if (stat != LUA_ERRMEM && lua_type(L, -1) == LUA_TSTRING) {
+            luaL_where(L, 1);
+            lua_insert(L, -2);
+            lua_concat(L, 2);
+        }
+        return lua_error(L);
+    }
+    return r;
+}
+
+static int co_wrap(lua_State *L) {
+    luaL_checktype(L, 1, LUA_TFUNCTION);
+    lua_State *co = lua_newthread(L);
+    lua_pushvalue(L, 1);
+    lua_xmove(L, co, 1);
+    lua_pushcclosure(L, co_wrapped, 1);
+    return 1;
+}
+
+static void install_coroutines(lua_State *L) {
+    if (lua_getglobal(L, "coroutine") == LUA_TTABLE) {
+        lua_pushcfunction(L, co_resume);
+        lua_setfield(L, -2, "resume");
+        lua_pushcfunction(L, co_wrap);
+        lua_setfield(L, -2, "wrap");
+    }
+    lua_pop(L, 1);
 }
 
 /* SIGINT, SIGTERM and SIGHUP stop the run cleanly (no outputs are committed);
  * a second signal ends the process at once (the next run removes what it left). */
+/* A process-directed signal may be taken by any thread (TBB's, Embree's):
+ * one taken elsewhere is passed on to the main thread, which runs Lua, so
+ * the hook is armed there (pthread_kill is async-signal-safe). */
+static int forward_to_main(int sig) {
+    if (!running_state || pthread_equal(pthread_self(), main_thread)) return 0;
+    pthread_kill(main_thread, sig);
+    return 1;
+}
+
 static void on_stop_signal(int sig) {
+    if (forward_to_main(sig)) return;
     signal(sig, SIG_DFL);
     if (!stop_signal) stop_signal = sig;
     strata_request_stop(STRATA_STOP_SIGNAL); /* long C loops poll this */
@@ -195,7 +304,7 @@ static void on_stop_signal(int sig) {
  * not stopped 10 s later (a C call that cannot be interrupted, such as a
  * pathological pattern in Lua's string library), the process exits at once. */
 static void on_alarm(int sig) {
-    (void)sig;
+    if (forward_to_main(sig)) return;
     if (!timed_out) {
         timed_out = 1;
         strata_request_stop(STRATA_STOP_TIMEOUT);
@@ -701,6 +810,7 @@ static int setup_state(lua_State *L) {
     const strata_host_opts *o = a->o;
     luaL_openlibs(L);
     strata_lua_text_only(L);
+    install_coroutines(L);
     strata_lua_set_ctx(L, a->ctx);
     preload(L);
     strata_lua_set_sandbox(L, a->sb);
@@ -875,8 +985,6 @@ int strata_host_run(const strata_host_opts *o) {
             if (t.it_value.tv_sec == 0 && t.it_value.tv_usec == 0) t.it_value.tv_usec = 1;
             setitimer(ITIMER_REAL, &t, NULL);
         }
-        /* every thread made from here on inherits the count hook */
-        lua_sethook(L, watch_hook, LUA_MASKCOUNT, 1000);
         main_thread = pthread_self();
         running_state = L;
         if (strata_stop_requested()) on_stop_signal(SIGINT); /* a signal before the handlers: stop now */

@@ -59,7 +59,9 @@ check "no file escaped the sandbox" test ! -e /tmp/strata-pwned -a ! -e /tmp/str
 printf 'local S = require "strata"\nwhile true do\n  pcall(function() while true do end end)\nend\n' > "$tmp/r/loop_pcall.lua"
 printf 'local S = require "strata"\nlocal co = coroutine.wrap(function()\n  while true do end\nend)\nco()\n' > "$tmp/r/loop_co.lua"
 printf 'local S = require "strata"\nlocal co = coroutine.create(function() while true do pcall(function() while true do end end) end end)\nprint(coroutine.resume(co))\nwhile true do end\n' > "$tmp/r/loop_co_pcall.lua"
-for r in loop_pcall loop_co loop_co_pcall; do
+printf 'local S = require "strata"\nlocal co = coroutine.create(function() while true do end end)\nwhile true do coroutine.resume(co) end\n' > "$tmp/r/loop_resume.lua"
+printf 'local S = require "strata"\nlocal co = coroutine.wrap(function() while true do coroutine.yield() end end)\nwhile true do co() end\n' > "$tmp/r/loop_yield.lua"
+for r in loop_pcall loop_co loop_co_pcall loop_resume loop_yield; do
   t0=$(date +%s%N)
   "$bin" run "$tmp/r/$r.lua" --sandbox --timeout 1 --out "$out" 2>"$tmp/$r.err" >/dev/null
   rc=$?; t1=$(date +%s%N)
