@@ -118,6 +118,13 @@ strata_status check_mesh(strata_context *ctx, const char *what, const strata_geo
         }
     }
     info->area = area;
+    /* Zero-area faces (repeated or collinear points) have no surface: every
+     * fill would give an empty volume without saying why. */
+    if (!(area > 1e-12 * info->max_extent * info->max_extent))
+        return strata_fail(ctx, STRATA_ERR_INVALID,
+                           "%s: the mesh has zero area: all of its %zu faces are degenerate (repeated or collinear "
+                           "points), so there is no surface to make a volume of",
+                           what, mesh->nfaces);
     return STRATA_OK;
 }
 
@@ -150,8 +157,13 @@ strata_status check_opts(strata_context *ctx, const char *what, const strata_vol
         return strata_fail(ctx, STRATA_ERR_LIMIT,
                            "%s: voxel size %g m is too small for coordinates up to %g m (index space overflow)",
                            what, o->voxel_size, span);
-    if (o->fill != STRATA_FILL_CLOSED && o->fill != STRATA_FILL_WINDING && o->fill != STRATA_FILL_SHELL)
-        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: unknown fill %d", what, (int)o->fill);
+    /* read as an int: loading an out-of-range value through the enum type is
+     * undefined (as in strata_volume_csg) */
+    int fill_raw;
+    static_assert(sizeof fill_raw == sizeof o->fill, "enum size");
+    std::memcpy(&fill_raw, &o->fill, sizeof fill_raw);
+    if (fill_raw != STRATA_FILL_CLOSED && fill_raw != STRATA_FILL_WINDING && fill_raw != STRATA_FILL_SHELL)
+        return strata_fail(ctx, STRATA_ERR_INVALID, "%s: unknown fill %d", what, fill_raw);
     if (!std::isfinite(o->thickness) || o->thickness < 0)
         return strata_fail(ctx, STRATA_ERR_INVALID, "%s: thickness must be a finite number of metres >= 0, got %g",
                            what, o->thickness);
@@ -355,12 +367,10 @@ strata_status load_grid(strata_context *ctx, const char *what, const char *path,
     auto mem = meta->getMetadata<openvdb::Int64Metadata>("file_mem_bytes");
     if (mem) {
         double bytes = (double)mem->value();
-        uint64_t cap = strata_context_memory_cap(ctx);
-        if (bytes > (double)cap) {
+        if (!strata_memory_fits(ctx, bytes)) {
             file.close();
-            return strata_fail(ctx, STRATA_ERR_LIMIT,
-                               "%s: '%s': grid '%s' needs %.2f GiB, over the memory cap of %.2f GiB", what, path,
-                               name.c_str(), bytes / kGiB, (double)cap / kGiB);
+            std::string who = std::string(what) + ": '" + path + "': grid '" + name + "'";
+            return strata_check_memory(ctx, who.c_str(), bytes, nullptr);
         }
     }
     if (!meta->hasUniformVoxels()) {
@@ -514,6 +524,37 @@ strata_status strata_volume_estimate(strata_context *ctx, const strata_geo *mesh
     });
 }
 
+static const char *fill_name(strata_volume_fill f) {
+    return f == STRATA_FILL_WINDING ? "winding" : f == STRATA_FILL_SHELL ? "shell" : "closed";
+}
+
+/* Whether any active voxel lies inside (a negative distance). A solid's band
+ * always has some; a volume without any meshes to nothing. */
+static bool has_inside(const FloatGrid &grid) {
+    for (auto it = grid.cbeginValueOn(); it; ++it)
+        if (*it < 0) return true;
+    return false;
+}
+
+/* from_mesh's last check: a volume with no voxel inside the mesh would mesh
+ * to nothing (a flat mesh, or faces too small for the voxels); say so
+ * instead of returning it. */
+static strata_status check_not_empty(strata_context *ctx, const char *what, const VolumeParams &p, const strata_volume *v) {
+    if (!v) return STRATA_OK;
+    if (v->voxels == 0)
+        return strata_fail(ctx, STRATA_ERR_INVALID,
+                           "%s: fill = \"%s\" gave an empty volume (no voxel within the band at voxel size %g m); "
+                           "the mesh may be too small or too thin for that voxel size",
+                           what, fill_name(p.fill), p.voxel);
+    if (!has_inside(*v->grid))
+        return strata_fail(ctx, STRATA_ERR_INVALID,
+                           "%s: fill = \"%s\" found no inside: the volume would be empty (no voxel lies inside "
+                           "the mesh at voxel size %g m); is the mesh flat or thinner than a voxel?%s",
+                           what, fill_name(p.fill), p.voxel,
+                           p.fill == STRATA_FILL_SHELL ? "" : " For a sheet use fill = \"shell\"");
+    return STRATA_OK;
+}
+
 /* The winding fill's membrane across holes wider than the band. The band
  * around the mesh is signed voxel by voxel; across a wide hole the surface
  * |w| = 1/2 runs through space no band voxel covers, and the flood fill alone
@@ -526,9 +567,11 @@ strata_status strata_volume_estimate(strata_context *ctx, const strata_geo *mesh
  * recomputes every distance from the zero crossings, so only the signs and
  * the crossing positions matter here. Per voxel and per block, in a fixed
  * order: independent of the thread split. */
-static void add_membrane(openvdb::FloatGrid &grid, const openvdb::math::Transform &xf, const strata_winding *wind) {
+/* Returns false when a stop was requested (the grid is then half done). Each
+ * row of corners and each block polls the stop flag: a few ms of work at most. */
+static bool add_membrane(openvdb::FloatGrid &grid, const openvdb::math::Transform &xf, const strata_winding *wind) {
     const openvdb::CoordBBox bb = grid.evalActiveVoxelBoundingBox();
-    if (bb.empty()) return;
+    if (bb.empty()) return true;
     auto down = [](int v) { return (v >= 0 ? v / 8 : -((-v + 7) / 8)) * 8; };
     const openvdb::Coord lo(down(bb.min().x()), down(bb.min().y()), down(bb.min().z()));
     const int nx = (bb.max().x() - lo.x()) / 8 + 2, ny = (bb.max().y() - lo.y()) / 8 + 2,
@@ -541,11 +584,14 @@ static void add_membrane(openvdb::FloatGrid &grid, const openvdb::math::Transfor
     std::vector<uint8_t> corner((size_t)nx * ny * nz);
     tbb::parallel_for(tbb::blocked_range<int>(0, nz), [&](const tbb::blocked_range<int> &r) {
         for (int k = r.begin(); k < r.end(); k++)
-            for (int j = 0; j < ny; j++)
+            for (int j = 0; j < ny; j++) {
+                if (strata_stop_requested()) return;
                 for (int i = 0; i < nx; i++)
                     corner[((size_t)k * ny + j) * nx + i] =
                         inside_at(openvdb::Coord(lo.x() + 8 * i, lo.y() + 8 * j, lo.z() + 8 * k));
+            }
     });
+    if (strata_stop_requested()) return false;
     std::vector<openvdb::Coord> blocks;
     for (int k = 0; k + 1 < nz; k++)
         for (int j = 0; j + 1 < ny; j++)
@@ -555,13 +601,14 @@ static void add_membrane(openvdb::FloatGrid &grid, const openvdb::math::Transfor
                     sum += corner[((size_t)(k + (c >> 2 & 1)) * ny + (j + (c >> 1 & 1))) * nx + (i + (c & 1))];
                 if (sum != 0 && sum != 8) blocks.emplace_back(lo.x() + 8 * i, lo.y() + 8 * j, lo.z() + 8 * k);
             }
-    if (blocks.empty()) return;
+    if (blocks.empty()) return true;
     /* 10^3 samples per block (one voxel of margin for the differences) */
     std::vector<float> values(blocks.size() * 512);
     const double h = xf.voxelSize()[0];
     tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.size()), [&](const tbb::blocked_range<size_t> &r) {
         std::vector<double> w(1000);
         for (size_t b = r.begin(); b < r.end(); b++) {
+            if (strata_stop_requested()) return;
             const openvdb::Coord o = blocks[b];
             for (int k = 0; k < 10; k++)
                 for (int j = 0; j < 10; j++)
@@ -585,12 +632,14 @@ static void add_membrane(openvdb::FloatGrid &grid, const openvdb::math::Transfor
                     }
         }
     });
+    if (strata_stop_requested()) return false;
     openvdb::FloatGrid::Accessor acc = grid.getAccessor();
     for (size_t b = 0; b < blocks.size(); b++) {
         auto *leaf = acc.touchLeaf(blocks[b]);
         for (openvdb::Index n = 0; n < 512; n++)
             if (!leaf->isValueOn(n)) leaf->setValueOn(n, values[b * 512 + n]);
     }
+    return true;
 }
 
 /* fill = winding or shell (see strata_volume_fill). Both start from the
@@ -631,6 +680,7 @@ static strata_status open_mesh_to_volume(strata_context *ctx, const char *what, 
         for (const Vec3I &t : triangles) tris.insert(tris.end(), {t[0], t[1], t[2]});
         for (const Vec4I &q : quads) tris.insert(tris.end(), {q[0], q[1], q[2], q[0], q[2], q[3]});
         strata_status s = strata_winding_build(ctx, P.data(), points.size(), tris.data(), tris.size() / 3, &wind);
+        if (s == STRATA_ERR_INTERRUPTED && strata_stop_requested()) return strata_check_stop(ctx, what);
         if (s != STRATA_OK) return s;
     }
     std::unique_ptr<strata_winding, void (*)(strata_winding *)> wind_guard(wind, strata_winding_free);
@@ -642,7 +692,7 @@ static strata_status open_mesh_to_volume(strata_context *ctx, const char *what, 
         openvdb::tools::QuadAndTriangleDataAdapter<Vec3s, Vec4I> mesh(ipoints, polys);
         grid = openvdb::tools::meshToVolume<FloatGrid>(interrupter, mesh, xf, (float)ex_band, (float)ex_band,
                                                        openvdb::tools::UNSIGNED_DISTANCE_FIELD);
-        if (interrupter.stop.load() || !grid) return;
+        if (interrupter.wasInterrupted() || !grid) return;
         using TreeT = FloatGrid::TreeType;
         openvdb::tree::LeafManager<TreeT> leaves(grid->tree());
         if (p.fill == STRATA_FILL_SHELL) {
@@ -657,6 +707,7 @@ static strata_status open_mesh_to_volume(strata_context *ctx, const char *what, 
             return;
         }
         leaves.foreach([&](TreeT::LeafNodeType &leaf, size_t) {
+            /* up to 512 winding numbers per leaf: poll every leaf */
             if (interrupter.wasInterrupted()) return;
             uint64_t amb = 0, n = 0;
             for (auto it = leaf.beginValueOn(); it; ++it) {
@@ -670,14 +721,17 @@ static strata_status open_mesh_to_volume(strata_context *ctx, const char *what, 
             ambiguous.fetch_add(amb, std::memory_order_relaxed);
             total.fetch_add(n, std::memory_order_relaxed);
         });
-        if (interrupter.stop.load()) return;
-        add_membrane(*grid, xf, wind);
         if (interrupter.wasInterrupted()) return;
+        if (!add_membrane(*grid, xf, wind) || interrupter.wasInterrupted()) {
+            interrupter.stop.store(true);
+            return;
+        }
         grid->setGridClass(openvdb::GRID_LEVEL_SET);
         openvdb::tools::signedFloodFill(grid->tree());
-        grid = strata_vdb::renormalise_level_set(grid, p.band, false);
+        if (interrupter.wasInterrupted()) return;
+        grid = strata_vdb::renormalise_level_set(grid, p.band, false, &interrupter);
     });
-    if (interrupter.stop.load()) return STRATA_ERR_INTERRUPTED;
+    if (interrupter.wasInterrupted()) return stopped_status(ctx, what);
     if (!grid) return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no grid", what);
     if (p.fill == STRATA_FILL_WINDING && total.load() > 0 && ambiguous.load() * 5 > total.load())
         strata_warn(ctx,
@@ -719,18 +773,16 @@ strata_status strata_volume_from_mesh(strata_context *ctx, const strata_geo *mes
 
         double est_voxels = estimate_voxels(info, p, p.voxel);
         double est_bytes = estimate_bytes(info, p, p.voxel, est_voxels);
-        uint64_t cap = strata_context_memory_cap(ctx);
-        if (est_bytes > (double)cap) {
-            double fit = smallest_fitting_voxel(info, p, (double)cap);
-            if (fit > 0)
-                return strata_fail(ctx, STRATA_ERR_LIMIT,
-                                   "%s: voxel size %g m needs an estimated %.3g active voxels (%.2f GiB), over the "
-                                   "memory cap of %.2f GiB; the smallest voxel size that fits is %.4g m",
-                                   what, p.voxel, est_voxels, est_bytes / kGiB, (double)cap / kGiB, fit);
-            return strata_fail(ctx, STRATA_ERR_LIMIT,
-                               "%s: voxel size %g m needs an estimated %.3g active voxels (%.2f GiB), over the "
-                               "memory cap of %.2f GiB; no voxel size up to the mesh extent fits",
-                               what, p.voxel, est_voxels, est_bytes / kGiB, (double)cap / kGiB);
+        if (!strata_memory_fits(ctx, est_bytes)) {
+            /* what fits is the cap less what the process already holds */
+            double room = (double)strata_context_memory_cap(ctx) - (double)strata_memory_in_use();
+            double fit = room > 0 ? smallest_fitting_voxel(info, p, room) : -1;
+            char who[160], hint[96];
+            snprintf(who, sizeof who, "%s: voxel size %g m (an estimated %.3g active voxels)", what, p.voxel,
+                     est_voxels);
+            if (fit > 0) snprintf(hint, sizeof hint, "the smallest voxel size that fits is %.4g m", fit);
+            else snprintf(hint, sizeof hint, "no voxel size up to the mesh extent fits");
+            return strata_check_memory(ctx, who, est_bytes, hint);
         }
 
         /* Points and faces for OpenVDB: triangles and quads as they are,
@@ -768,21 +820,26 @@ strata_status strata_volume_from_mesh(strata_context *ctx, const strata_geo *mes
         strata_volume *v = nullptr;
         if (p.fill != STRATA_FILL_CLOSED) {
             s = open_mesh_to_volume(ctx, what, p, points, triangles, quads, *transform, interrupter, &v);
+            if (s == STRATA_OK) s = check_not_empty(ctx, what, p, v);
             if (s != STRATA_OK) {
                 strata_volume_release(v);
-                return interrupter.stop.load() ? STRATA_ERR_INTERRUPTED : s;
+                return s;
             }
             return finish_volume(ctx, what, interrupter.stop.load(), v, out);
         }
         in_arena(strata_context_threads(ctx), [&] {
             grid = openvdb::tools::meshToLevelSet<FloatGrid>(interrupter, *transform, points, triangles, quads,
                                                              (float)p.band);
-            if (!interrupter.stop.load() && grid) {
+            if (!interrupter.wasInterrupted() && grid) {
                 grid->setGridClass(openvdb::GRID_LEVEL_SET);
                 grid->setName(kGridName);
                 v = new_volume(grid, p.band);
             }
         });
+        if (!interrupter.wasInterrupted() && (s = check_not_empty(ctx, what, p, v)) != STRATA_OK) {
+            strata_volume_release(v);
+            return s;
+        }
         return finish_volume(ctx, what, interrupter.stop.load(), v, out);
     });
 }
@@ -876,13 +933,12 @@ strata_status strata_volume_to_mesh(strata_context *ctx, const strata_volume *v,
         double cells = (double)v->voxels / (2.0 * (v->band > 0 ? v->band : 3.0)) * k * k;
         double fine_voxels = k == 1 ? 0.0 : (double)v->voxels * k * k;
         double need = cells * 128.0 + fine_voxels * kBytesPerVoxel;
-        if (need > (double)strata_context_memory_cap(ctx))
-            return strata_fail(ctx, STRATA_ERR_LIMIT,
-                               "%s: at resolution %g the surface would have about %.3g triangles (%.3g voxels) and "
-                               "need about %.2f GiB, over the memory cap of %.2f GiB; use a larger voxel size or a "
-                               "lower resolution",
-                               what, k, 2.0 * cells, fine_voxels, need / kGiB,
-                               (double)strata_context_memory_cap(ctx) / kGiB);
+        if (!strata_memory_fits(ctx, need)) {
+            char who[192];
+            snprintf(who, sizeof who, "%s: at resolution %g the surface would have about %.3g triangles (%.3g voxels)",
+                     what, k, 2.0 * cells, fine_voxels);
+            return strata_check_memory(ctx, who, need, "use a larger voxel size or a lower resolution");
+        }
         strata_status s = strata_progress(ctx, what, 0.0);
         if (s != STRATA_OK) return s;
 
@@ -908,12 +964,13 @@ strata_status strata_volume_to_mesh(strata_context *ctx, const strata_volume *v,
                 }
                 fine = rebuild_level_set(*src, v->voxel_size / k, v->band, &interrupter);
             });
-            if (interrupter.stop.load()) return STRATA_ERR_INTERRUPTED;
+            if (interrupter.stop.load()) return stopped_status(ctx, what);
             if (!fine) return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no resampled grid", what);
             mesh_grid = fine.get();
             iso = 0;
         }
 
+        if ((s = strata_check_stop(ctx, what)) != STRATA_OK) return s;
         std::vector<Vec3s> points;
         std::vector<Vec3I> triangles;
         std::vector<Vec4I> quads;
@@ -953,7 +1010,9 @@ strata_status strata_volume_to_mesh(strata_context *ctx, const strata_volume *v,
             T.push_back(b);
         };
         for (const Vec3I &t : triangles) emit(t[0], t[1], t[2]);
+        size_t nq = 0;
         for (const Vec4I &q : quads) {
+            if ((++nq & 0xffff) == 0 && (s = strata_check_stop(ctx, what)) != STRATA_OK) return s;
             /* Split along the shorter diagonal (better shaped triangles); on a
              * tie, the 0-2 diagonal. Depends only on positions: deterministic. */
             const float *p0 = &P[3 * (size_t)q[0]], *p1 = &P[3 * (size_t)q[1]];

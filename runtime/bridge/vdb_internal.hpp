@@ -77,14 +77,21 @@ template <class F> auto in_arena(int threads, F &&f) -> decltype(f()) {
 
 
 /* Interrupter: OpenVDB calls wasInterrupted() from every worker thread, often
- * without a percentage. The user's progress callback is only ever called from
+ * without a percentage. Every thread polls the process-wide stop flag (one
+ * volatile load, strata_stop_requested), so a signal or --timeout is seen
+ * wherever the work is. The user's progress callback is only ever called from
  * the thread that made the strata call (callbacks are not required to be
- * thread-safe); the others just read the stop flag. Calls without a
- * percentage are throttled to one callback per 50 ms. */
+ * thread-safe). Calls without a percentage are throttled to one callback per
+ * 50 ms. The caller reports a stop with strata_check_stop once the OpenVDB
+ * call has returned (see finish_volume). */
 struct ProgressInterrupter final : openvdb::util::NullInterrupter {
     ProgressInterrupter(strata_context *c, const char *w) : ctx(c), what(w), owner(std::this_thread::get_id()) {}
     bool wasInterrupted(int percent = -1) override {
         if (stop.load(std::memory_order_relaxed)) return true;
+        if (strata_stop_requested()) {
+            stop.store(true, std::memory_order_relaxed);
+            return true;
+        }
         if (std::this_thread::get_id() != owner) return false;
         if (percent >= 0) {
             fraction = std::max(fraction, std::min(1.0, percent / 100.0));
@@ -119,6 +126,13 @@ strata_volume *new_volume(FloatGrid::Ptr grid, double band);
 FloatGrid::Ptr rebuild_level_set(const FloatGrid &grid, double voxel, double band,
                                  ProgressInterrupter *interrupter);
 
+/* The status of an operation its interrupter stopped: a stop request
+ * ("<what>: stopped by a signal", set here), or the progress callback's
+ * "<what>: interrupted" (already recorded by strata_progress). */
+inline strata_status stopped_status(strata_context *ctx, const char *what) {
+    return strata_stop_requested() ? strata_check_stop(ctx, what) : STRATA_ERR_INTERRUPTED;
+}
+
 /* The common end of every operation that makes a volume: an interrupted or
  * empty result is released and reported, then the final progress call (which
  * may itself interrupt) decides whether the caller gets it. */
@@ -126,8 +140,9 @@ inline strata_status finish_volume(strata_context *ctx, const char *what, bool s
                                    strata_volume **out) {
     if (stopped || !v) {
         strata_volume_release(v);
-        /* strata_progress already recorded "<what>: interrupted" */
-        if (stopped) return STRATA_ERR_INTERRUPTED;
+        /* a stop request: "<what>: stopped by a signal"; else strata_progress
+         * already recorded "<what>: interrupted" */
+        if (stopped) return stopped_status(ctx, what);
         return strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: OpenVDB returned no grid", what);
     }
     strata_status s = strata_progress(ctx, what, 1.0);
@@ -142,7 +157,8 @@ inline strata_status finish_volume(strata_context *ctx, const char *what, bool s
 /* `g` (active voxels: approximately a signed distance) re-normalised to a
  * true signed distance level set of its zero crossing with a half-width of
  * `band` voxels (fast sweeping; vdb_ops.cpp). */
-FloatGrid::Ptr renormalise_level_set(FloatGrid::Ptr g, double band, bool lipschitz);
+FloatGrid::Ptr renormalise_level_set(FloatGrid::Ptr g, double band, bool lipschitz,
+                                     ProgressInterrupter *interrupter);
 /* Cuts a signed distance grid's band to `band` voxels (vdb_ops.cpp trim_band). */
 void trim_level_set(FloatGrid &g, double band);
 

@@ -35,6 +35,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <optional>
 
 using namespace strata_vdb;
@@ -90,12 +92,10 @@ strata_status check_volume(strata_context *ctx, const char *what, const strata_v
 
 /* Refuses, with the estimate, an operation whose peak would pass the cap. */
 strata_status check_cap(strata_context *ctx, const char *what, double voxels, double bytes, const char *hint) {
-    uint64_t cap = strata_context_memory_cap(ctx);
-    if (bytes > (double)cap)
-        return strata_fail(ctx, STRATA_ERR_LIMIT,
-                           "%s: needs an estimated %.3g voxels (%.2f GiB), over the memory cap of %.2f GiB; %s",
-                           what, voxels, bytes / kGiB, (double)cap / kGiB, hint);
-    return STRATA_OK;
+    if (strata_memory_fits(ctx, bytes)) return STRATA_OK;
+    char who[128];
+    snprintf(who, sizeof who, "%s: an estimated %.3g voxels", what, voxels);
+    return strata_check_memory(ctx, who, bytes, hint);
 }
 
 /* Smallest world extent of a volume's active voxels (m), for growth estimates. */
@@ -116,8 +116,13 @@ double min_extent(const strata_volume *v) {
  * i +- j +- k = const in order and the voxels of one plane in parallel; a
  * voxel reads only face neighbours, which lie in other planes, so the result
  * does not depend on the thread count. */
+/* dilateSdf takes no interrupter and cannot be cancelled from outside (a
+ * cancelled TBB context leaves FastSweeping's mask tree broken): the callers
+ * poll right before and after it. Returns nullptr when a stop was requested
+ * before it started. */
 FloatGrid::Ptr widen_band(const FloatGrid &grid, double have, double band) {
     namespace vt = openvdb::tools;
+    if (strata_stop_requested()) return nullptr;
     int layers = (int)std::ceil(band - have - 1e-9);
     FloatGrid::Ptr g = layers > 0 ? vt::dilateSdf(grid, layers, vt::NN_FACE_EDGE_VERTEX, 1) : grid.deepCopy();
     if (!g) return nullptr;
@@ -160,8 +165,10 @@ void trim_band(FloatGrid &g, double band) {
  * |g| < band * h. The band is then trimmed to band + 1 voxels before the
  * sweep, which only has to visit those (the smooth CSG's wide input band
  * would otherwise double its work). */
-FloatGrid::Ptr renormalise(FloatGrid::Ptr g, double band, bool lipschitz) {
+FloatGrid::Ptr renormalise(FloatGrid::Ptr g, double band, bool lipschitz, ProgressInterrupter *interrupter) {
     if (lipschitz) trim_band(*g, band + 1);
+    /* sdfToSdf takes no interrupter: poll before it (and the caller after) */
+    if (interrupter && interrupter->wasInterrupted()) return g;
     FloatGrid::Ptr r = g;
     if (g->activeVoxelCount() > 0 && !g->tree().hasActiveTiles()) {
         try {
@@ -169,6 +176,8 @@ FloatGrid::Ptr renormalise(FloatGrid::Ptr g, double band, bool lipschitz) {
         } catch (const openvdb::RuntimeError &) {
             r = g;
         }
+        /* stopped while it ran: the caller's interrupter sees the request next */
+        if (strata_stop_requested()) return g;
     }
     if (!r) r = g;
     trim_band(*r, band);
@@ -178,8 +187,9 @@ FloatGrid::Ptr renormalise(FloatGrid::Ptr g, double band, bool lipschitz) {
 
 } // namespace
 
-FloatGrid::Ptr strata_vdb::renormalise_level_set(FloatGrid::Ptr g, double band, bool lipschitz) {
-    return renormalise(g, band, lipschitz);
+FloatGrid::Ptr strata_vdb::renormalise_level_set(FloatGrid::Ptr g, double band, bool lipschitz,
+                                                 ProgressInterrupter *interrupter) {
+    return renormalise(g, band, lipschitz, interrupter);
 }
 
 void strata_vdb::trim_level_set(FloatGrid &g, double band) { trim_band(g, band); }
@@ -223,6 +233,7 @@ FloatGrid::Ptr smooth_csg(const FloatGrid &A, const FloatGrid &B, strata_csg_op 
      * on the tree's accessor registry. Each voxel's value depends only on
      * A and B at that voxel: the split between threads cannot change it. */
     leaves.foreach([&](LeafT &leaf, size_t) {
+        if (strata_stop_requested()) return; /* 512 voxels a leaf: poll each */
         openvdb::tree::ValueAccessor<const TreeT, false> aa(ta), ab(tb);
         for (openvdb::Index i = 0; i < LeafT::SIZE; ++i) {
             openvdb::Coord c = leaf.offsetToGlobalCoord(i);
@@ -233,7 +244,7 @@ FloatGrid::Ptr smooth_csg(const FloatGrid &A, const FloatGrid &B, strata_csg_op 
     /* The smooth op's gradient is h grad a + (1 - h) grad b (the k term's
      * derivative cancels where 0 < h < 1), a convex combination of unit
      * vectors: 1-Lipschitz, as are min and max. */
-    return renormalise(base, band_out, true);
+    return renormalise(base, band_out, true, interrupter);
 }
 
 
@@ -306,13 +317,14 @@ FloatGrid::Ptr local_smooth_csg(const strata_volume &a, const strata_volume &b, 
     const float bg = base->background();
     openvdb::tree::LeafManager<TreeT> leaves(base->tree());
     leaves.foreach([&](LeafT &leaf, size_t) {
-        if (!leaf.getNodeBoundingBox().hasOverlap(reg.replace)) return;
+        if (strata_stop_requested() || !leaf.getNodeBoundingBox().hasOverlap(reg.replace)) return;
         for (auto it = leaf.beginValueOn(); it; ++it)
             if (reg.replace.isInside(it.getCoord())) {
                 float x = *it;
                 leaf.setValueOff(it.pos(), x < 0 ? -bg : bg);
             }
     });
+    if (interrupter->wasInterrupted()) return nullptr;
     vt::compReplace(*base, *blend);
     vt::pruneLevelSet(base->tree());
     return base;
@@ -334,8 +346,8 @@ strata_status run_filter(strata_context *ctx, const char *what, const strata_vol
     in_arena(strata_context_threads(ctx), [&] {
         FloatGrid::Ptr copy = v->grid->deepCopy();
         openvdb::tools::LevelSetFilter<FloatGrid, FloatGrid, ProgressInterrupter> filter(*copy, &interrupter);
-        f(filter);
-        if (interrupter.stop.load()) return;
+        f(filter, interrupter);
+        if (interrupter.wasInterrupted()) return;
         copy->setGridClass(openvdb::GRID_LEVEL_SET);
         /* The tracker keeps the band's half-width (background / voxel). */
         result = new_volume(copy, v->band);
@@ -347,17 +359,24 @@ strata_status run_filter(strata_context *ctx, const char *what, const strata_vol
 
 extern "C" {
 
-strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, const strata_volume *b, strata_csg_op op,
-                                double r, strata_volume **out) {
-    const char *what = csg_name(op);
+strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, const strata_volume *b,
+                                strata_csg_op op_arg, double r, strata_volume **out) {
+    /* read as an int: a C caller may pass any value, and loading an
+     * out-of-range value through the C++ enum type is undefined (UBSan
+     * reported it for op = 7) */
+    int op_raw;
+    static_assert(sizeof op_raw == sizeof op_arg, "enum size");
+    std::memcpy(&op_raw, &op_arg, sizeof op_raw);
+    const bool op_known = op_raw == STRATA_CSG_UNION || op_raw == STRATA_CSG_SUBTRACT || op_raw == STRATA_CSG_INTERSECT;
+    const strata_csg_op op = op_known ? static_cast<strata_csg_op>(op_raw) : STRATA_CSG_UNION;
+    const char *what = op_known ? csg_name(op) : "volume.csg";
     if (out) *out = nullptr;
     return guarded(ctx, what, [&]() -> strata_status {
         if (!out) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: out is NULL", what);
         strata_status s = check_volume(ctx, what, a, "the volume");
         if (s == STRATA_OK) s = check_volume(ctx, what, b, "the other volume");
         if (s != STRATA_OK) return s;
-        if (op != STRATA_CSG_UNION && op != STRATA_CSG_SUBTRACT && op != STRATA_CSG_INTERSECT)
-            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: unknown CSG operation %d", what, (int)op);
+        if (!op_known) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: unknown CSG operation %d", what, op_raw);
         if (!std::isfinite(r))
             return strata_fail(ctx, STRATA_ERR_INVALID, "%s: smooth radius must be a finite number of metres, got %g",
                                what, r);
@@ -422,11 +441,11 @@ strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, con
                 FloatGrid::ConstPtr A = a->grid, B = b->grid;
                 if (widen_a) A = widen_band(*a->grid, a->band, band_in);
                 if (!interrupter.wasInterrupted() && widen_b) B = widen_band(*b->grid, b->band, band_in);
-                if (interrupter.stop.load() || !A || !B) return;
+                if (interrupter.wasInterrupted() || !A || !B) return;
                 g = smooth_csg(*A, *B, op, r, band_out, &interrupter);
                 band = band_out;
             }
-            if (interrupter.stop.load() || !g) return;
+            if (interrupter.wasInterrupted() || !g) return;
             g->setGridClass(openvdb::GRID_LEVEL_SET);
             g->setName("surface");
             v = new_volume(g, band);
@@ -504,6 +523,7 @@ strata_status strata_volume_noise(strata_context *ctx, const strata_volume *v, c
             /* Per voxel, from its world position only: independent of the
              * thread split and of where the volume's tiles begin. */
             leaves.foreach([&](LeafT &leaf, size_t) {
+                if (strata_stop_requested()) return; /* up to 512 fbm evaluations a leaf */
                 for (auto it = leaf.beginValueOn(); it; ++it) {
                     openvdb::Vec3d p = xf.indexToWorld(it.getCoord());
                     float n = strata_noise_fbm(&fo, (float)p.x(), (float)p.y(), (float)p.z());
@@ -512,7 +532,7 @@ strata_status strata_volume_noise(strata_context *ctx, const strata_volume *v, c
             });
             if (interrupter.wasInterrupted()) return;
             /* amp * grad(fbm) can exceed 1: no trimming before the sweep */
-            g = renormalise(g, band, false);
+            g = renormalise(g, band, false, &interrupter);
             if (interrupter.wasInterrupted()) return;
             g->setName("surface");
             result = new_volume(g, band);
@@ -546,7 +566,8 @@ strata_status strata_volume_offset(strata_context *ctx, const strata_volume *v, 
         /* LevelSetFilter::offset adds the offset to the distance (offsetImpl):
          * a positive value moves the zero crossing inwards. Positive metres
          * here mean "grow", hence the minus. */
-        return run_filter(ctx, what, v, est, [&](auto &filter) { filter.offset((float)-metres); }, out);
+        return run_filter(ctx, what, v, est, [&](auto &filter, ProgressInterrupter &) { filter.offset((float)-metres); },
+                          out);
     });
 }
 
@@ -558,11 +579,14 @@ strata_status strata_volume_smooth(strata_context *ctx, const strata_volume *v, 
         if (!out) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: out is NULL", what);
         strata_status s = check_volume(ctx, what, v, "the volume");
         if (s != STRATA_OK) return s;
-        strata_volume_smooth_method method = o ? o->method : STRATA_VOLUME_SMOOTH_MEAN_CURVATURE;
+        int method_raw = STRATA_VOLUME_SMOOTH_MEAN_CURVATURE; /* as an int: see strata_volume_csg */
+        static_assert(sizeof method_raw == sizeof o->method, "enum size");
+        if (o) std::memcpy(&method_raw, &o->method, sizeof method_raw);
         int iterations = o && o->iterations ? o->iterations : 1;
         int width = o && o->width ? o->width : 1;
-        if (method != STRATA_VOLUME_SMOOTH_MEAN_CURVATURE && method != STRATA_VOLUME_SMOOTH_GAUSSIAN)
-            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: unknown method %d", what, (int)method);
+        if (method_raw != STRATA_VOLUME_SMOOTH_MEAN_CURVATURE && method_raw != STRATA_VOLUME_SMOOTH_GAUSSIAN)
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: unknown method %d", what, method_raw);
+        const strata_volume_smooth_method method = static_cast<strata_volume_smooth_method>(method_raw);
         if (iterations < 1 || iterations > 1000)
             return strata_fail(ctx, STRATA_ERR_INVALID, "%s: iterations must be in [1, 1000], got %d", what,
                                iterations);
@@ -572,8 +596,9 @@ strata_status strata_volume_smooth(strata_context *ctx, const strata_volume *v, 
                                "%s: width must be in [1, %d] voxels (the band's half-width), got %d", what,
                                std::max(1, (int)std::floor(v->band)), width);
         /* Smoothing only shrinks the surface: the voxel count stays. */
-        return run_filter(ctx, what, v, (double)v->voxels, [&](auto &filter) {
-            for (int i = 0; i < iterations; i++) {
+        return run_filter(ctx, what, v, (double)v->voxels, [&](auto &filter, ProgressInterrupter &interrupter) {
+            /* each iteration is a whole filter pass: poll between them too */
+            for (int i = 0; i < iterations && !interrupter.wasInterrupted(); i++) {
                 if (method == STRATA_VOLUME_SMOOTH_GAUSSIAN) filter.gaussian(width);
                 else filter.meanCurvature();
             }

@@ -77,6 +77,16 @@ int strata_lua_volume_from_mesh(lua_State *L) {
     return 1;
 }
 
+/* An estimated count as a Lua number: an integer while every whole number up
+ * to it is exact in a double (2^53, well inside lua_Integer), else a float
+ * (ceil of the estimate). A cast of a double past the integer range is
+ * undefined and gave negative byte counts for huge estimates. */
+static void push_count(lua_State *L, double x) {
+    double c = ceil(x);
+    if (c <= 9007199254740992.0) lua_pushinteger(L, (lua_Integer)c);
+    else lua_pushnumber(L, (lua_Number)c);
+}
+
 /* S.volume.estimate(mesh, {voxel, band}) -> voxels, bytes */
 int strata_lua_volume_estimate(lua_State *L) {
     strata_geo *g = strata_lua_check_mesh(L, 1);
@@ -84,9 +94,12 @@ int strata_lua_volume_estimate(lua_State *L) {
     read_volume_opts(L, 2, "volume.estimate", &o);
     double voxels, bytes;
     if (strata_volume_estimate(strata_lua_ctx(L), g, &o, &voxels, &bytes)) return strata_lua_raise(L);
+    if (!(voxels >= 0) || !(bytes >= 0) || !isfinite(voxels) || !isfinite(bytes))
+        return luaL_error(L, "volume.estimate: the estimate is not a finite number (%f voxels, %f bytes)", voxels,
+                          bytes);
     /* whole numbers: they are counts, even though estimated */
-    lua_pushinteger(L, (lua_Integer)ceil(voxels));
-    lua_pushinteger(L, (lua_Integer)ceil(bytes));
+    push_count(L, voxels);
+    push_count(L, bytes);
     return 2;
 }
 

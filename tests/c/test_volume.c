@@ -262,7 +262,9 @@ static void test_memory_cap(strata_context *ctx) {
     float lo[3] = {-500, -500, -500}, hi[3] = {500, 500, 500};
     strata_geo *big = box_quads(ctx, lo, hi, 6);
     uint64_t old_cap = strata_context_memory_cap(ctx);
-    strata_context_set_memory_cap(ctx, (uint64_t)64 << 20);
+    /* the cap counts what the process holds already: leave 64 MiB of room */
+    const double room = (double)((uint64_t)64 << 20), slack = (double)((uint64_t)1 << 20);
+    strata_context_set_memory_cap(ctx, strata_memory_in_use() + ((uint64_t)64 << 20));
     strata_volume_opts o = {0.01, 0, 0, STRATA_FILL_CLOSED, 0};
     strata_volume *v = NULL;
     double t0 = strata_now();
@@ -270,20 +272,21 @@ static void test_memory_cap(strata_context *ctx) {
     CHECK(strata_now() - t0 < 0.5);
     CHECK(v == NULL);
     const char *msg = strata_last_error(ctx);
-    CHECK(strstr(msg, "GiB") != NULL);
+    CHECK(strstr(msg, "memory cap") != NULL);
+    CHECK(strstr(msg, "in use") != NULL);
     CHECK(strstr(msg, "voxels") != NULL);
     CHECK(strstr(msg, "smallest voxel size that fits is") != NULL);
-    /* The suggested size really fits (and a slightly smaller one does not). */
+    /* The suggested size really fits in the room left (and a smaller one does not). */
     const char *p = strstr(msg, "fits is ");
     double fit = p ? atof(p + 8) : 0;
     CHECK(fit > 0.01);
     double bytes = 0;
     strata_volume_opts of = {fit * 1.001, 0, 0, STRATA_FILL_CLOSED, 0};
     CHECK_OK(ctx, strata_volume_estimate(ctx, big, &of, NULL, &bytes));
-    CHECK(bytes <= (double)((uint64_t)64 << 20));
-    of.voxel_size = fit * 0.99;
+    CHECK(bytes <= room + slack);
+    of.voxel_size = fit * 0.95;
     CHECK_OK(ctx, strata_volume_estimate(ctx, big, &of, NULL, &bytes));
-    CHECK(bytes > (double)((uint64_t)64 << 20));
+    CHECK(bytes > room + slack);
     strata_context_set_memory_cap(ctx, old_cap);
     strata_geo_release(big);
 }

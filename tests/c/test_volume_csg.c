@@ -283,11 +283,15 @@ static void test_bad_input(strata_context *ctx) {
 
     /* the memory cap: refused with the estimate, before allocating */
     uint64_t cap = strata_context_memory_cap(ctx);
-    strata_context_set_memory_cap(ctx, 4u << 20);
+    /* the cap counts what the process holds already */
+    const uint64_t in_use = strata_memory_in_use();
+    strata_context_set_memory_cap(ctx, in_use + (4u << 20));
     CHECK(strata_volume_csg(ctx, a, a, STRATA_CSG_UNION, 0.5, &out) == STRATA_ERR_LIMIT);
-    CHECK(strstr(strata_last_error(ctx), "needs an estimated") != NULL);
+    CHECK(strstr(strata_last_error(ctx), "an estimated") != NULL);
+    CHECK(strstr(strata_last_error(ctx), "in use; the memory cap is") != NULL);
+    CHECK(strstr(strata_last_error(ctx), "smaller smooth radius") != NULL);
     CHECK(strata_volume_offset(ctx, a, 0.5, &out) == STRATA_ERR_LIMIT);
-    strata_context_set_memory_cap(ctx, 64u << 20);
+    strata_context_set_memory_cap(ctx, in_use + (64u << 20));
     mo.resolution = 16;
     CHECK(strata_volume_to_mesh(ctx, a, &mo, &m) == STRATA_ERR_LIMIT);
     CHECK(strstr(strata_last_error(ctx), "at resolution 16") != NULL);
