@@ -105,7 +105,9 @@ int strata_lua_volume_estimate(lua_State *L) {
 
 int strata_lua_volume_load(lua_State *L) {
     strata_volume *v = NULL;
-    if (strata_volume_load(strata_lua_ctx(L), luaL_checkstring(L, 1), &v)) return strata_lua_raise(L);
+    const char *path = luaL_checkstring(L, 1);
+    strata_lua_check_read(L, "volume.load", path);
+    if (strata_volume_load(strata_lua_ctx(L), path, &v)) return strata_lua_raise(L);
     strata_lua_push_volume(L, v);
     return 1;
 }
@@ -254,7 +256,10 @@ static int l_hash(lua_State *L) {
 }
 
 static int l_save(lua_State *L) {
-    if (strata_volume_save(strata_lua_ctx(L), check(L, 1), luaL_checkstring(L, 2))) return strata_lua_raise(L);
+    strata_volume *v = check(L, 1);
+    const char *path = luaL_checkstring(L, 2);
+    strata_lua_check_write(L, "volume:save", path);
+    if (strata_volume_save(strata_lua_ctx(L), v, path)) return strata_lua_raise(L);
     lua_settop(L, 1);
     return 1;
 }

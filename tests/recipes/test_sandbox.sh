@@ -49,11 +49,13 @@ hostile read_dotdot  'S.load(S.output_dir .. string.rep("/..", 40) .. "/etc/host
 hostile read_missing 'S.load("/nonexistent/x.obj")'                  "sandbox: reading '/nonexistent/x.obj' is not allowed"
 hostile write_out    'S.grid { size = {1, 1}, cells = {1, 1} }:save("/tmp/strata-pwned.obj")' "sandbox: writing"
 hostile mkdirs_out   'require("strata.core").mkdirs("/tmp/strata-pwned")' "sandbox: writing"
+hostile vol_save     'S.volume.from_mesh(S.sphere { radius = 1 }, { voxel = 0.25 }):save("/tmp/strata-pwned.vdb")' "sandbox: writing"
+hostile vol_load     'S.volume.load("/etc/hostname.vdb")'              "sandbox: reading"
 hostile gc_stop      'collectgarbage("stop")'                         "option 'stop' is not allowed"
 hostile gc_final     'setmetatable({}, { __gc = function() end })'   "__gc finalizers are not allowed"
 hostile bytecode     'assert(load("\27Lua\84\0\25\147\r\n\26\n\4\8\8xV\0\0\0\0\0\0\0\0\0\0\0(w@\1\128\128\128\0\1\2\133Q\0\0\0"))' "binary chunks are refused"
 hostile bytecode_b   'assert(load("return 1", "x", "b"))'             "mode 'b' is refused"
-check "no file escaped the sandbox" test ! -e /tmp/strata-pwned -a ! -e /tmp/strata-pwned.obj
+check "no file escaped the sandbox" test ! -e /tmp/strata-pwned -a ! -e /tmp/strata-pwned.obj -a ! -e /tmp/strata-pwned.vdb
 
 # endless loops: inside pcall, inside a coroutine; the timeout stops them with the line
 printf 'local S = require "strata"\nwhile true do\n  pcall(function() while true do end end)\nend\n' > "$tmp/r/loop_pcall.lua"
