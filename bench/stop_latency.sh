@@ -72,9 +72,10 @@ for i in range(runs):
     untouched = after == before
     record = {"run": i + 1, "signal_at_s": round(delay, 3), "latency_s": round(latency, 4),
               "status": p.returncode, "outputs_untouched": untouched}
-    last = [l for l in err.strip().splitlines() if l.strip()]
-    if last:
-        record["message"] = last[-1][:200]
+    lines = [l.strip() for l in err.splitlines() if l.strip()]
+    said = [l for l in lines if "stopped" in l or "interrupted" in l] or lines
+    if said:
+        record["message"] = said[0][:200]  # which operation saw the stop
     if exited_before:
         record["note"] = "the run ended before the signal"
     else:
