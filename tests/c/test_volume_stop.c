@@ -15,6 +15,16 @@
 #include <string.h>
 #include <time.h>
 
+/* The bound on the latency. Under AddressSanitizer (build-asan: -O1, checked
+ * memory, OpenVDB's asserts on) the fast sweeping a smooth CSG or noise makes
+ * between two polls runs 5-10x longer; the sanitizer run is for memory and
+ * UB findings, so it gets a bound to match. */
+#if defined(__SANITIZE_ADDRESS__)
+#define STOP_BOUND_S 10.0
+#else
+#define STOP_BOUND_S 1.0
+#endif
+
 typedef struct stopper {
     pthread_t thread;
     double delay;
@@ -56,11 +66,11 @@ static double stopped_run(strata_context *ctx, op_fn op, void *user, double dela
 static void check_stops_at(strata_context *ctx, const char *name, op_fn op, void *user, double delay) {
     strata_status st;
     double lat = stopped_run(ctx, op, user, delay, &st);
-    if (st != STRATA_ERR_INTERRUPTED || !(lat >= 0 && lat < 1.0) || getenv("STRATA_STOP_PROBE"))
+    if (st != STRATA_ERR_INTERRUPTED || !(lat >= 0 && lat < STOP_BOUND_S) || getenv("STRATA_STOP_PROBE"))
         fprintf(stderr, "%s: status %s (%s), latency %.3f s\n", name, strata_status_name(st), strata_last_error(ctx),
                 lat);
     CHECK(st == STRATA_ERR_INTERRUPTED);
-    CHECK(lat >= 0 && lat < 1.0);
+    CHECK(lat >= 0 && lat < STOP_BOUND_S);
     CHECK(strstr(strata_last_error(ctx), name) != NULL);
     CHECK(strstr(strata_last_error(ctx), "stopped by a signal") != NULL);
     if (!getenv("STRATA_STOP_PROBE")) return;
