@@ -10,27 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Number of "*.tmp.*" names in the directory holding path. */
-static int temp_files_beside(const char *path) {
-    char dir[1024];
-    snprintf(dir, sizeof dir, "%s", path);
-    char *slash = strrchr(dir, '/');
-    if (slash) *slash = 0;
-    DIR *d = opendir(dir);
-    if (!d) return 0;
-    int count = 0;
-    struct dirent *e;
-    while ((e = readdir(d)))
-        if (strstr(e->d_name, ".tmp.")) count++;
-    closedir(d);
-    return count;
-}
 
-static int exists(const char *path) {
-    FILE *f = fopen(path, "rb");
-    if (f) fclose(f);
-    return f != NULL;
-}
 
 /* The status, message and leftovers of one failed write. */
 static void expect_full(strata_context *ctx, const char *label, strata_status s, const char *path) {
@@ -39,8 +19,8 @@ static void expect_full(strata_context *ctx, const char *label, strata_status s,
              !strstr(msg, "Input/output error");
     if (!ok) fprintf(stderr, "%s: %s: %s\n", label, strata_status_name(s), msg);
     CHECK(ok);
-    CHECK(!exists(path));
-    CHECK(temp_files_beside(path) == 0);
+    CHECK(!test_exists(path));
+    CHECK(test_temp_files_beside(path) == 0);
 }
 
 /* A grid big enough that its OBJ, PLY and GLB pass stdio's buffer (the error

@@ -12,26 +12,7 @@
 #include <time.h>
 #include <string.h>
 
-static int temp_files_beside(const char *path) {
-    char dir[1024];
-    snprintf(dir, sizeof dir, "%s", path);
-    char *slash = strrchr(dir, '/');
-    if (slash) *slash = 0;
-    DIR *d = opendir(dir);
-    if (!d) return 0;
-    int count = 0;
-    struct dirent *e;
-    while ((e = readdir(d)))
-        if (strstr(e->d_name, ".tmp.")) count++;
-    closedir(d);
-    return count;
-}
 
-static int exists(const char *path) {
-    FILE *f = fopen(path, "rb");
-    if (f) fclose(f);
-    return f != NULL;
-}
 
 static void expect_stopped(strata_context *ctx, const char *label, strata_status s, const char *path) {
     const char *msg = strata_last_error(ctx);
@@ -59,8 +40,8 @@ static void test_mesh_formats(strata_context *ctx) {
         strata_clear_stop();
         snprintf(label, sizeof label, "write %s", name);
         expect_stopped(ctx, label, s, path);
-        CHECK(!exists(path));
-        CHECK(temp_files_beside(path) == 0);
+        CHECK(!test_exists(path));
+        CHECK(test_temp_files_beside(path) == 0);
         /* reading */
         CHECK_OK(ctx, strata_save(ctx, g, path, NULL));
         strata_geo *r = NULL;
@@ -87,8 +68,8 @@ static void test_png_and_heightmap(strata_context *ctx) {
     strata_status s = strata_png_write_rgb8(ctx, path, W, H, rgb);
     strata_clear_stop();
     expect_stopped(ctx, "png write", s, path);
-    CHECK(!exists(path));
-    CHECK(temp_files_beside(path) == 0);
+    CHECK(!test_exists(path));
+    CHECK(test_temp_files_beside(path) == 0);
     CHECK_OK(ctx, strata_png_write_rgb8(ctx, path, W, H, rgb));
     free(rgb);
     int w = 0, h = 0;
@@ -133,8 +114,8 @@ static void test_json_and_atomic(strata_context *ctx) {
     s = strata_write_file_atomic(ctx, path, b.data, b.len);
     strata_clear_stop();
     expect_stopped(ctx, "atomic write", s, path);
-    CHECK(!exists(path));
-    CHECK(temp_files_beside(path) == 0);
+    CHECK(!test_exists(path));
+    CHECK(test_temp_files_beside(path) == 0);
     CHECK_OK(ctx, strata_write_file_atomic(ctx, path, b.data, b.len));
     unsigned char *back = NULL;
     size_t len = 0;
@@ -178,8 +159,8 @@ static void test_stop_mid_write(strata_context *ctx) {
     } else {
         expect_stopped(ctx, "mid write", s, path);
         CHECK(took < 0.05 + 1.0);
-        CHECK(!exists(path));
-        CHECK(temp_files_beside(path) == 0);
+        CHECK(!test_exists(path));
+        CHECK(test_temp_files_beside(path) == 0);
     }
     strata_geo_release(g);
 }

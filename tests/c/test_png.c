@@ -60,21 +60,6 @@ static const char *write_raw_png(const char *name, int w, int h, int bit_depth, 
     return write_png_any(name, w, h, bit_depth, colour_type, samples, rowbytes, palette, npalette, 0);
 }
 
-/* Number of "*.tmp.*" names left in the directory holding path. */
-static int temp_files_beside(const char *path) {
-    char dir[1024];
-    snprintf(dir, sizeof dir, "%s", path);
-    char *slash = strrchr(dir, '/');
-    if (slash) *slash = 0;
-    DIR *d = opendir(dir);
-    if (!d) return 0;
-    int count = 0;
-    struct dirent *e;
-    while ((e = readdir(d)))
-        if (strstr(e->d_name, ".tmp.")) count++;
-    closedir(d);
-    return count;
-}
 
 static int mentions(const strata_context *ctx, const char *path) {
     return strstr(strata_last_error(ctx), path) != NULL;
@@ -93,7 +78,7 @@ static void test_round_trip(strata_context *ctx) {
         }
     const char *path = test_path("round.png");
     CHECK_OK(ctx, strata_png_write_rgb8(ctx, path, W, H, rgb));
-    CHECK(temp_files_beside(path) == 0);
+    CHECK(test_temp_files_beside(path) == 0);
     int w = 0, h = 0;
     float *grey = NULL;
     CHECK_OK(ctx, strata_png_read_grey(ctx, path, &w, &h, &grey));
@@ -293,7 +278,7 @@ static strata_status write_op(strata_context *ctx, void *user) {
     job->failures++;
     FILE *f = fopen(job->target, "rb");
     if (f) { job->clean = 0; fclose(f); }
-    if (temp_files_beside(job->target) != 0) job->clean = 0;
+    if (test_temp_files_beside(job->target) != 0) job->clean = 0;
     return s;
 }
 
@@ -324,7 +309,7 @@ static void test_write_failures(strata_context *ctx) {
     png_oom_job job = {test_path("oom.png"), rgb, 0, 1};
     CHECK(test_survives_oom(ctx, 199, write_op, &job) && job.clean);
     CHECK(job.failures > 2);
-    CHECK(temp_files_beside(job.target) == 0);
+    CHECK(test_temp_files_beside(job.target) == 0);
 
     /* And the reader under the same switch: errors, never crashes. */
     job.failures = 0;

@@ -367,47 +367,8 @@ static void test_determinism(strata_context *ctx) {
     strata_geo_release(terrain);
 }
 
-/* ---- stops: a second thread asks for a stop (as the signal handler does)
- * after ~50 ms of a big operation; it must return STRATA_ERR_INTERRUPTED,
- * naming itself, within a second ---- */
-typedef struct stopper {
-    pthread_t thread;
-    double delay, sent;
-} stopper;
-
-static void *stop_later(void *user) {
-    stopper *s = user;
-    struct timespec ts = {0, (long)(s->delay * 1e9)};
-    nanosleep(&ts, NULL);
-    s->sent = strata_now();
-    strata_request_stop(STRATA_STOP_SIGNAL);
-    return NULL;
-}
-
-/* Runs op with a stop after 50 ms; checks the status, the latency and the message. */
-static void check_stop(strata_context *ctx, const char *name, strata_status (*op)(strata_context *, void *),
-                       void *user) {
-    stopper s = {0};
-    s.delay = 0.05;
-    strata_clear_stop();
-    if (pthread_create(&s.thread, NULL, stop_later, &s) != 0) {
-        CHECK(!"pthread_create");
-        return;
-    }
-    strata_status st = op(ctx, user);
-    double done = strata_now();
-    pthread_join(s.thread, NULL);
-    strata_clear_stop();
-    double latency = done - s.sent;
-    if (st != STRATA_ERR_INTERRUPTED || !(latency >= 0 && latency < 1.0))
-        fprintf(stderr, "%s: %s (%s), %.3f s after the stop request\n", name, strata_status_name(st),
-                strata_last_error(ctx), latency);
-    CHECK(st == STRATA_ERR_INTERRUPTED);
-    CHECK(latency >= 0 && latency < 1.0);
-    CHECK(strstr(strata_last_error(ctx), name) != NULL);
-    CHECK(strstr(strata_last_error(ctx), "stopped by a signal") != NULL);
-    CHECK(strata_stop_requested() == 0);
-}
+/* ---- stops: test_check_stop (testutil.c) asks for a stop from a second
+ * thread 50 ms into a big operation ---- */
 
 typedef struct big_job {
     const strata_geo *terrain, *target;
@@ -448,9 +409,9 @@ static void test_stops(strata_context *ctx) {
     strata_geo *target = plane(ctx, 300, 300, 0, 0, 3, 0, 0);
     if (!terrain || !target) return;
     big_job j = {terrain, target};
-    check_stop(ctx, "stamp", op_stamp, &j);
-    check_stop(ctx, "fuse", op_fuse, &j);
-    check_stop(ctx, "keep_sourced", op_keep_sourced, &j);
+    test_check_stop(ctx, "stamp", op_stamp, &j);
+    test_check_stop(ctx, "fuse", op_fuse, &j);
+    test_check_stop(ctx, "keep_sourced", op_keep_sourced, &j);
     strata_geo_release(terrain);
     strata_geo_release(target);
 }

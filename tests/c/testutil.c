@@ -1,4 +1,8 @@
+#define _POSIX_C_SOURCE 200809L
 #include "testutil.h"
+#include <dirent.h>
+#include <pthread.h>
+#include <time.h>
 #include <math.h>
 #include <stdlib.h>
 #define M_PI_TEST 3.14159265358979323846
@@ -142,4 +146,66 @@ strata_geo *test_uv_sphere(strata_context *ctx, const double c[3], double r, int
         for (size_t f = 0; f < g->nfaces; f++) { uint32_t tmp = cp[3 * f + 1]; cp[3 * f + 1] = cp[3 * f + 2]; cp[3 * f + 2] = tmp; }
     }
     return g;
+}
+
+/* Number of "*.tmp.*" names left in the directory holding path. */
+int test_temp_files_beside(const char *path) {
+    char dir[1024];
+    snprintf(dir, sizeof dir, "%s", path);
+    char *slash = strrchr(dir, '/');
+    if (slash) *slash = 0;
+    DIR *d = opendir(dir);
+    if (!d) return 0;
+    int count = 0;
+    struct dirent *e;
+    while ((e = readdir(d)))
+        if (strstr(e->d_name, ".tmp.")) count++;
+    closedir(d);
+    return count;
+}
+
+int test_exists(const char *path) {
+    FILE *f = fopen(path, "rb");
+    if (f) fclose(f);
+    return f != NULL;
+}
+
+/* ---- stops from a second thread ---- */
+typedef struct stopper {
+    pthread_t thread;
+    double delay, sent;
+} stopper;
+
+static void *stop_later(void *user) {
+    stopper *s = user;
+    struct timespec ts = {0, (long)(s->delay * 1e9)};
+    nanosleep(&ts, NULL);
+    s->sent = strata_now();
+    strata_request_stop(STRATA_STOP_SIGNAL);
+    return NULL;
+}
+
+/* Runs op with a stop after 50 ms; checks the status, the latency and the message. */
+void test_check_stop(strata_context *ctx, const char *name, strata_status (*op)(strata_context *, void *),
+                       void *user) {
+    stopper s = {0};
+    s.delay = 0.05;
+    strata_clear_stop();
+    if (pthread_create(&s.thread, NULL, stop_later, &s) != 0) {
+        CHECK(!"pthread_create");
+        return;
+    }
+    strata_status st = op(ctx, user);
+    double done = strata_now();
+    pthread_join(s.thread, NULL);
+    strata_clear_stop();
+    double latency = done - s.sent;
+    if (st != STRATA_ERR_INTERRUPTED || !(latency >= 0 && latency < 1.0))
+        fprintf(stderr, "%s: %s (%s), %.3f s after the stop request\n", name, strata_status_name(st),
+                strata_last_error(ctx), latency);
+    CHECK(st == STRATA_ERR_INTERRUPTED);
+    CHECK(latency >= 0 && latency < 1.0);
+    CHECK(strstr(strata_last_error(ctx), name) != NULL);
+    CHECK(strstr(strata_last_error(ctx), "stopped by a signal") != NULL);
+    CHECK(strata_stop_requested() == 0);
 }

@@ -37,6 +37,15 @@ int test_survives_oom(strata_context *ctx, long max_steps,
 /* A closed UV sphere of radius r around c (nlat x nlon, normals out); noise > 0
  * displaces points radially by r * noise * sin(7 theta) sin(9 phi). */
 strata_geo *test_uv_sphere(strata_context *ctx, const double c[3], double r, int nlat, int nlon, double noise);
+/* Number of "*.tmp.*" names (a writer's temporary files) in the folder holding path. */
+int test_temp_files_beside(const char *path);
+/* Whether path can be opened for reading. */
+int test_exists(const char *path);
+/* Runs op while a second thread asks for a stop (as the signal handler does)
+ * 50 ms in; checks that op returns STRATA_ERR_INTERRUPTED within a second of
+ * the request, with a message naming `name` and "stopped by a signal", and
+ * that the flag is cleared afterwards. */
+void test_check_stop(strata_context *ctx, const char *name, strata_status (*op)(strata_context *, void *), void *user);
 /* Prints the summary line and returns the exit code. */
 int test_finish(void);
 
