@@ -39,7 +39,7 @@ extern const struct strata_embedded_module { const char *name, *chunkname, *sour
 void strata_lua_set_ctx(lua_State *L, strata_context *ctx);
 
 static volatile sig_atomic_t stop_signal;   /* the signal that asked to stop, 0 if none */
-static volatile sig_atomic_t timed_out;     /* SIGALRM: the --timeout passed (1), the grace too (2) */
+static volatile sig_atomic_t timed_out;     /* SIGALRM: the --timeout passed */
 static pthread_t main_thread;
 
 /* From a signal handler: make the running Lua thread stop at its next
@@ -54,7 +54,6 @@ static double timeout_seconds;
 /* ---- Lua's heap, counted against the memory cap ---- */
 typedef struct lua_heap {
     size_t used;        /* bytes Lua holds now */
-    size_t peak;
     uint64_t cap;       /* the memory cap (0: none) */
     size_t since_check; /* bytes allocated since the process was last measured */
     size_t refused;     /* the size of the last allocation refused, for the message */
@@ -129,7 +128,6 @@ static void *lua_alloc(void *ud, void *ptr, size_t osize, size_t nsize) {
     void *p = strata_realloc(ptr, nsize);
     if (!p) return NULL;
     h->used += grow;
-    if (h->used > h->peak) h->peak = h->used;
     return p;
 }
 
@@ -318,11 +316,6 @@ static void on_alarm(int sig) {
         (void)w;
         _exit(124);
     }
-}
-
-static int on_progress(void *user, const char *what, double fraction) {
-    (void)user; (void)what; (void)fraction;
-    return strata_stop_requested() != 0;
 }
 
 static int load_embedded(lua_State *L) {
@@ -550,15 +543,19 @@ static int resolve_out(const char *given, const char *recipe, out_paths *p) {
     return 0;
 }
 
-/* A pid from "PREFIX<pid>" when that process is gone (killed outright). */
-static long dead_pid(const char *name, const char *prefix) {
+/* Whether the digits at p name a process that is gone (killed outright);
+ * *end is set past them. */
+static int pid_gone(const char *p, char **end) {
+    long pid = strtol(p, end, 10);
+    if (pid <= 0 || *end == p || pid == (long)getpid()) return 0;
+    return kill((pid_t)pid, 0) != 0 && errno == ESRCH; /* alive, or not ours to judge: kept */
+}
+
+/* Whether name is "PREFIX<pid>" of a process that is gone. */
+static int dead_pid(const char *name, const char *prefix) {
     size_t n = strlen(prefix);
-    if (strncmp(name, prefix, n) != 0) return 0;
     char *end;
-    long pid = strtol(name + n, &end, 10);
-    if (pid <= 0 || *end || pid == (long)getpid()) return 0;
-    if (kill((pid_t)pid, 0) == 0 || errno != ESRCH) return 0; /* alive, or not ours to judge */
-    return pid;
+    return strncmp(name, prefix, n) == 0 && pid_gone(name + n, &end) && !*end;
 }
 
 /* Finishes what runs killed outright (SIGKILL, power loss) left: their staging
@@ -573,8 +570,8 @@ static void remove_stale(const out_paths *p) {
     if (d) {
         struct dirent *e;
         while ((e = readdir(d))) {
-            int staging = dead_pid(e->d_name, staging_prefix) != 0;
-            int old = !staging && dead_pid(e->d_name, old_prefix) != 0;
+            int staging = dead_pid(e->d_name, staging_prefix);
+            int old = !staging && dead_pid(e->d_name, old_prefix);
             if (!staging && !old) continue;
             char path[PATH_MAX + NAME_MAX + 2];
             snprintf(path, sizeof path, "%s/%s", p->parent, e->d_name);
@@ -591,11 +588,8 @@ static void remove_stale(const out_paths *p) {
         const char *q = NULL;
         if (!strncmp(e->d_name, ".staging-", 9)) q = e->d_name + 9;
         else if (e->d_name[0] == '.' && (q = strstr(e->d_name, ".tmp."))) q += 5;
-        if (!q) continue;
         char *end;
-        long pid = strtol(q, &end, 10);
-        if (pid <= 0 || end == q || pid == (long)getpid()) continue;
-        if (kill((pid_t)pid, 0) == 0 || errno != ESRCH) continue;
+        if (!q || !pid_gone(q, &end)) continue;
         char path[PATH_MAX + NAME_MAX + 2];
         snprintf(path, sizeof path, "%s/%s", p->out, e->d_name);
         struct stat st;
@@ -884,7 +878,6 @@ int strata_host_run(const strata_host_opts *o) {
     if (!ctx) { fprintf(stderr, "strata: out of memory\n"); return 1; }
     strata_context_set_threads(ctx, o->threads);
     if (o->memory_cap_bytes > 0) strata_context_set_memory_cap(ctx, o->memory_cap_bytes);
-    strata_context_set_progress(ctx, on_progress, NULL);
     strata_vdb_set_threads(strata_context_threads(ctx));
     uint64_t cap = strata_context_memory_cap(ctx);
     uint64_t start_rss = strata_memory_in_use();

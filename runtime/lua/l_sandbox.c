@@ -35,7 +35,6 @@ static const strata_sandbox *sandbox(lua_State *L) {
     return sb && sb->enabled ? sb : NULL;
 }
 
-int strata_lua_sandboxed(lua_State *L) { return sandbox(L) != NULL; }
 
 /* root is a realpath; path (a realpath) is root itself or inside it. */
 static int inside(const char *path, const char *root) {

@@ -88,7 +88,6 @@ typedef struct strata_sandbox {
 } strata_sandbox;
 /* The sandbox settings of this state (sb must outlive the state). */
 void strata_lua_set_sandbox(lua_State *L, const strata_sandbox *sb);
-int strata_lua_sandboxed(lua_State *L);
 /* Raise "what: sandbox: reading 'path' is not allowed ..." when sandboxed and
  * path lies outside what the recipe may read / write; no-ops otherwise. Every
  * binding that opens a file calls one of them first. */
