@@ -22,6 +22,8 @@ S.error = core.error
 -- --params files override them, checked against the default's type.
 -- ---------------------------------------------------------------------------
 local declared = nil
+local R = require "strata.registry"
+local function R_literal(v) return R.literal(v) end
 
 local function sorted_keys(t)
   local keys = {}
@@ -47,23 +49,25 @@ end
 local function parse_value(default, text, key, origin)
   local kind = type(default)
   if kind == "number" then
+    -- any number, whatever the default's literal: `voxel = 1` still takes
+    -- -p voxel=0.5 (an operation that needs a whole number says so itself)
     local v = tonumber(text)
     if v == nil or v ~= v or v == math.huge or v == -math.huge then
       core.error(string.format("parameter '%s' (%s): expected a number, got '%s'", key, origin, text))
     end
-    if math.type(default) == "integer" then
-      local i = math.tointeger(v)
-      if i == nil then
-        core.error(string.format("parameter '%s' (%s): expected a whole number, got '%s'", key, origin, text))
-      end
-      return i
-    end
+    if math.type(default) == "integer" and math.tointeger(v) then return math.tointeger(v) end
     return v + 0.0
   elseif kind == "boolean" then
     if text == "true" or text == "1" or text == "yes" then return true end
     if text == "false" or text == "0" or text == "no" then return false end
     core.error(string.format("parameter '%s' (%s): expected true or false (or yes/no, 1/0), got '%s'", key, origin, text))
   elseif kind == "string" then
+    -- a value typed on the command line that names a file there is the
+    -- shell's path: made absolute, so it does not resolve against the recipe's folder
+    if origin:match("^%-p") or origin:match("^%-%-params") then
+      local abs = core.abspath(text)
+      if abs then return abs end
+    end
     return text
   end
   core.error(string.format("parameter '%s' cannot be set from the command line (its default is a %s)", key, kind))
@@ -114,7 +118,66 @@ function S.params(defaults)
     node[parts[#parts]] = parse_value(leaf, ov.value, key, ov.origin)
   end
   declared = values
+  if run.params_only then S._list_params(defaults, values) end
   return freeze(values, "")
+end
+
+-- `strata params RECIPE`: every parameter, its default, type and the comment
+-- beside it in the recipe, then stop before any stage runs.
+local function param_comments(file, first_line)
+  local comments = {}
+  local f = file and io and io.open(file, "r")
+  if not f then return comments end
+  local n, depth, stack = 0, 0, {}
+  for line in f:lines() do
+    n = n + 1
+    if n >= first_line then
+      local code, comment = line:match("^(.-)%s*%-%-%s*(.-)%s*$")
+      code = code or line
+      for key, rest in code:gmatch("([%a_][%w_]*)%s*=%s*([^,]*)") do
+        local path = table.concat(stack, ".") .. (#stack > 0 and "." or "") .. key
+        if comment and comment ~= "" then comments[path] = comment end
+        if rest:match("^{") and not rest:match("}") then stack[#stack + 1] = key end
+      end
+      for c in code:gmatch("[{}]") do
+        if c == "{" then depth = depth + 1 else
+          depth = depth - 1
+          if depth >= 1 and #stack >= depth then stack[#stack] = nil end
+        end
+      end
+      if depth <= 0 and n > first_line then break end
+      if depth <= 0 and code:match("}") then break end
+    end
+  end
+  f:close()
+  return comments
+end
+
+function S._list_params(defaults, values)
+  local where = core.where()
+  local file, line = where:match("^(.*):(%d+)$")
+  local comments = param_comments(file, tonumber(line) or 1)
+  local names = leaves(values, "", {})
+  local rows = {}
+  for _, name in ipairs(names) do
+    local v, d = values, defaults
+    for part in name:gmatch("[^.]+") do
+      local k = math.tointeger(tonumber(part)) or part
+      v, d = v[k], d[k]
+    end
+    local parent = name:match("^(.*)%.[^.]+$")
+    rows[#rows + 1] = { name, type(d), R_literal(d), v ~= d and R_literal(v) or "",
+      comments[name] or (parent and comments[parent]) or "" }
+  end
+  local out = { string.format("%s declares %d parameters (set them with -p NAME=VALUE or --params FILE):",
+    run.recipe or "recipe", #rows) }
+  local w = { 4, 4, 7, 0 }
+  for _, r in ipairs(rows) do for k = 1, 3 do w[k] = math.max(w[k], #r[k]) end; w[4] = math.max(w[4], #r[4]) end
+  local fmt = "  %-" .. w[1] .. "s  %-" .. w[2] .. "s  %-" .. w[3] .. "s" .. (w[4] > 0 and ("  %-" .. math.max(w[4], 5) .. "s") or "%s") .. "  %s"
+  out[#out + 1] = string.format(fmt, "NAME", "TYPE", "DEFAULT", w[4] > 0 and "VALUE" or "", "COMMENT")
+  for _, r in ipairs(rows) do out[#out + 1] = (string.format(fmt, r[1], r[2], r[3], r[4], r[5]):gsub("%s+$", "")) end
+  io.stdout:write(table.concat(out, "\n"), "\n")
+  error(run.params_sentinel, 0) -- the host's sentinel: stop here, successfully
 end
 
 -- ---------------------------------------------------------------------------
@@ -217,5 +280,18 @@ for _, name in ipairs { "grid", "heightmap", "stamp", "mesh", "points", "curve",
 end
 S.profile = { flat = core.profile_flat, u = core.profile_u, circle = core.profile_circle, arch = core.profile_arch }
 S.volume = { from_mesh = core.volume_from_mesh, load = core.volume_load, estimate = core.volume_estimate }
+
+-- ---------------------------------------------------------------------------
+-- the registry: every operation declared in lua/strata/ops_*.lua (loaded in
+-- name order, so the reference's order does not depend on table order)
+-- ---------------------------------------------------------------------------
+R.recipe_dir = run.recipe and run.recipe:match("^(.*)/[^/]*$") or "."
+local op_modules = {}
+for name in pairs(package.preload) do
+  if name:match("^strata%.ops_") then op_modules[#op_modules + 1] = name end
+end
+table.sort(op_modules)
+for _, name in ipairs(op_modules) do require(name) end
+R.install(S)
 
 return S

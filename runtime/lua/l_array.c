@@ -7,6 +7,13 @@
 #include <math.h>
 #include <string.h>
 
+larray *strata_lua_new_array(lua_State *L) {
+    larray *a = lua_newuserdatauv(L, sizeof *a, 0);
+    memset(a, 0, sizeof *a);
+    luaL_setmetatable(L, STRATA_ARRAY_MT);
+    return a;
+}
+
 larray *strata_lua_push_array(lua_State *L, strata_buffer *buf, size_t n, int comps, strata_attr_type type) {
     larray *a = lua_newuserdatauv(L, sizeof *a, 0);
     memset(a, 0, sizeof *a);

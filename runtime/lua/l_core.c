@@ -4,6 +4,8 @@
 #include "lua/lstrata.h"
 #include "io/io.h"
 #include "ray/ray.h"
+#include "geo/primitives.h"
+#include "bridge/subdiv.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -339,7 +341,7 @@ int luaopen_strata_core(lua_State *L) {
         {"grid", l_grid}, {"heightmap", l_heightmap}, {"mesh", l_mesh}, {"points", l_points}, {"curve", l_curve}, {"load", l_load},
         {"array", strata_lua_array_new}, {"hash", l_hash}, {"rng", l_rng}, {"threads", l_threads},
         {"now", l_now}, {"peak_memory", l_peak_memory}, {"preview", l_preview}, {"saved", l_saved}, {"where", l_where}, {"error", l_error},
-        {"warn", l_warn}, {"run", l_run}, {"mkdirs", l_mkdirs}, {"volume_from_mesh", strata_lua_volume_from_mesh},
+        {"warn", l_warn}, {"run", l_run}, {"typeof", strata_lua_typeof}, {"set_methods", strata_lua_set_methods}, {"abspath", strata_lua_abspath}, {"mkdirs", l_mkdirs}, {"volume_from_mesh", strata_lua_volume_from_mesh},
         {"volume_estimate", strata_lua_volume_estimate}, {"volume_load", strata_lua_volume_load}, {NULL, NULL}};
     strata_lua_open_geo(L);
     strata_lua_open_array(L);
@@ -352,9 +354,15 @@ int luaopen_strata_core(lua_State *L) {
     strata_lua_open_surface(L);
     strata_lua_open_noise(L);
     strata_lua_open_detail(L);
+    strata_lua_open_edit(L);
     lua_getfield(L, LUA_REGISTRYINDEX, "strata.geo_methods");
     lua_setfield(L, -2, "geo_methods");
     lua_pushliteral(L, STRATA_VERSION);
     lua_setfield(L, -2, "version");
+    /* C limits the registry's declarations quote (lua/strata/ops_*.lua) */
+    lua_createtable(L, 0, 4);
+    lua_pushinteger(L, STRATA_PRIM_MAX_DIVISIONS); lua_setfield(L, -2, "prim_max_divisions");
+    lua_pushinteger(L, STRATA_SUBDIV_MAX_LEVELS); lua_setfield(L, -2, "subdiv_max_levels");
+    lua_setfield(L, -2, "limits");
     return 1;
 }

@@ -22,6 +22,22 @@ void strata_lua_push_geo(lua_State *L, strata_geo *g) {
     u->g = g;
 }
 
+strata_geo **strata_lua_new_geo(lua_State *L) {
+    lgeo *u = lua_newuserdatauv(L, sizeof *u, 0);
+    u->g = NULL;
+    luaL_setmetatable(L, STRATA_MESH_MT); /* any geometry metatable: __gc is the same */
+    return &u->g;
+}
+
+void strata_lua_geo_ready(lua_State *L, int idx) {
+    idx = lua_absindex(L, idx);
+    lgeo *u = lua_touserdata(L, idx);
+    if (u && u->g && u->g->kind != STRATA_MESH) {
+        luaL_getmetatable(L, mt_of(u->g->kind)); /* lookups, no allocation */
+        lua_setmetatable(L, idx);
+    }
+}
+
 strata_geo *strata_lua_check_geo(lua_State *L, int idx) {
     lgeo *u = luaL_testudata(L, idx, STRATA_MESH_MT);
     if (!u) u = luaL_testudata(L, idx, STRATA_POINTS_MT);

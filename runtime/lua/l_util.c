@@ -1,4 +1,5 @@
 /* Context lookup, recipe-located errors and option-table helpers. */
+#define _DEFAULT_SOURCE /* realpath */
 #include "lua/lstrata.h"
 #include <stdio.h>
 #include <stdlib.h>
@@ -175,4 +176,116 @@ void strata_lua_push_hash(lua_State *L, uint64_t h) {
 void strata_lua_push_vec3(lua_State *L, const double v[3]) {
     lua_createtable(L, 3, 0);
     for (int k = 0; k < 3; k++) { lua_pushnumber(L, v[k]); lua_rawseti(L, -2, k + 1); }
+}
+
+/* ---- getters for the registry's normalised option tables ---- */
+static int getf(lua_State *L, int idx, const char *name, int type, const char *tname) {
+    int t = lua_getfield(L, idx, name);
+    if (t != type)
+        strata_lua_error(L, "internal: option '%s' should reach C as a %s, got %s (declaration and binding disagree)",
+                         name, tname, lua_typename(L, t));
+    return t;
+}
+
+double strata_lua_get_number(lua_State *L, int idx, const char *name) {
+    getf(L, idx, name, LUA_TNUMBER, "number");
+    double v = lua_tonumber(L, -1);
+    lua_pop(L, 1);
+    return v;
+}
+
+lua_Integer strata_lua_get_integer(lua_State *L, int idx, const char *name) {
+    getf(L, idx, name, LUA_TNUMBER, "integer");
+    int ok;
+    lua_Integer v = lua_tointegerx(L, -1, &ok);
+    if (!ok) strata_lua_error(L, "internal: option '%s' should reach C as an integer", name);
+    lua_pop(L, 1);
+    return v;
+}
+
+int strata_lua_get_bool(lua_State *L, int idx, const char *name) {
+    getf(L, idx, name, LUA_TBOOLEAN, "boolean");
+    int v = lua_toboolean(L, -1);
+    lua_pop(L, 1);
+    return v;
+}
+
+const char *strata_lua_get_string(lua_State *L, int idx, const char *name) {
+    int t = lua_getfield(L, idx, name);
+    if (t == LUA_TNIL) { lua_pop(L, 1); return NULL; }
+    if (t != LUA_TSTRING) strata_lua_error(L, "internal: option '%s' should reach C as a string", name);
+    const char *s = lua_tostring(L, -1);
+    lua_pop(L, 1); /* still referenced by the options table, which the caller holds */
+    return s;
+}
+
+void strata_lua_get_vec(lua_State *L, int idx, const char *name, double *out, int n) {
+    getf(L, idx, name, LUA_TTABLE, "table");
+    for (int i = 0; i < n; i++) {
+        if (lua_rawgeti(L, -1, i + 1) != LUA_TNUMBER)
+            strata_lua_error(L, "internal: option '%s' should reach C as %d numbers", name, n);
+        out[i] = lua_tonumber(L, -1);
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+}
+
+void strata_lua_get_vecf(lua_State *L, int idx, const char *name, float *out, int n) {
+    double d[16];
+    if (n > 16) strata_lua_error(L, "internal: option '%s': too many components", name);
+    strata_lua_get_vec(L, idx, name, d, n);
+    for (int i = 0; i < n; i++) out[i] = (float)d[i];
+}
+
+int strata_lua_has(lua_State *L, int idx, const char *name) {
+    int t = lua_getfield(L, idx, name);
+    lua_pop(L, 1);
+    return t != LUA_TNIL;
+}
+
+void strata_lua_register(lua_State *L, const luaL_Reg *fns) {
+    for (; fns->name; fns++) {
+        if (lua_getfield(L, -1, fns->name) != LUA_TNIL)
+            luaL_error(L, "strata.core: '%s' is registered twice", fns->name);
+        lua_pop(L, 1);
+        lua_pushcfunction(L, fns->func);
+        lua_setfield(L, -2, fns->name);
+    }
+}
+
+/* typeof(v) -> "Mesh", "Points", "Curve", "Volume", "Array" or nil: the
+ * registry's type checks (metatables are hidden from recipes). */
+int strata_lua_typeof(lua_State *L) {
+    static const char *const mts[] = {STRATA_MESH_MT, STRATA_POINTS_MT, STRATA_CURVE_MT, STRATA_VOLUME_MT,
+                                      STRATA_ARRAY_MT};
+    static const char *const names[] = {"Mesh", "Points", "Curve", "Volume", "Array"};
+    if (lua_type(L, 1) == LUA_TUSERDATA)
+        for (int i = 0; i < 5; i++)
+            if (luaL_testudata(L, 1, mts[i])) { lua_pushstring(L, names[i]); return 1; }
+    lua_pushnil(L);
+    return 1;
+}
+
+/* set_methods(kind, table): the registry's method table of a kind becomes its
+ * metatable's __index (for Array, the "methods" field its __index reads). */
+int strata_lua_set_methods(lua_State *L) {
+    static const char *const names[] = {"Mesh", "Points", "Curve", "Volume", "Array", NULL};
+    static const char *const mts[] = {STRATA_MESH_MT, STRATA_POINTS_MT, STRATA_CURVE_MT, STRATA_VOLUME_MT,
+                                      STRATA_ARRAY_MT};
+    int i = luaL_checkoption(L, 1, NULL, names);
+    luaL_checktype(L, 2, LUA_TTABLE);
+    luaL_getmetatable(L, mts[i]);
+    lua_pushvalue(L, 2);
+    lua_setfield(L, -2, i == 4 ? "methods" : "__index");
+    return 0;
+}
+
+/* abspath(path) -> the canonical absolute path of an existing file, or nil */
+int strata_lua_abspath(lua_State *L) {
+    const char *p = luaL_checkstring(L, 1);
+    char *r = realpath(p, NULL);
+    if (!r) { lua_pushnil(L); return 1; }
+    lua_pushstring(L, r);
+    free(r);
+    return 1;
 }

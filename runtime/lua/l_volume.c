@@ -4,6 +4,13 @@
 #include <stdio.h>
 #include <string.h>
 
+strata_volume **strata_lua_new_volume(lua_State *L) {
+    lvolume *u = lua_newuserdatauv(L, sizeof *u, 0);
+    u->v = NULL;
+    luaL_setmetatable(L, STRATA_VOLUME_MT);
+    return &u->v;
+}
+
 void strata_lua_push_volume(lua_State *L, strata_volume *v) {
     lvolume *u = lua_newuserdatauv(L, sizeof *u, 0);
     u->v = NULL;

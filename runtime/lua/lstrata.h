@@ -68,14 +68,53 @@ int strata_lua_opt_vec(lua_State *L, int idx, const char *name, double *out, int
 void strata_lua_check_keys(lua_State *L, int idx, const char *what, const char *const *known, int allow_list);
 #define STRATA_KEYS(...) ((const char *const[]){__VA_ARGS__, NULL})
 
+/* ---- the operation registry (lua/strata/registry.lua, docs/lua-api.md) ----
+ * Every Lua-visible operation is declared once, in lua/strata/ops_*.lua: its
+ * kind, options (type, default, unit, range, doc) and returns. The registry's
+ * one parser checks the recipe's option table and hands the C function a
+ * normalised table: every declared option present (or nil when it has no
+ * default), of the declared type, in range, vectors expanded to n numbers,
+ * a plain table (no metatables). So a binding reads its options with the
+ * getters below and neither defaults nor checks them again.
+ * The getters raise "internal: ..." when a field is missing or mistyped: that
+ * is a mismatch between a declaration and its binding, never a user error. */
+double strata_lua_get_number(lua_State *L, int idx, const char *name);
+lua_Integer strata_lua_get_integer(lua_State *L, int idx, const char *name);
+int strata_lua_get_bool(lua_State *L, int idx, const char *name);
+const char *strata_lua_get_string(lua_State *L, int idx, const char *name); /* NULL when nil */
+void strata_lua_get_vec(lua_State *L, int idx, const char *name, double *out, int n);
+void strata_lua_get_vecf(lua_State *L, int idx, const char *name, float *out, int n);
+int strata_lua_has(lua_State *L, int idx, const char *name); /* field present (not nil) */
+/* Sets fns into the table on top of the stack under their names, raising at
+ * start-up when a name is already there (a C binding registered twice). The
+ * names are the registry's implementation names, "Kind.name" for methods
+ * ("Mesh.subdivide", "Geometry.set", "Volume.smooth") and "S.name" for module
+ * functions ("S.box", "S.volume.from_mesh"). */
+void strata_lua_register(lua_State *L, const luaL_Reg *fns);
+/* core.typeof(v) and core.set_methods(kind, table), for lua/strata/registry.lua */
+int strata_lua_typeof(lua_State *L);
+int strata_lua_set_methods(lua_State *L);
+int strata_lua_abspath(lua_State *L);
+
+/* Userdata first, object second (liolib's order): push the empty userdata,
+ * pass its slot as the out-parameter of the core call, then mark it ready.
+ * If Lua cannot allocate, nothing was made yet; if the call fails, __gc
+ * releases whatever the slot holds. */
+strata_geo **strata_lua_new_geo(lua_State *L);          /* pushes; *slot = NULL */
+void strata_lua_geo_ready(lua_State *L, int idx);        /* sets the metatable of *slot's kind */
+strata_volume **strata_lua_new_volume(lua_State *L);
+larray *strata_lua_new_array(lua_State *L);              /* buf NULL, n 0; fill then use */
+
 /* Families of operations (one l_<family>.c each). Called with the strata.core
- * table on top of the stack; each sets its functions in it (lua_setfield(L, -2, ...))
- * and its methods in the registry table "strata.geo_methods". */
+ * table on top of the stack; each registers its functions in it under their
+ * implementation names (strata_lua_register); lua/strata/ops_<family>.lua
+ * declares them. */
 void strata_lua_open_curve(lua_State *L);  /* l_curve.c: curves, profiles, sweeps */
 void strata_lua_open_rays(lua_State *L);   /* l_rays.c: projection, stamping, distances */
 void strata_lua_open_surface(lua_State *L); /* l_surface.c: fuse, keep_sourced */
 void strata_lua_open_noise(lua_State *L);   /* l_noise.c: the noise library, displacement */
 void strata_lua_open_detail(lua_State *L);  /* l_detail.c: primitives, subdivision */
+void strata_lua_open_edit(lua_State *L);    /* l_edit.c: transform, slice, select, delete, group masks */
 
 /* ---- what a recipe may load and touch (l_sandbox.c) ---- */
 typedef struct strata_sandbox {
