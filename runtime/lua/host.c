@@ -15,16 +15,17 @@
  *
  * Outputs: the new folder is complete before it replaces the old one in a
  * single rename (renameat2 RENAME_EXCHANGE), so a kill at any moment leaves
- * either the old run's outputs or the new run's, never a mix. */
+ * either the old run's outputs or the new run's, never a mix. That
+ * transaction is runtime/io/staging.c; the host only begins it, points S.out
+ * at its staging folder, and commits or aborts it. */
 #define _GNU_SOURCE
 #include "lua/host.h"
 #include "lua/lstrata.h"
 #include "bridge/vdb.h"
 #include "io/io.h"
+#include "io/staging.h"
 #include <lualib.h>
-#include <dirent.h>
 #include <errno.h>
-#include <fcntl.h>
 #include <limits.h>
 #include <pthread.h>
 #include <signal.h>
@@ -346,38 +347,6 @@ static int msghandler(lua_State *L) {
     return 1;
 }
 
-static int mkdirs(const char *path) {
-    char buf[4096];
-    if (snprintf(buf, sizeof buf, "%s", path) >= (int)sizeof buf) return -1;
-    for (char *p = buf + 1; *p; p++)
-        if (*p == '/') {
-            *p = 0;
-            if (mkdir(buf, 0777) && errno != EEXIST) return -1;
-            *p = '/';
-        }
-    if (mkdir(buf, 0777) && errno != EEXIST) return -1;
-    return 0;
-}
-
-
-static void remove_tree(const char *path) {
-    DIR *d = opendir(path);
-    if (d) {
-        struct dirent *e;
-        while ((e = readdir(d))) {
-            if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
-            char s[4096];
-            snprintf(s, sizeof s, "%s/%s", path, e->d_name);
-            struct stat st;
-            if (lstat(s, &st) == 0 && S_ISDIR(st.st_mode)) remove_tree(s);
-            else remove(s);
-        }
-        closedir(d);
-    }
-    rmdir(path);
-}
-
-
 /* Prints a message with the staging folder replaced by the output folder, so
  * errors name the place the user will look. */
 static void print_message(const char *prefix, const char *msg, const char *staging, const char *out) {
@@ -405,330 +374,6 @@ static void on_note_paths(void *user, const char *msg) {
     print_message("strata: note: ", msg, w->staging, w->out);
 }
 
-
-typedef struct name_list { char **v; size_t n, cap; } name_list;
-
-static void list_add(name_list *l, const char *s) {
-    if (l->n == l->cap) {
-        l->cap = l->cap ? 2 * l->cap : 32;
-        l->v = realloc(l->v, l->cap * sizeof *l->v);
-    }
-    l->v[l->n++] = strdup(s);
-}
-
-static void list_free(name_list *l) {
-    for (size_t i = 0; i < l->n; i++) free(l->v[i]);
-    free(l->v);
-}
-
-static int list_has(const name_list *l, const char *s) {
-    for (size_t i = 0; i < l->n; i++)
-        if (!strcmp(l->v[i], s)) return 1;
-    return 0;
-}
-
-static void collect_files(const char *root, const char *rel, name_list *out) {
-    char dir[4096];
-    snprintf(dir, sizeof dir, "%s%s%s", root, *rel ? "/" : "", rel);
-    DIR *d = opendir(dir);
-    if (!d) return;
-    struct dirent *e;
-    while ((e = readdir(d))) {
-        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
-        char r[4096], full[8200];
-        snprintf(r, sizeof r, "%s%s%s", rel, *rel ? "/" : "", e->d_name);
-        snprintf(full, sizeof full, "%s/%s", root, r);
-        struct stat st;
-        if (lstat(full, &st) != 0) continue;
-        if (S_ISDIR(st.st_mode)) collect_files(root, r, out);
-        else list_add(out, r);
-    }
-    closedir(d);
-}
-
-static int name_cmp(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
-
-
-/* ---- the output folder ---- */
-
-/* Splits out into its folder and last name after resolving it (realpath of the
- * folder when out does not exist yet). */
-typedef struct out_paths {
-    char out[PATH_MAX];      /* the resolved output folder */
-    char parent[PATH_MAX];
-    char base[NAME_MAX + 1];
-    char staging[PATH_MAX];  /* parent/.base.staging-PID: the new outputs */
-    char old[PATH_MAX];      /* parent/.base.old-PID: the old outputs, while they are removed */
-} out_paths;
-
-static int is_ancestor_or_same(const char *a, const char *b) {
-    size_t n = strlen(a);
-    if (n == 1 && a[0] == '/') return 1;
-    return strncmp(a, b, n) == 0 && (b[n] == 0 || b[n] == '/');
-}
-
-/* Checks --out and fills p; prints the reason and returns -1 when refused. */
-static int resolve_out(const char *given, const char *recipe, out_paths *p) {
-    if (!given || !*given) {
-        fprintf(stderr, "strata: --out \"\": the output folder is empty; give a folder (such as out/level)\n");
-        return -1;
-    }
-    struct stat st;
-    if (stat(given, &st) == 0) {
-        if (!S_ISDIR(st.st_mode)) {
-            fprintf(stderr, "strata: --out %s: exists and is not a folder\n", given);
-            return -1;
-        }
-        if (!realpath(given, p->out)) {
-            fprintf(stderr, "strata: --out %s: %s\n", given, strerror(errno));
-            return -1;
-        }
-    } else {
-        /* not there yet: make its parent, then resolve that */
-        char tmp[PATH_MAX];
-        if (snprintf(tmp, sizeof tmp, "%s", given) >= (int)sizeof tmp) {
-            fprintf(stderr, "strata: --out: path too long\n");
-            return -1;
-        }
-        size_t n = strlen(tmp);
-        while (n > 1 && tmp[n - 1] == '/') tmp[--n] = 0;
-        char *slash = strrchr(tmp, '/');
-        const char *base = slash ? slash + 1 : tmp;
-        char parent[PATH_MAX];
-        if (!slash) snprintf(parent, sizeof parent, ".");
-        else if (slash == tmp) snprintf(parent, sizeof parent, "/");
-        else snprintf(parent, sizeof parent, "%.*s", (int)(slash - tmp), tmp);
-        if (!strcmp(base, ".") || !strcmp(base, "..")) {
-            fprintf(stderr, "strata: --out %s: name the output folder itself\n", given);
-            return -1;
-        }
-        if (mkdirs(parent) != 0) {
-            fprintf(stderr, "strata: --out %s: cannot create %s: %s\n", given, parent, strerror(errno));
-            return -1;
-        }
-        char rp[PATH_MAX];
-        if (!realpath(parent, rp) ||
-            snprintf(p->out, sizeof p->out, "%s%s%s", rp, strcmp(rp, "/") ? "/" : "", base) >= (int)sizeof p->out) {
-            fprintf(stderr, "strata: --out %s: %s\n", given, strerror(errno ? errno : ENAMETOOLONG));
-            return -1;
-        }
-    }
-    if (!strcmp(p->out, "/")) {
-        fprintf(stderr, "strata: --out %s: the root folder cannot be an output folder\n", given);
-        return -1;
-    }
-    /* the output folder is replaced as a whole at the end of a run: it must not
-     * hold the working folder or the recipe */
-    char cwd[PATH_MAX], rr[PATH_MAX];
-    if (getcwd(cwd, sizeof cwd) && is_ancestor_or_same(p->out, cwd)) {
-        fprintf(stderr, "strata: --out %s: that folder holds the current folder; outputs replace their folder as a "
-                        "whole, so give a folder of their own (such as out/level)\n", given);
-        return -1;
-    }
-    if (realpath(recipe, rr) && is_ancestor_or_same(p->out, rr)) {
-        fprintf(stderr, "strata: --out %s: that folder holds the recipe; give the outputs a folder of their own\n",
-                given);
-        return -1;
-    }
-    char *slash = strrchr(p->out, '/');
-    snprintf(p->base, sizeof p->base, "%s", slash + 1);
-    if (slash == p->out) snprintf(p->parent, sizeof p->parent, "/");
-    else snprintf(p->parent, sizeof p->parent, "%.*s", (int)(slash - p->out), p->out);
-    long pid = (long)getpid();
-    if (snprintf(p->staging, sizeof p->staging, "%s/.%s.staging-%ld", p->parent, p->base, pid) >= (int)sizeof p->staging ||
-        snprintf(p->old, sizeof p->old, "%s/.%s.old-%ld", p->parent, p->base, pid) >= (int)sizeof p->old) {
-        fprintf(stderr, "strata: --out %s: path too long\n", given);
-        return -1;
-    }
-    return 0;
-}
-
-/* Whether the digits at p name a process that is gone (killed outright);
- * *end is set past them. */
-static int pid_gone(const char *p, char **end) {
-    long pid = strtol(p, end, 10);
-    if (pid <= 0 || *end == p || pid == (long)getpid()) return 0;
-    return kill((pid_t)pid, 0) != 0 && errno == ESRCH; /* alive, or not ours to judge: kept */
-}
-
-/* Whether name is "PREFIX<pid>" of a process that is gone. */
-static int dead_pid(const char *name, const char *prefix) {
-    size_t n = strlen(prefix);
-    char *end;
-    return strncmp(name, prefix, n) == 0 && pid_gone(name + n, &end) && !*end;
-}
-
-/* Finishes what runs killed outright (SIGKILL, power loss) left: their staging
- * folders are removed; an old output folder set aside by the two-rename
- * fallback is put back when the new one never arrived, else removed; inside
- * the output folder, temporary files and staging folders of older versions. */
-static void remove_stale(const out_paths *p) {
-    char staging_prefix[NAME_MAX + 32], old_prefix[NAME_MAX + 32];
-    snprintf(staging_prefix, sizeof staging_prefix, ".%s.staging-", p->base);
-    snprintf(old_prefix, sizeof old_prefix, ".%s.old-", p->base);
-    DIR *d = opendir(p->parent);
-    if (d) {
-        struct dirent *e;
-        while ((e = readdir(d))) {
-            int staging = dead_pid(e->d_name, staging_prefix);
-            int old = !staging && dead_pid(e->d_name, old_prefix);
-            if (!staging && !old) continue;
-            char path[PATH_MAX + NAME_MAX + 2];
-            snprintf(path, sizeof path, "%s/%s", p->parent, e->d_name);
-            struct stat st;
-            if (old && stat(p->out, &st) != 0 && rename(path, p->out) == 0) continue;
-            remove_tree(path);
-        }
-        closedir(d);
-    }
-    d = opendir(p->out);
-    if (!d) return;
-    struct dirent *e;
-    while ((e = readdir(d))) {
-        const char *q = NULL;
-        if (!strncmp(e->d_name, ".staging-", 9)) q = e->d_name + 9;
-        else if (e->d_name[0] == '.' && (q = strstr(e->d_name, ".tmp."))) q += 5;
-        char *end;
-        if (!q || !pid_gone(q, &end)) continue;
-        char path[PATH_MAX + NAME_MAX + 2];
-        snprintf(path, sizeof path, "%s/%s", p->out, e->d_name);
-        struct stat st;
-        if (lstat(path, &st) == 0 && S_ISDIR(st.st_mode)) remove_tree(path);
-        else remove(path);
-    }
-    closedir(d);
-}
-
-
-#define MANIFEST ".strata-outputs"
-
-/* The previous run's manifest: the files strata wrote there. */
-static void read_manifest(const char *out, name_list *l) {
-    char path[PATH_MAX + 32];
-    snprintf(path, sizeof path, "%s/" MANIFEST, out);
-    FILE *f = fopen(path, "r");
-    if (!f) return;
-    char line[4096];
-    while (fgets(line, sizeof line, f)) {
-        line[strcspn(line, "\n")] = 0;
-        if (*line) list_add(l, line);
-    }
-    fclose(f);
-}
-
-/* Copies into the new folder what the old one holds that strata did not write
- * (a designer's notes, a folder another tool fills): hard links, so nothing is
- * copied; symbolic links are recreated. Strata's own files of the last run
- * that this run did not write are left behind: a renamed output must not
- * linger to be picked up by a build pipeline. */
-static int carry_foreign(const char *old_root, const char *new_root, const char *rel, const name_list *ours) {
-    char dir[PATH_MAX];
-    snprintf(dir, sizeof dir, "%s%s%s", old_root, *rel ? "/" : "", rel);
-    DIR *d = opendir(dir);
-    if (!d) return 0;
-    int rc = 0;
-    struct dirent *e;
-    while ((e = readdir(d))) {
-        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
-        if (!*rel && !strcmp(e->d_name, MANIFEST)) continue;
-        char r[PATH_MAX], from[2 * PATH_MAX], to[2 * PATH_MAX];
-        snprintf(r, sizeof r, "%s%s%s", rel, *rel ? "/" : "", e->d_name);
-        snprintf(from, sizeof from, "%s/%s", old_root, r);
-        snprintf(to, sizeof to, "%s/%s", new_root, r);
-        struct stat st, tt;
-        if (lstat(from, &st) != 0) continue;
-        if (S_ISDIR(st.st_mode)) {
-            int made = lstat(to, &tt) != 0;
-            if (made && mkdir(to, st.st_mode & 07777) != 0) { rc = -1; continue; }
-            if (carry_foreign(old_root, new_root, r, ours)) rc = -1;
-            /* a folder that held only strata's old files goes with them; an
-             * empty folder someone made stays */
-            if (made && rmdir(to) == 0) {
-                DIR *od = opendir(from);
-                int empty = 1;
-                struct dirent *oe;
-                while (od && (oe = readdir(od)))
-                    if (strcmp(oe->d_name, ".") && strcmp(oe->d_name, "..")) { empty = 0; break; }
-                if (od) closedir(od);
-                if (empty) mkdir(to, st.st_mode & 07777);
-            }
-            continue;
-        }
-        if (list_has(ours, r) || lstat(to, &tt) == 0) continue; /* strata's, or replaced by this run */
-        if (S_ISLNK(st.st_mode)) {
-            char target[PATH_MAX];
-            ssize_t n = readlink(from, target, sizeof target - 1);
-            if (n < 0) { rc = -1; continue; }
-            target[n] = 0;
-            if (symlink(target, to) != 0) rc = -1;
-        } else if (link(from, to) != 0) {
-            rc = -1;
-        }
-        if (rc) fprintf(stderr, "strata: cannot keep %s in the new outputs: %s\n", from, strerror(errno));
-    }
-    closedir(d);
-    return rc;
-}
-
-static void fsync_dir(const char *path) {
-    int fd = open(path, O_RDONLY | O_DIRECTORY);
-    if (fd >= 0) { fsync(fd); close(fd); }
-}
-
-/* Commits the staging folder as the output folder, in one step. */
-static int commit_outputs(strata_context *ctx, const out_paths *p) {
-    name_list written = {0}, ours = {0};
-    collect_files(p->staging, "", &written);
-    if (written.n) qsort(written.v, written.n, sizeof *written.v, name_cmp);
-    struct stat st;
-    int had_old = stat(p->out, &st) == 0;
-    int rc = 0;
-    if (had_old) {
-        read_manifest(p->out, &ours);
-        rc = carry_foreign(p->out, p->staging, "", &ours);
-    }
-    /* the manifest of this run, inside the new folder before it goes live */
-    size_t len = 0;
-    for (size_t i = 0; i < written.n; i++) len += strlen(written.v[i]) + 1;
-    char *text = malloc(len + 1), *q = text;
-    for (size_t i = 0; i < written.n; i++) q += sprintf(q, "%s\n", written.v[i]);
-    char mpath[PATH_MAX + 32];
-    snprintf(mpath, sizeof mpath, "%s/" MANIFEST, p->staging);
-    if (rc == 0 && strata_write_file_atomic(ctx, mpath, text, (size_t)(q - text)) != STRATA_OK) {
-        fprintf(stderr, "strata: %s\n", strata_last_error(ctx));
-        rc = -1;
-    }
-    free(text);
-    list_free(&written);
-    list_free(&ours);
-    if (rc) return -1;
-    fsync_dir(p->staging);
-    if (strata_stop_requested()) return 1; /* a stop before the switch: nothing is committed */
-    if (!had_old) {
-        if (rename(p->staging, p->out) != 0) {
-            fprintf(stderr, "strata: cannot move the outputs into %s: %s\n", p->out, strerror(errno));
-            return -1;
-        }
-    } else if (renameat2(AT_FDCWD, p->staging, AT_FDCWD, p->out, RENAME_EXCHANGE) == 0) {
-        /* p->staging now holds the old outputs */
-        remove_tree(p->staging);
-    } else if (errno == EINVAL || errno == ENOSYS || errno == ENOTSUP) {
-        /* a file system without the exchange: set the old folder aside, put the
-         * new one in place; a kill in between leaves the old one set aside,
-         * and the next run puts it back (remove_stale) */
-        if (rename(p->out, p->old) != 0 || rename(p->staging, p->out) != 0) {
-            fprintf(stderr, "strata: cannot move the outputs into %s: %s\n", p->out, strerror(errno));
-            rename(p->old, p->out);
-            return -1;
-        }
-        remove_tree(p->old);
-    } else {
-        fprintf(stderr, "strata: cannot switch %s to the new outputs: %s\n", p->out, strerror(errno));
-        return -1;
-    }
-    fsync_dir(p->parent);
-    return 0;
-}
 
 static char *recipe_name(const char *recipe) {
     const char *b = strrchr(recipe, '/');
@@ -792,7 +437,7 @@ typedef struct run_args {
     const strata_host_opts *o;
     strata_context *ctx;
     const char *name, *shown;
-    const out_paths *p;
+    const char *staging;   /* where S.out writes: the transaction's staging folder */
     const strata_sandbox *sb;
     int status; /* setup_state: non-zero when the command line was wrong */
     int rc;     /* run_recipe: the recipe's status */
@@ -817,7 +462,7 @@ static int setup_state(lua_State *L) {
     lua_pushstring(L, o->recipe); lua_setfield(L, -2, "recipe");
     lua_pushstring(L, a->name); lua_setfield(L, -2, "name");
     lua_pushstring(L, a->shown); lua_setfield(L, -2, "out");
-    lua_pushstring(L, a->p->staging); lua_setfield(L, -2, "staging");
+    lua_pushstring(L, a->staging); lua_setfield(L, -2, "staging");
     lua_pushboolean(L, o->preview); lua_setfield(L, -2, "preview");
     lua_pushboolean(L, o->quiet); lua_setfield(L, -2, "quiet");
     lua_pushboolean(L, o->sandbox); lua_setfield(L, -2, "sandboxed");
@@ -893,8 +538,6 @@ int strata_host_run(const strata_host_opts *o) {
     char given[PATH_MAX];
     if (o->out_dir) snprintf(given, sizeof given, "%s", o->out_dir);
     else snprintf(given, sizeof given, "out/%s", name);
-    static out_paths paths; /* large: not on the stack */
-    out_paths *p = &paths;
     struct stat st;
     if (stat(o->recipe, &st) != 0 || !S_ISREG(st.st_mode)) {
         fprintf(stderr, "strata: %s: recipe not found (run from the repository root, or give a path)\n", o->recipe);
@@ -902,26 +545,7 @@ int strata_host_run(const strata_host_opts *o) {
         strata_context_release(ctx);
         return 2;
     }
-    if (resolve_out(given, o->recipe, p) != 0) {
-        free(name);
-        strata_context_release(ctx);
-        return 2;
-    }
-    /* messages name the folder as the user gave it */
-    const char *shown = o->out_dir ? o->out_dir : given;
-    warn_paths wp = {p->staging, shown};
-    strata_context_set_warn(ctx, on_warn_paths, &wp);
-    if (!o->quiet) strata_context_set_note(ctx, on_note_paths, &wp);
-    remove_stale(p);
-
-    static lua_heap heap;
-    memset(&heap, 0, sizeof heap);
-    heap.cap = cap;
-    stop_signal = 0;
-    timed_out = 0;
-    strata_clear_stop();
-
-    /* the sandbox's view of the file system */
+    /* the recipe's real folder: --out must not hold it, and the sandbox reads under it */
     char recipe_dir[PATH_MAX] = "";
     {
         char rr[PATH_MAX];
@@ -931,6 +555,31 @@ int strata_host_run(const strata_host_opts *o) {
             else if (slash) snprintf(recipe_dir, sizeof recipe_dir, "%.*s", (int)(slash - rr), rr);
         }
     }
+    /* the output transaction (runtime/io/staging.c): --out checked, leftovers
+     * of killed runs cleared, the staging folder made */
+    strata_staging *tx = NULL;
+    strata_status ts = strata_staging_begin(ctx, given, recipe_dir[0] ? recipe_dir : NULL, &tx);
+    if (ts != STRATA_OK) {
+        fprintf(stderr, "strata: %s\n", strata_last_error(ctx));
+        free(name);
+        strata_context_release(ctx);
+        return ts == STRATA_ERR_INVALID ? 2 : 1; /* a refused --out is a wrong command line */
+    }
+    const char *staging = strata_staging_dir(tx);
+    /* messages name the folder as the user gave it */
+    const char *shown = o->out_dir ? o->out_dir : given;
+    warn_paths wp = {staging, shown}; /* valid while tx is: until the commit or abort below */
+    strata_context_set_warn(ctx, on_warn_paths, &wp);
+    if (!o->quiet) strata_context_set_note(ctx, on_note_paths, &wp);
+
+    static lua_heap heap;
+    memset(&heap, 0, sizeof heap);
+    heap.cap = cap;
+    stop_signal = 0;
+    timed_out = 0;
+    strata_clear_stop();
+
+    /* the sandbox's view of the file system */
     char **roots = NULL;
     int nroots = 0;
     for (int i = 0; i < o->nallow_read; i++) add_read_root(&roots, &nroots, o->allow_read[i]);
@@ -940,9 +589,9 @@ int strata_host_run(const strata_host_opts *o) {
         struct stat ps;
         if (eq && eq[1] && stat(eq + 1, &ps) == 0 && S_ISREG(ps.st_mode)) add_read_root(&roots, &nroots, eq + 1);
     }
-    strata_sandbox sb = {o->sandbox, recipe_dir[0] ? recipe_dir : NULL, p->out, p->staging,
+    strata_sandbox sb = {o->sandbox, recipe_dir[0] ? recipe_dir : NULL, strata_staging_out(tx), staging,
                          (const char *const *)roots, nroots};
-    run_args args = {o, ctx, name, shown, p, &sb, 0, 0};
+    run_args args = {o, ctx, name, shown, staging, &sb, 0, 0};
 
     int status = 0;
     lua_State *L = lua_newstate(lua_alloc, &heap);
@@ -960,12 +609,6 @@ int strata_host_run(const strata_host_opts *o) {
         }
     }
 
-    struct stat out_st;
-    int out_existed = stat(p->out, &out_st) == 0;
-    if (status == 0 && mkdirs(p->staging) != 0) {
-        fprintf(stderr, "strata: %s: cannot create the output folder: %s\n", shown, strerror(errno));
-        status = 1;
-    }
     if (status == 0) {
         signal(SIGINT, on_stop_signal);
         signal(SIGTERM, on_stop_signal);
@@ -1010,7 +653,7 @@ int strata_host_run(const strata_host_opts *o) {
         running_state = NULL;
         lua_sethook(L, NULL, 0, 0);
         if (rc != LUA_OK) {
-            print_message("strata: ", msg, p->staging, shown);
+            print_message("strata: ", msg, staging, shown);
             status = why || stop_signal || timed_out ? exit_status() : 1;
         }
     }
@@ -1019,23 +662,25 @@ int strata_host_run(const strata_host_opts *o) {
     free(roots);
     int committed = 0;
     if (status == 0) {
-        int c = commit_outputs(ctx, p);
-        if (c == 0) {
+        strata_status c = strata_staging_commit(ctx, tx); /* ends tx, whatever the result */
+        if (c == STRATA_OK) {
             committed = 1;
             if (!o->quiet) fprintf(stderr, "strata: outputs in %s\n", shown);
-        } else if (c > 0) {
+        } else if (c == STRATA_ERR_INTERRUPTED) {
             fprintf(stderr, "strata: %s; no outputs were written\n",
                     timed_out ? "stopped: the --timeout passed" : "interrupted by a signal");
             status = exit_status();
         } else {
+            fprintf(stderr, "strata: %s\n", strata_last_error(ctx));
             fprintf(stderr, "strata: could not commit the outputs into %s; the previous outputs are as they were\n", shown);
             status = 1;
         }
+    } else {
+        strata_staging_abort(tx);
     }
-    if (!committed) {
-        remove_tree(p->staging);
-        if (!out_existed) rmdir(p->out); /* only if empty: a failed run leaves no new folder */
-    }
+    /* wp named the staging folder, which ended with tx */
+    strata_context_set_warn(ctx, NULL, NULL);
+    strata_context_set_note(ctx, NULL, NULL);
     /* a stop that lands after the switch cannot undo it: say so */
     struct itimerval off = {{0, 0}, {0, 0}};
     if (o->timeout_seconds > 0) setitimer(ITIMER_REAL, &off, NULL);
