@@ -186,6 +186,10 @@ end
 -- ---------------------------------------------------------------------------
 local stage_names = {}
 function S.stage(name, inputs, fn)
+  if run.params_only then -- `strata params`: the recipe declared none before its first stage
+    io.stdout:write(string.format("%s declares no parameters (S.params) before its first stage\n", run.recipe))
+    error(run.params_sentinel, 0)
+  end
   if type(name) ~= "string" or name == "" then core.error("S.stage: the first argument is the stage name") end
   if fn == nil then fn, inputs = inputs, {} end
   if type(fn) ~= "function" then core.error("S.stage '" .. name .. "': the last argument must be a function") end
@@ -217,33 +221,84 @@ S.sandboxed = run.sandboxed and true or false
 -- true when the run renders previews (--preview): skip work only views need
 S.previewing = run.preview and true or false
 
-local preview_meshes = {}
-local preview_opts = {}
--- S.preview(mesh, ... [, {width=, height=, azimuth=, elevation=}]): what --preview renders.
--- Without it, --preview renders every mesh the recipe saved.
-function S.preview(...)
-  for _, v in ipairs({...}) do
-    if type(v) == "table" then preview_opts = v else preview_meshes[#preview_meshes + 1] = v end
+-- Previews: S.preview and S.view check their arguments when called (a typo
+-- fails on every run, not only with --preview) and keep what they will render
+-- only when the run previews. They keep the geometry itself (a copy-on-write
+-- clone), so closing or dropping the recipe's object does not break the image.
+local preview_op = R.op {
+  kind = "S", name = "preview", raw = true,
+  summary = "Chooses the meshes --preview renders into preview.png (without it, every mesh the recipe saved).",
+  doc = [[Call it once with the meshes and, last, an optional table of options.
+The camera frames the union of the meshes' bounds automatically. Without
+`--preview` the call only checks its arguments.]],
+  signature = "S.preview(mesh, ... [, {width = 1280, height = 720, azimuth = 35, elevation = 35, colour = true}])",
+  options = {
+    { "width", "integer", 1280, min = 1, max = 8192, unit = "pixels", doc = "image width" },
+    { "height", "integer", 720, min = 1, max = 8192, unit = "pixels", doc = "image height" },
+    { "azimuth", "number", 35, unit = "degrees", doc = "camera direction around +Y (0 is a direction like any other, not the default)" },
+    { "elevation", "number", 35, min = -89, max = 89, unit = "degrees", doc = "camera height above the horizon" },
+    { "colour", "boolean", true, doc = "shade by the vertex or point colour `Cd` when present" },
+  },
+  returns = {},
+  example = "S.preview(level, { azimuth = 120, elevation = 25 })",
+}
+
+local function preview_args(op, first, ...)
+  local meshes, opts = {}, nil
+  local n = select("#", ...)
+  for i = 1, n do
+    local v = select(i, ...)
+    if type(v) == "table" and core.typeof(v) == nil then
+      if i ~= n then core.error(string.format("%s: the options table must come last (argument %d of %d)", first, i, n)) end
+      opts = v
+    elseif core.typeof(v) == "Mesh" then
+      meshes[#meshes + 1] = v
+    else
+      core.error(string.format("%s: argument %d must be a strata.Mesh (or the options table, last), got %s", first, i,
+        core.typeof(v) and ("a strata." .. core.typeof(v)) or type(v)))
+    end
+  end
+  return meshes, R.parse(op, opts)
+end
+
+local function keep(meshes)
+  local kept = {}
+  for i, m in ipairs(meshes) do kept[i] = core._retain(m) end
+  return kept
+end
+
+local preview_meshes, preview_opts = {}, nil
+preview_op.lua = function(...)
+  local meshes, opts = preview_args(preview_op, "S.preview", ...)
+  if #meshes == 0 then core.error("S.preview: no mesh to render") end
+  if run.preview then
+    for _, m in ipairs(keep(meshes)) do preview_meshes[#preview_meshes + 1] = m end
+    preview_opts = opts
   end
 end
 
--- S.view(name, mesh, ... [, opts]): an extra preview image, name.png, rendered
--- with --preview only (a close-up of a detail, say); opts as for S.preview.
-local views = {}
-function S.view(name, ...)
+local views, view_names = {}, {}
+local view_op = R.op {
+  kind = "S", name = "view", raw = true,
+  summary = "An extra preview image name.png, rendered with --preview only (a close-up of a detail, say).",
+  doc = [[Names are letters, digits, `_` and `-`, unique, and not `preview`. Pass a
+cropped mesh for a close-up. Options as for `S.preview`. Wrap work only a view
+needs in `if S.previewing then ... end`.]],
+  signature = "S.view(name, mesh, ... [, opts])",
+  options = preview_op.options,
+  returns = {},
+  example = 'S.view("arch", level:crop { min = { -20, -20 }, max = { 20, 20 } }, { elevation = 10 })',
+}
+view_op.lua = function(name, ...)
   if type(name) ~= "string" or not name:match("^[%w_%-]+$") then
     core.error("S.view: the first argument is the image's name (letters, digits, _ and -), got " .. tostring(name))
   end
-  local meshes, opts = {}, {}
-  for _, v in ipairs({...}) do
-    if type(v) == "table" then opts = v else meshes[#meshes + 1] = v end
-  end
-  if #meshes == 0 then core.error("S.view '" .. name .. "': no mesh to render") end
   if name == "preview" then core.error("S.view: 'preview' is the main preview's name (S.preview); pick another") end
-  for _, v in ipairs(views) do
-    if v.name == name then core.error("S.view: a view named '" .. name .. "' already exists") end
-  end
-  views[#views + 1] = { name = name, meshes = meshes, opts = opts }
+  if view_names[name] then core.error("S.view: a view named '" .. name .. "' already exists") end
+  view_names[name] = true
+  local meshes, opts = preview_args(view_op, "S.view '" .. name .. "'", ...)
+  if #meshes == 0 then core.error("S.view '" .. name .. "': no mesh to render") end
+  if run.preview then views[#views + 1] = { name = name, meshes = keep(meshes), opts = opts } end
 end
 
 function S._finish()
@@ -259,7 +314,7 @@ function S._finish()
       core.warn("--preview: the recipe saved no mesh and called no S.preview; no preview.png")
     else
       local t0 = core.now()
-      core.preview(run.staging .. "/preview.png", meshes, preview_opts)
+      core.preview(run.staging .. "/preview.png", meshes, preview_opts or R.parse(preview_op, nil))
       S.log("preview    %.3f s", core.now() - t0)
     end
     for _, v in ipairs(views) do
@@ -285,6 +340,61 @@ S.volume = { from_mesh = core.volume_from_mesh, load = core.volume_load, estimat
 -- the registry: every operation declared in lua/strata/ops_*.lua (loaded in
 -- name order, so the reference's order does not depend on table order)
 -- ---------------------------------------------------------------------------
+-- the run functions above, declared like every other operation (help, the
+-- reference and the stubs list them); raw: they check their own arguments
+R.op { kind = "S", name = "params", raw = true, lua = S.params,
+  summary = "Declares the recipe's parameters with their defaults and returns a read-only view of their values.",
+  doc = [[Call it once, with every parameter in one table (nested tables allowed).
+`-p key.path=value` and `--params FILE` override them, checked against the
+default's type: a number takes any number (`voxel = 1` accepts `-p voxel=0.5`),
+a boolean takes true/false/yes/no/1/0, a string any text (a value naming a file
+on the command line is made absolute, so it is the shell's path). Reading an
+unknown key of the view is an error naming the known ones; the view works
+wherever a table is expected (options, lists, vectors). `strata params RECIPE`
+lists them with the comment written beside each.]],
+  args = { { "defaults", "table", doc = "{name = default, group = {name = default}, ...}" } },
+  returns = { { "table", "the read-only view of the values" } },
+  example = "local P = S.params { seed = 7, voxel = 0.5, track = { width = 10 } }",
+}
+R.op { kind = "S", name = "stage", raw = true, lua = S.stage,
+  summary = "Runs one named step of the recipe, reports its time and returns its results.",
+  doc = "Stage names are unique. `inputs` (a list) are passed to `fn` as arguments.",
+  signature = "S.stage(name, [inputs,] fn)",
+  args = {
+    { "name", "string", doc = "the stage's name" },
+    { "inputs", "list", optional = true, doc = "values passed to fn" },
+    { "fn", "function", doc = "the work" },
+  },
+  returns = { { "any", "what fn returns" } },
+  example = 'local ground = S.stage("terrain", function() return S.grid { size = 200 } end)',
+}
+R.op { kind = "S", name = "out", raw = true, lua = S.out,
+  summary = "The path of a file in this run's output folder (staged until the whole recipe succeeds).",
+  doc = "The name may contain `/` (folders are made); `..` and absolute names are refused.",
+  args = { { "name", "string", doc = "a relative file name" } },
+  returns = { { "string", "the path to write" } },
+  example = 'ground:save(S.out "terrain.glb")',
+}
+R.op { kind = "S", name = "log", raw = true, lua = S.log,
+  summary = "Prints `[recipe] message` to stderr (not with --quiet); arguments as string.format's.",
+  signature = "S.log(fmt, ...)",
+  args = { { "fmt", "string", doc = "a string.format format" } },
+  returns = {},
+  example = 'S.log("%d faces", m:face_count())',
+}
+R.op { kind = "S", name = "warn", raw = true, lua = S.warn,
+  summary = "A warning on stderr, prefixed with the recipe's file:line.",
+  args = { { "message", "string", doc = "the warning" } },
+  returns = {},
+  example = 'S.warn "the arch misses the terrain"',
+}
+R.op { kind = "S", name = "error", raw = true, lua = S.error,
+  summary = "Raises an error prefixed with the recipe's file:line (the run stops, no outputs are written).",
+  args = { { "message", "string", doc = "the error" } },
+  returns = {},
+  example = 'if P.size <= 0 then S.error "size must be positive" end',
+}
+
 R.recipe_dir = run.recipe and run.recipe:match("^(.*)/[^/]*$") or "."
 local op_modules = {}
 for name in pairs(package.preload) do

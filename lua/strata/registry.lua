@@ -267,6 +267,7 @@ local function norm_field(f, what)
   if o.default ~= nil then
     local ok, why = checkers[o.type](o, o.default)
     if ok == nil then error(what .. ": the default of '" .. o.name .. "' " .. why, 3) end
+    o.normal_default = ok -- checked once here, not on every call
   end
   return o
 end
@@ -376,9 +377,8 @@ end
 local function check_value(op, f, v, label)
   local r, why = checkers[f.type](f, v)
   if r == nil then
-    if v ~= nil and why:sub(1, 1) ~= "[" and not why:find(", got ", 1, true) and type(v) ~= "table" then
-      why = why .. ", got " .. show(v)
-    elseif v ~= nil and why:sub(1, 1) ~= "[" and not why:find(", got ", 1, true) and type(v) == "table" and not f.type:match("^vec") and f.type ~= "numbers" and f.type ~= "points" then
+    -- the value given, unless the reason already shows it (or it is a table)
+    if v ~= nil and type(v) ~= "table" and not why:find(", got ", 1, true) and not why:find("%(got ") then
       why = why .. ", got " .. show(v)
     end
     if why:sub(1, 1) == "[" then fail(op, "%s%s", label, why) end
@@ -396,6 +396,13 @@ function R.parse(op, t)
     fail(op, "expected a table of options {%s}, got %s", table.concat(option_names(op), ", "), show(t))
   end
   if core.typeof(t) then fail(op, "expected a table of options, got %s", show(t)) end
+  -- a parameter view (or any table with a metatable): read through pairs
+  -- into a plain copy, so absent options read as nil, not as an error
+  if getmetatable(t) ~= nil then
+    local plain = {}
+    for k, v in pairs(t) do plain[k] = v end
+    t = plain
+  end
   -- one pass over the keys (pairs honours a parameter view's __pairs)
   local unknown, array_n = {}, 0
   for k in pairs(t) do
@@ -424,9 +431,12 @@ function R.parse(op, t)
     end
     if v == nil then
       if f.required then fail(op, "option '%s' is required (%s)", f.name, f.doc) end
-      v = f.default
-      if v ~= nil and type(v) == "table" then v = checkers[f.type](f, v) end
-      if v ~= nil and (f.type:match("^vec") or f.type == "number") then v = checkers[f.type](f, v) end
+      v = f.normal_default
+      if type(v) == "table" then -- a fresh copy: a binding may keep or change it
+        local c = {}
+        for k, x in pairs(v) do c[k] = x end
+        v = c
+      end
     else
       v = check_value(op, f, v, "option '" .. f.name .. "'")
     end

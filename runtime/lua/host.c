@@ -327,7 +327,7 @@ static int load_embedded(lua_State *L) {
     return 1;
 }
 
-static void preload(lua_State *L) {
+void strata_lua_preload(lua_State *L) {
     luaL_getsubtable(L, LUA_REGISTRYINDEX, LUA_PRELOAD_TABLE);
     lua_pushcfunction(L, luaopen_strata_core);
     lua_setfield(L, -2, "strata.core");
@@ -340,7 +340,13 @@ static void preload(lua_State *L) {
 }
 
 /* Message handler: the cause, then a traceback (Lua's lua.c msghandler). */
+static const char PARAMS_SENTINEL = 'p';
+
 static int msghandler(lua_State *L) {
+    /* `strata params`: S.params raised the sentinel once it listed them */
+    lua_rawgetp(L, LUA_REGISTRYINDEX, &PARAMS_SENTINEL);
+    if (!lua_isnil(L, -1) && lua_rawequal(L, 1, -1)) return 1;
+    lua_pop(L, 1);
     const char *msg = lua_tostring(L, 1);
     if (!msg) msg = lua_pushfstring(L, "(error object is a %s value)", luaL_typename(L, 1));
     luaL_traceback(L, L, msg, 1);
@@ -451,7 +457,7 @@ static int setup_state(lua_State *L) {
     strata_lua_text_only(L);
     install_coroutines(L);
     strata_lua_set_ctx(L, a->ctx);
-    preload(L);
+    strata_lua_preload(L);
     strata_lua_set_sandbox(L, a->sb);
     if (o->sandbox) {
         strata_lua_push_sandbox_env(L);
@@ -467,6 +473,13 @@ static int setup_state(lua_State *L) {
     lua_pushboolean(L, o->quiet); lua_setfield(L, -2, "quiet");
     lua_pushboolean(L, o->sandbox); lua_setfield(L, -2, "sandboxed");
     lua_pushinteger(L, strata_context_threads(a->ctx)); lua_setfield(L, -2, "threads");
+    if (o->params_only) {
+        lua_pushboolean(L, 1); lua_setfield(L, -2, "params_only");
+        lua_newtable(L);
+        lua_pushvalue(L, -1);
+        lua_rawsetp(L, LUA_REGISTRYINDEX, &PARAMS_SENTINEL);
+        lua_setfield(L, -2, "params_sentinel");
+    }
     lua_newtable(L);
     if (o->params_file && read_params_file(L, o->params_file)) a->status = 2;
     for (int i = 0; a->status == 0 && i < o->nparams; i++) {
@@ -504,6 +517,19 @@ static int run_recipe(lua_State *L) {
     if (rc == LUA_OK) {
         lua_pushstring(L, a->o->recipe);
         rc = lua_pcall(L, 1, 0, base);
+    }
+    if (a->o->params_only) {
+        lua_rawgetp(L, LUA_REGISTRYINDEX, &PARAMS_SENTINEL);
+        int listed = rc != LUA_OK && lua_rawequal(L, -1, -2);
+        lua_pop(L, 1);
+        if (listed) { a->rc = LUA_OK; return 0; }
+        if (rc == LUA_OK) {
+            printf("%s declares no parameters (S.params)\n", a->o->recipe);
+            a->rc = LUA_OK;
+            return 0;
+        }
+        a->rc = rc;
+        return 1;
     }
     if (rc == LUA_OK) {
         lua_getglobal(L, "require");
@@ -661,7 +687,9 @@ int strata_host_run(const strata_host_opts *o) {
     for (int i = 0; i < nroots; i++) free(roots[i]);
     free(roots);
     int committed = 0;
-    if (status == 0) {
+    if (status == 0 && o->params_only) {
+        strata_staging_abort(tx); /* `strata params` writes nothing */
+    } else if (status == 0) {
         strata_status c = strata_staging_commit(ctx, tx); /* ends tx, whatever the result */
         if (c == STRATA_OK) {
             committed = 1;

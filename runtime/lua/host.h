@@ -16,10 +16,16 @@ typedef struct strata_host_opts {
     int nallow_read;
     const char **allow_read;  /* --allow-read PATH: more places a sandboxed recipe may read */
     double timeout_seconds;   /* --timeout: > 0 stops the run after this long */
+    int params_only;          /* `strata params`: list S.params's parameters, run no stage, write nothing */
 } strata_host_opts;
 
 /* Runs the recipe; returns the process exit status (0 on success). Errors are
  * printed to stderr as "strata: FILE:LINE: cause" followed by a traceback. */
 int strata_host_run(const strata_host_opts *o);
+
+/* `strata help [NAME]`, `strata stubs DIR`, `strata doc --check|--write FILE`:
+ * a Lua state with the embedded library, no recipe; runs strata.tools[tool]
+ * with the arguments and returns its exit status. */
+int strata_host_tool(const char *tool, int argc, const char *const *argv);
 
 #endif

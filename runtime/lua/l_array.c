@@ -263,9 +263,10 @@ static size_t check_index(lua_State *L, const larray *a, int idx) {
 static int l_index(lua_State *L) {
     const larray *a = strata_lua_check_array(L, 1);
     if (lua_type(L, 2) != LUA_TNUMBER) {
-        luaL_getmetafield(L, 1, "methods");
+        /* the registry's method table: a missing name raises, naming the nearest */
+        if (luaL_getmetafield(L, 1, "methods") == LUA_TNIL) return 0;
         lua_pushvalue(L, 2);
-        lua_rawget(L, -2);
+        lua_gettable(L, -2);
         return 1;
     }
     size_t i = check_index(L, a, 2);
@@ -355,16 +356,18 @@ void strata_lua_open_array(lua_State *L) {
         {"__add", l_add}, {"__sub", l_sub}, {"__mul", l_mul}, {"__div", l_div}, {"__pow", l_pow},
         {"__unm", l_unm}, {"__len", l_len}, {"__index", l_index}, {"__newindex", l_newindex},
         {"__gc", l_gc}, {"__close", l_gc}, {"__tostring", l_tostring}, {NULL, NULL}};
+    /* declared in lua/strata/ops_array.lua, which installs them as the
+     * metatable's "methods" (l_index reads it) */
     static const luaL_Reg methods[] = {
-        {"pow", l_pow}, {"clamp", l_clamp}, {"min", l_min}, {"max", l_max}, {"remap", l_remap},
-        {"abs", l_abs}, {"component", l_component}, {"length", l_length}, {"sum", l_sum},
-        {"range", l_range}, {"map", l_map}, {"totable", l_totable}, {"components", l_components},
-        {"type", l_type}, {"add", l_add}, {"sub", l_sub}, {"mul", l_mul}, {"div", l_div}, {NULL, NULL}};
+        {"Array.pow", l_pow}, {"Array.clamp", l_clamp}, {"Array.min", l_min}, {"Array.max", l_max},
+        {"Array.remap", l_remap}, {"Array.abs", l_abs}, {"Array.component", l_component}, {"Array.length", l_length},
+        {"Array.sum", l_sum}, {"Array.range", l_range}, {"Array.map", l_map}, {"Array.totable", l_totable},
+        {"Array.components", l_components}, {"Array.type", l_type}, {"Array.add", l_add}, {"Array.sub", l_sub},
+        {"Array.mul", l_mul}, {"Array.div", l_div}, {NULL, NULL}};
     luaL_newmetatable(L, STRATA_ARRAY_MT);
     luaL_setfuncs(L, meta, 0);
-    luaL_newlib(L, methods);
-    lua_setfield(L, -2, "methods");
     lua_pop(L, 1);
+    strata_lua_register(L, methods);
     (void)l_new;
 }
 

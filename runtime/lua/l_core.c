@@ -15,92 +15,72 @@
 #include <sys/resource.h>
 
 int strata_lua_array_new(lua_State *L);
-int strata_lua_volume_from_mesh(lua_State *L);
-int strata_lua_volume_estimate(lua_State *L);
-int strata_lua_volume_load(lua_State *L);
 void strata_lua_push_saved(lua_State *L);
 
-/* grid{size = {x, z}, cells = {nx, nz}, center = {x, y, z}} */
+/* S.grid(o), S.heightmap(o): o is the registry's checked table (lua/strata/ops_core.lua) */
 static int l_grid(lua_State *L) {
-    luaL_checktype(L, 1, LUA_TTABLE);
-    strata_lua_check_keys(L, 1, "grid", STRATA_KEYS("size", "cells", "center"), 0);
-    double size[2] = {100, 100}, cells[2] = {100, 100}, c[3] = {0, 0, 0};
-    strata_lua_opt_vec(L, 1, "size", size, 2);
-    strata_lua_opt_vec(L, 1, "cells", cells, 2);
-    strata_lua_opt_vec(L, 1, "center", c, 3);
-    for (int k = 0; k < 3; k++)
-        if (!isfinite(c[k])) strata_lua_error(L, "grid: center must be finite");
-    for (int k = 0; k < 2; k++)
-        if (cells[k] != floor(cells[k]) || !(cells[k] >= 1) || cells[k] > 65535)
-            strata_lua_error(L, "grid: cells must be whole numbers from 1 to 65535 (got %f)", cells[k]);
-    strata_grid_opts o = {{(float)size[0], (float)size[1]}, {(int)cells[0], (int)cells[1]},
-                          {(float)c[0], (float)c[1], (float)c[2]}};
-    strata_geo *g = NULL;
-    if (strata_grid(strata_lua_ctx(L), &o, &g)) return strata_lua_raise(L);
-    strata_lua_push_geo(L, g);
+    strata_grid_opts o;
+    memset(&o, 0, sizeof o);
+    double cells[2];
+    strata_lua_get_vecf(L, 1, "size", o.size, 2);
+    strata_lua_get_vec(L, 1, "cells", cells, 2);
+    o.cells[0] = (int)cells[0];
+    o.cells[1] = (int)cells[1];
+    strata_lua_get_vecf(L, 1, "center", o.center, 3);
+    strata_geo **out = strata_lua_new_geo(L);
+    if (strata_grid(strata_lua_ctx(L), &o, out)) return strata_lua_raise(L);
     return 1;
 }
 
-/* heightmap{path = "x.png", size = {x, z}, height = {low, high}, center = {x, y, z}} */
 static int l_heightmap(lua_State *L) {
-    luaL_checktype(L, 1, LUA_TTABLE);
-    strata_lua_check_keys(L, 1, "heightmap", STRATA_KEYS("path", "size", "height", "center"), 0);
-    lua_getfield(L, 1, "path");
-    const char *path = lua_tostring(L, -1);
-    if (!path) strata_lua_error(L, "heightmap: 'path' (a grey PNG file) is required");
-    strata_lua_check_read(L, "heightmap", path);
-    double size[2] = {100, 100}, height[2] = {0, 10}, c[3] = {0, 0, 0};
-    strata_lua_opt_vec(L, 1, "size", size, 2);
-    strata_lua_opt_vec(L, 1, "height", height, 2);
-    strata_lua_opt_vec(L, 1, "center", c, 3);
-    strata_heightmap_opts o = {{(float)size[0], (float)size[1]}, {(float)height[0], (float)height[1]},
-                               {(float)c[0], (float)c[1], (float)c[2]}};
-    strata_geo *g = NULL;
-    if (strata_heightmap_png(strata_lua_ctx(L), path, &o, &g)) return strata_lua_raise(L);
-    strata_lua_push_geo(L, g);
+    const char *path = strata_lua_get_string(L, 1, "path");
+    strata_lua_check_read(L, "S.heightmap", path);
+    strata_heightmap_opts o;
+    memset(&o, 0, sizeof o);
+    strata_lua_get_vecf(L, 1, "size", o.size, 2);
+    strata_lua_get_vecf(L, 1, "height", o.height, 2);
+    strata_lua_get_vecf(L, 1, "center", o.center, 3);
+    strata_geo **out = strata_lua_new_geo(L);
+    if (strata_heightmap_png(strata_lua_ctx(L), path, &o, out)) return strata_lua_raise(L);
     return 1;
 }
 
-/* Reads a Lua list of {x, y, z} points at idx into a new geometry of a kind. */
-static strata_geo *points_from_table(lua_State *L, int idx, const char *key, strata_geo_kind kind) {
-    lua_Integer n = luaL_len(L, idx);
-    if (n > (1 << 26)) strata_lua_error(L, "%s: %d points is too many to pass as a table", key, (int)n);
-    strata_geo *g = strata_geo_new(kind, (size_t)n);
-    if (!g) strata_lua_error(L, "out of memory");
-    float *P = strata_geo_P_write(g);
+/* Fills a new geometry of a kind, in the userdata slot on top of the stack,
+ * from the registry-checked list of {x, y, z} at idx (finite numbers, plain tables). */
+static strata_geo *points_into(lua_State *L, int idx, strata_geo_kind kind, const char *what) {
+    lua_Integer n = (lua_Integer)lua_rawlen(L, idx);
+    if (n > (1 << 26)) strata_lua_error(L, "%s: %d points is too many to pass as a table", what, (int)n);
+    strata_geo **slot = lua_touserdata(L, -1);
+    *slot = strata_geo_new(kind, (size_t)n);
+    if (!*slot) strata_lua_error(L, "%s: out of memory", what);
+    float *P = strata_geo_P_write(*slot);
     for (lua_Integer i = 1; i <= n; i++) {
-        if (lua_rawgeti(L, idx, i) != LUA_TTABLE) { strata_geo_release(g); strata_lua_error(L, "%s: point %d must be a table {x, y, z}", key, (int)i); }
+        lua_rawgeti(L, idx, i);
         for (int k = 0; k < 3; k++) {
             lua_rawgeti(L, -1, k + 1);
-            int ok;
-            double v = lua_tonumberx(L, -1, &ok);
-            if (!ok || !isfinite(v)) { strata_geo_release(g); strata_lua_error(L, "%s: point %d coordinate %d must be a finite number", key, (int)i, k + 1); }
-            P[3 * (i - 1) + k] = (float)v;
+            P[3 * (i - 1) + k] = (float)lua_tonumber(L, -1);
             lua_pop(L, 1);
         }
         lua_pop(L, 1);
     }
-    return g;
+    strata_lua_geo_ready(L, -1);
+    return *slot;
 }
 
-/* mesh{points = {{x,y,z}...}, faces = {{1,2,3}, {1,3,4,5}...}} (1-based) */
+/* S.mesh(o): o.points a checked point list, o.faces a checked list of plain
+ * lists of whole numbers >= 1, 3 or more each (lua/strata/ops_core.lua) */
 static int l_mesh(lua_State *L) {
-    luaL_checktype(L, 1, LUA_TTABLE);
-    strata_lua_check_keys(L, 1, "mesh", STRATA_KEYS("points", "faces"), 0);
-    if (lua_getfield(L, 1, "points") != LUA_TTABLE) strata_lua_error(L, "mesh: 'points' must be a list of {x, y, z}");
-    strata_geo *g = points_from_table(L, lua_gettop(L), "mesh", STRATA_MESH);
-    strata_lua_push_geo(L, g); /* owned by Lua from here: errors below cannot leak it */
-    if (lua_getfield(L, 1, "faces") != LUA_TTABLE) strata_lua_error(L, "mesh: 'faces' must be a list of point lists");
+    lua_getfield(L, 1, "points");
+    int pt = lua_gettop(L);
+    lua_getfield(L, 1, "faces");
     int ft = lua_gettop(L);
-    /* raw lengths: a __len metamethod must not change a face between the
-     * counting pass and the filling pass */
+    strata_lua_new_geo(L);
+    strata_geo *g = points_into(L, pt, STRATA_MESH, "S.mesh");
     lua_Integer nf = (lua_Integer)lua_rawlen(L, ft);
     size_t nc = 0;
     for (lua_Integer f = 1; f <= nf; f++) {
-        if (lua_rawgeti(L, ft, f) != LUA_TTABLE) strata_lua_error(L, "mesh: face %d must be a list of point numbers", (int)f);
-        lua_Integer m = (lua_Integer)lua_rawlen(L, -1);
-        if (m < 3) strata_lua_error(L, "mesh: face %d has %d corners (3 or more needed)", (int)f, (int)m);
-        nc += (size_t)m;
+        lua_rawgeti(L, ft, f);
+        nc += lua_rawlen(L, -1);
         lua_pop(L, 1);
     }
     uint32_t *fs = lua_newuserdatauv(L, ((size_t)nf + 1) * 4, 0);
@@ -110,50 +90,47 @@ static int l_mesh(lua_State *L) {
     for (lua_Integer f = 1; f <= nf; f++) {
         lua_rawgeti(L, ft, f);
         lua_Integer m = (lua_Integer)lua_rawlen(L, -1);
-        if (c + (size_t)m > nc) strata_lua_error(L, "mesh: face %d changed while it was read", (int)f);
         for (lua_Integer k = 1; k <= m; k++) {
             lua_rawgeti(L, -1, k);
-            int ok;
-            lua_Integer p = lua_tointegerx(L, -1, &ok);
-            if (!ok || p < 1 || (size_t)p > g->npoints)
-                strata_lua_error(L, "mesh: face %d corner %d refers to point %s of %d", (int)f, (int)k,
-                                 lua_tostring(L, -1) ? lua_tostring(L, -1) : "?", (int)g->npoints);
+            lua_Integer p = lua_tointeger(L, -1);
+            if (p < 1 || (size_t)p > g->npoints)
+                strata_lua_error(L, "S.mesh: face %d corner %d refers to point %d of %d", (int)f, (int)k, (int)p,
+                                 (int)g->npoints);
             cp[c++] = (uint32_t)(p - 1);
             lua_pop(L, 1);
         }
         fs[f] = (uint32_t)c;
         lua_pop(L, 1);
     }
-    if (c != nc) strata_lua_error(L, "mesh: faces changed while they were read");
     if (strata_geo_set_faces(strata_lua_ctx(L), g, (size_t)nf, fs, cp, nc)) return strata_lua_raise(L);
-    lua_pop(L, 3);
+    lua_pop(L, 2);
     return 1;
 }
 
-/* points{{x,y,z}, ...} */
+/* S.points(o), S.curve(o): o.points checked; a curve has 2 or more (3 when closed) */
 static int l_points(lua_State *L) {
-    luaL_checktype(L, 1, LUA_TTABLE);
-    strata_lua_push_geo(L, points_from_table(L, 1, "points", STRATA_POINTS));
+    lua_getfield(L, 1, "points");
+    strata_lua_new_geo(L);
+    points_into(L, 2, STRATA_POINTS, "S.points");
     return 1;
 }
 
-/* curve{{x,y,z}, ..., closed = bool} */
 static int l_curve(lua_State *L) {
-    luaL_checktype(L, 1, LUA_TTABLE);
-    strata_lua_check_keys(L, 1, "curve", STRATA_KEYS("closed"), 1);
-    int closed = strata_lua_opt_bool(L, 1, "closed", 0); /* before the geometry exists: may raise */
-    strata_geo *g = points_from_table(L, 1, "curve", STRATA_CURVE);
+    int closed = strata_lua_get_bool(L, 1, "closed");
+    lua_getfield(L, 1, "points");
+    strata_lua_new_geo(L);
+    strata_geo *g = points_into(L, 2, STRATA_CURVE, "S.curve");
     g->closed = closed;
-    strata_lua_push_geo(L, g);
     return 1;
 }
 
+/* S.load(path): path checked and resolved against the recipe's folder */
 static int l_load(lua_State *L) {
-    strata_geo *g = NULL;
     const char *path = luaL_checkstring(L, 1);
-    strata_lua_check_read(L, "load", path);
-    if (strata_load(strata_lua_ctx(L), path, &g)) return strata_lua_raise(L);
-    strata_lua_push_geo(L, g);
+    strata_lua_check_read(L, "S.load", path);
+    strata_geo **out = strata_lua_new_geo(L);
+    if (strata_load(strata_lua_ctx(L), path, out)) return strata_lua_raise(L);
+    strata_lua_geo_ready(L, -1);
     return 1;
 }
 
@@ -228,9 +205,15 @@ static void hash_value(lua_State *L, strata_hasher *h, int idx, int depth) {
             strata_hash_u64(h, (uint64_t)a->type); /* int and float zeros differ */
             strata_hash_update(h, a->buf->data, a->buf->bytes);
         } else if (luaL_testudata(L, idx, STRATA_VOLUME_MT)) {
-            strata_hash_u64(h, strata_volume_hash(((lvolume *)lua_touserdata(L, idx))->v));
+            const strata_volume *v = ((lvolume *)lua_touserdata(L, idx))->v;
+            uint64_t vh;
+            if (!v) strata_lua_error(L, "hash: released strata.Volume");
+            if (strata_volume_hash(strata_lua_ctx(L), v, &vh) != STRATA_OK) strata_lua_raise(L);
+            strata_hash_u64(h, vh);
         } else {
-            strata_hash_u64(h, strata_geo_hash(strata_lua_check_geo(L, idx)));
+            uint64_t gh;
+            if (strata_geo_hash(strata_lua_ctx(L), strata_lua_check_geo(L, idx), &gh) != STRATA_OK) strata_lua_raise(L);
+            strata_hash_u64(h, gh);
         }
         break;
     }
@@ -268,10 +251,12 @@ static int l_peak_memory(lua_State *L) {
     return 1;
 }
 
-/* preview(path, meshes_table [, {width, height, azimuth, elevation, colour}]) */
+/* preview(path, meshes, opts): opts is the registry's checked table of
+ * S.preview's options (lua/strata/init.lua); angles are used as given, 0 too. */
 static int l_preview(lua_State *L) {
     const char *path = luaL_checkstring(L, 1);
     luaL_checktype(L, 2, LUA_TTABLE);
+    luaL_checktype(L, 3, LUA_TTABLE);
     strata_lua_check_write(L, "preview", path);
     lua_Integer n = luaL_len(L, 2);
     if (n > 1024) strata_lua_error(L, "preview: at most 1024 meshes");
@@ -284,12 +269,12 @@ static int l_preview(lua_State *L) {
         lua_pop(L, 1); /* still referenced by the table */
     }
     strata_preview_opts o = {0};
-    strata_lua_check_keys(L, 3, "preview", STRATA_KEYS("width", "height", "azimuth", "elevation", "colour"), 0);
-    o.width = strata_lua_opt_integer(L, 3, "width", 1280);
-    o.height = strata_lua_opt_integer(L, 3, "height", 720);
-    o.azimuth_deg = (float)strata_lua_opt_number(L, 3, "azimuth", 35);
-    o.elevation_deg = (float)strata_lua_opt_number(L, 3, "elevation", 35);
-    o.use_colour = strata_lua_opt_bool(L, 3, "colour", 1);
+    o.width = (int)strata_lua_get_integer(L, 3, "width");
+    o.height = (int)strata_lua_get_integer(L, 3, "height");
+    o.azimuth_deg = (float)strata_lua_get_number(L, 3, "azimuth");
+    o.elevation_deg = (float)strata_lua_get_number(L, 3, "elevation");
+    o.use_colour = strata_lua_get_bool(L, 3, "colour");
+    o.angles_given = 1;
     if (strata_preview_png(strata_lua_ctx(L), meshes, (size_t)n, &o, path)) return strata_lua_raise(L);
     return 0;
 }
@@ -337,18 +322,24 @@ static int l_warn(lua_State *L) {
 }
 
 int luaopen_strata_core(lua_State *L) {
+    /* internal: used by lua/strata (and benchmarks), not part of S */
     static const luaL_Reg fns[] = {
-        {"grid", l_grid}, {"heightmap", l_heightmap}, {"mesh", l_mesh}, {"points", l_points}, {"curve", l_curve}, {"load", l_load},
-        {"array", strata_lua_array_new}, {"hash", l_hash}, {"rng", l_rng}, {"threads", l_threads},
-        {"now", l_now}, {"peak_memory", l_peak_memory}, {"preview", l_preview}, {"saved", l_saved}, {"where", l_where}, {"error", l_error},
-        {"warn", l_warn}, {"run", l_run}, {"typeof", strata_lua_typeof}, {"set_methods", strata_lua_set_methods}, {"abspath", strata_lua_abspath}, {"mkdirs", l_mkdirs}, {"volume_from_mesh", strata_lua_volume_from_mesh},
-        {"volume_estimate", strata_lua_volume_estimate}, {"volume_load", strata_lua_volume_load}, {NULL, NULL}};
-    strata_lua_open_geo(L);
-    strata_lua_open_array(L);
-    strata_lua_open_volume(L);
+        {"threads", l_threads}, {"now", l_now}, {"peak_memory", l_peak_memory}, {"preview", l_preview}, {"saved", l_saved}, {"where", l_where}, {"error", l_error},
+        {"warn", l_warn}, {"run", l_run}, {"typeof", strata_lua_typeof}, {"set_methods", strata_lua_set_methods}, {"abspath", strata_lua_abspath}, {"_retain", strata_lua_retain}, {"mkdirs", l_mkdirs}, {NULL, NULL}};
     luaL_newlib(L, fns);
-    /* each family of operations adds its functions to this table and its
-     * methods to the shared geometry methods (registry "strata.geo_methods") */
+    strata_lua_open_array(L); /* Array.*: lua/strata/ops_array.lua */
+    /* the geometry methods go into this table (Geometry.*, Mesh.*: lua/strata/ops_geo.lua) */
+    strata_lua_open_geo(L);
+    /* declared in lua/strata/ops_core.lua */
+    static const luaL_Reg ops[] = {
+        {"S.grid", l_grid}, {"S.heightmap", l_heightmap}, {"S.mesh", l_mesh}, {"S.points", l_points},
+        {"S.curve", l_curve}, {"S.load", l_load}, {"S.array", strata_lua_array_new}, {"S.hash", l_hash},
+        {"S.rng", l_rng}, {"S.threads", l_threads}, {NULL, NULL}};
+    strata_lua_register(L, ops);
+    /* the volume bindings go into this table (S.volume.*, Volume.*) */
+    strata_lua_open_volume(L);
+    /* each family of operations registers its functions in this table under
+     * their implementation names ("Mesh.crop", "S.stamp") */
     strata_lua_open_curve(L);
     strata_lua_open_rays(L);
     strata_lua_open_surface(L);

@@ -289,3 +289,12 @@ int strata_lua_abspath(lua_State *L) {
     free(r);
     return 1;
 }
+
+int strata_lua_retain(lua_State *L) {
+    const strata_geo *g = strata_lua_check_geo(L, 1);
+    strata_geo **out = strata_lua_new_geo(L);
+    *out = strata_geo_clone(g);
+    if (!*out) return strata_lua_error(L, "out of memory");
+    strata_lua_geo_ready(L, -1);
+    return 1;
+}

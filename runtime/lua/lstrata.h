@@ -30,6 +30,7 @@ typedef struct larray {
 
 /* The context of this Lua state (created by the host). */
 strata_context *strata_lua_ctx(lua_State *L);
+void strata_lua_set_ctx(lua_State *L, strata_context *ctx);
 /* Raises a Lua error "file:line: message" where file:line is the innermost
  * frame of the user's recipe (frames of the embedded library are skipped). */
 int strata_lua_error(lua_State *L, const char *fmt, ...);
@@ -95,6 +96,8 @@ void strata_lua_register(lua_State *L, const luaL_Reg *fns);
 int strata_lua_typeof(lua_State *L);
 int strata_lua_set_methods(lua_State *L);
 int strata_lua_abspath(lua_State *L);
+/* _retain(mesh) -> a new userdata holding a copy-on-write clone (what a preview keeps) */
+int strata_lua_retain(lua_State *L);
 
 /* Userdata first, object second (liolib's order): push the empty userdata,
  * pass its slot as the out-parameter of the core call, then mark it ready.
@@ -138,6 +141,9 @@ void strata_lua_text_only(lua_State *L);
 /* Pushes the sandbox's environment for the recipe's chunks: made by the first
  * call (after strata_lua_text_only and strata_lua_set_sandbox), then the same. */
 void strata_lua_push_sandbox_env(lua_State *L);
+
+/* package.preload: strata.core and the embedded lua/strata modules (host.c) */
+void strata_lua_preload(lua_State *L);
 
 /* the raw C module "strata.core" */
 int luaopen_strata_core(lua_State *L);

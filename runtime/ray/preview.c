@@ -396,8 +396,8 @@ strata_status strata_render_preview(strata_context *ctx, const strata_geo *const
     if (o.width > PREVIEW_MAX_SIDE || o.height > PREVIEW_MAX_SIDE)
         return strata_fail(ctx, STRATA_ERR_INVALID, "preview: size %dx%d is outside 1..%d per side", o.width,
                            o.height, PREVIEW_MAX_SIDE);
-    float azimuth = o.azimuth_deg != 0.0f ? o.azimuth_deg : PREVIEW_DEFAULT_AZIMUTH_DEG;
-    float elevation = o.elevation_deg != 0.0f ? o.elevation_deg : PREVIEW_DEFAULT_ELEVATION_DEG;
+    float azimuth = o.azimuth_deg != 0.0f || o.angles_given ? o.azimuth_deg : PREVIEW_DEFAULT_AZIMUTH_DEG;
+    float elevation = o.elevation_deg != 0.0f || o.angles_given ? o.elevation_deg : PREVIEW_DEFAULT_ELEVATION_DEG;
     if (!isfinite(azimuth) || !isfinite(elevation))
         return strata_fail(ctx, STRATA_ERR_INVALID, "preview: camera angles must be finite");
 

@@ -17,6 +17,7 @@ typedef struct strata_preview_opts {
     float azimuth_deg;      /* camera direction around +Y; 0 = default 35 */
     float elevation_deg;    /* above the horizon; 0 = default 35 */
     int use_colour;         /* 1: shade vertex/point colour "Cd" when present */
+    int angles_given;       /* 1: the two angles are used as given, 0 included (the Lua layer) */
 } strata_preview_opts;
 
 /* Renders meshes (an array of n) shaded by their normals (and "Cd" when present

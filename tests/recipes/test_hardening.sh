@@ -32,7 +32,7 @@ check "a caught error names the output folder" "$bin" run "$tmp/pcall_path.lua" 
 
 # NaN is spelled NaN, never -nan
 printf 'local S = require "strata"\nS.grid { size = {0/0, 1}, cells = {1, 1} }\n' > "$tmp/nan.lua"
-expect_fail "NaN in a message" "got NaN x 1" -- "$bin" run "$tmp/nan.lua" --out "$tmp/o"
+expect_fail "NaN in a message" "option 'size'[1] must be a finite number, got NaN" -- "$bin" run "$tmp/nan.lua" --out "$tmp/o"
 
 # --timeout without the sandbox; its value is checked
 printf 'local S = require "strata"\nlocal x = 0\nwhile true do x = x + 1 end\n' > "$tmp/spin.lua"
