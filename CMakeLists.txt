@@ -65,6 +65,18 @@ add_executable(strata runtime/cli/main.c)
 target_link_libraries(strata PRIVATE strata_lua)
 set_target_properties(strata PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+# ---- LuaCATS stubs for lua-language-server, written by the binary from the
+# operation registry (`strata stubs DIR`), so they never drift from the code ----
+set(STRATA_STUBS ${CMAKE_BINARY_DIR}/stubs/strata.lua)
+add_custom_command(OUTPUT ${STRATA_STUBS}
+  COMMAND $<TARGET_FILE:strata> stubs ${CMAKE_BINARY_DIR}/stubs
+  DEPENDS strata
+  COMMENT "LuaCATS stubs from the operation registry")
+add_custom_target(strata_stubs ALL DEPENDS ${STRATA_STUBS})
+include(GNUInstallDirs)
+install(TARGETS strata RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${STRATA_STUBS} DESTINATION ${CMAKE_INSTALL_DATADIR}/strata/stubs)
+
 # ---- benchmarks ----
 file(GLOB STRATA_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.c)
 foreach(src ${STRATA_BENCH_SOURCES})

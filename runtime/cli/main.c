@@ -9,6 +9,12 @@ static void usage(FILE *f) {
     fprintf(f,
             "usage: strata [run] [RECIPE] [options]\n"
             "  Runs a Lua recipe (default recipes/canyon.lua); outputs go to out/<recipe name>/.\n"
+            "       strata help [OPERATION]   the operations by kind, or one in full (strata help mesh:displace)\n"
+            "       strata params RECIPE [-p key=value ...]\n"
+            "                                 the recipe's parameters: name, type, default, value, comment\n"
+            "       strata stubs DIR          write DIR/strata.lua, type annotations for lua-language-server\n"
+            "       strata doc --check|--write FILE\n"
+            "                                 check or regenerate the reference part of docs/lua-api.md\n"
             "options:\n"
             "  --out DIR            output folder (default out/<recipe name>)\n"
             "  -p key.path=value    override a parameter declared with S.params (repeatable)\n"
@@ -32,7 +38,12 @@ int main(int argc, char **argv) {
     const char **params = calloc((size_t)argc + 1, sizeof *params);
     const char **allow = calloc((size_t)argc + 1, sizeof *allow);
     int i = 1;
+    if (argc >= 2 && (!strcmp(argv[1], "help") || !strcmp(argv[1], "stubs") || !strcmp(argv[1], "doc"))) {
+        free(params); free(allow);
+        return strata_host_tool(argv[1], argc - 2, (const char *const *)argv + 2);
+    }
     if (i < argc && strcmp(argv[i], "run") == 0) i++;
+    else if (i < argc && strcmp(argv[i], "params") == 0) { o.params_only = 1; i++; }
     int have_recipe = 0;
     for (; i < argc; i++) {
         const char *a = argv[i];
