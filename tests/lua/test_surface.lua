@@ -39,9 +39,15 @@ T.check(far:point_count() == 8 and rf.merged == 0, "points farther than the dist
 local all, ra = fused:fuse { distance = 1.5 }
 T.check(all:point_count() == 1 and all:face_count() == 0 and ra.removed_faces == 12, "degenerate faces removed")
 
-T.raises(function() soup:fuse { distanse = 1 } end, "unknown option 'distanse'")
-T.raises(function() soup:fuse { distance = -1 } end, "distance must be")
-T.raises(function() soup:fuse { distance = 0 } end, "distance must be > 0")
+T.raises(function() soup:fuse { distanse = 1 } end, "mesh:fuse: unknown option 'distanse' (did you mean 'distance'?) (known: distance)")
+T.raises(function() soup:fuse { distance = -1 } end, "mesh:fuse: option 'distance' must be more than 0, got -1")
+-- an explicit 0 is a value, not "the default": refused rather than silently fused at the default distance
+T.raises(function() soup:fuse { distance = 0 } end, "mesh:fuse: option 'distance' must be more than 0, got 0")
+T.raises(function() soup:fuse { distance = 1e-50 } end, "option 'distance' (1e-50 m) is too small for a float; leave it out for the default")
+T.raises(function() soup:fuse { distance = "1" } end, "option 'distance' must be a number, got \"1\"")
+T.raises(function() soup:fuse(0.1) end, "mesh:fuse: expected a table of options {distance}, got 0.1")
+local nofaces = S.points { {0, 0, 0}, {1, 0, 0} }
+T.raises(function() nofaces:fuse() end, "strata.Points has no method 'fuse'")
 
 -- keep_sourced: an extruded terrain keeps only its top
 local grid = S.grid { size = {10, 10}, cells = {10, 10} }
@@ -74,11 +80,33 @@ T.check(k3:hash() == k2:hash(), "map form equals the ordered list in sorted orde
 local _, rdef = solid:keep_sourced { terrain = grid }
 T.check(rdef.tolerance > 0, "default tolerance")
 
-T.raises(function() solid:keep_sourced({ terrain = grid }, { tolerence = 1 }) end, "unknown option 'tolerence'")
-T.raises(function() solid:keep_sourced { terrain = grid, tolerance = 1 } end, "options go in a second table")
-T.raises(function() solid:keep_sourced { { "terrain", 3 } } end, "must be a strata.Mesh")
-T.raises(function() solid:keep_sourced { { "a", grid }, { "a", grid } } end, "given twice")
-T.raises(function() solid:keep_sourced {} end, "no sources given")
-T.raises(function() solid:keep_sourced({ terrain = grid }, { tolerance = -1 }) end, "tolerance must be")
+T.raises(function() solid:keep_sourced({ terrain = grid }, { tolerence = 1 }) end,
+  "mesh:keep_sourced: unknown option 'tolerence' (did you mean 'tolerance'?) (known: tolerance)")
+T.raises(function() solid:keep_sourced { terrain = grid, tolerance = 1 } end,
+  "mesh:keep_sourced: source 'tolerance' must be a strata.Mesh or a list of them, got 1 (options go in a second table")
+T.raises(function() solid:keep_sourced { { "terrain", 3 } } end, "mesh:keep_sourced: source 'terrain' must be a strata.Mesh or a list of them, got 3")
+T.raises(function() solid:keep_sourced { { "terrain", { grid, 3 } } } end, "source 'terrain': item 2 must be a strata.Mesh, got 3")
+T.raises(function() solid:keep_sourced { terrain = {} } end, "source 'terrain' has an empty mesh list")
+T.raises(function() solid:keep_sourced { { "a", grid }, { "a", grid } } end, "mesh:keep_sourced: source name 'a' is given twice")
+T.raises(function() solid:keep_sourced {} end, "mesh:keep_sourced: no sources given")
+T.raises(function() solid:keep_sourced { { "a", grid }, b = grid } end, "the source list mixes list entries with other keys")
+T.raises(function() solid:keep_sourced { { 1, grid } } end, "source 1 needs a name string first")
+T.raises(function() solid:keep_sourced { grid } end, "source 1 must be a table {name, mesh_or_list}, got a strata.Mesh")
+T.raises(function() solid:keep_sourced { [true] = grid } end, "source names must be strings")
+T.raises(function() solid:keep_sourced(grid) end, "mesh:keep_sourced: argument 1 (sources) must be a table")
+T.raises(function() solid:keep_sourced({ terrain = grid }, { tolerance = -1 }) end, "mesh:keep_sourced: option 'tolerance' must be more than 0, got -1")
+-- an explicit 0 is a value: refused, never read as the default
+T.raises(function() solid:keep_sourced({ terrain = grid }, { tolerance = 0 }) end, "mesh:keep_sourced: option 'tolerance' must be more than 0, got 0")
+local released = S.grid { size = {10, 10}, cells = {2, 2} }
+do local _ <close> = released end
+T.raises(function() solid:keep_sourced { terrain = released } end, "source 'terrain' has a released mesh")
+
+-- a parameter view (S.params: a read-only proxy with __index, __pairs, __len)
+-- works as the source list, in both forms, and inside an entry
+local P = S.params { list = { { "terrain", { grid } }, { name = "tunnel", box } }, map = { tunnel = box, terrain = grid } }
+local kv, rv = both:keep_sourced(P.list, { tolerance = 0.5 })
+T.check(kv:hash() == k2:hash() and rv.order[2] == "tunnel" and rv.counts.tunnel == 1, "a parameter view as the ordered list")
+local km, rm = both:keep_sourced(P.map, { tolerance = 0.5 })
+T.check(km:hash() == k3:hash() and rm.order[1] == "terrain", "a parameter view as the name map")
 
 T.done()
