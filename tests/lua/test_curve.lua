@@ -1,7 +1,6 @@
 -- The curve surface: smooth, resample, sweep, length, the built-in profiles,
 -- per-point width/tilt through g:set, and errors that name this file and line.
 local S = require "strata"
-local core = require "strata.core"
 local T = dofile "tests/lua/testlib.lua"
 
 local function line() return debug.getinfo(2, "l").currentline end
@@ -34,7 +33,7 @@ T.near(rs:attr("width")[6], 2, 1e-6, "width interpolated by arc length")
 
 -- sweep a flat strip: faces up, u/v, groups, normals
 local road = S.curve { {0,0,0}, {0,0,20}, {10,0,40} }:smooth { segments = 8 }:resample { spacing = 2 }
-local flat = core.profile_flat { width = 6 }
+local flat = S.profile.flat { width = 6 }
 T.check(tostring(flat) == "strata.Curve: 2 points, open")
 local m = road:sweep(flat)
 T.check(m:kind() == "mesh" and m:has("uv", "vertex") and m:has("N", "point") and m:has("group:side", "face"))
@@ -55,38 +54,64 @@ T.near(thi[2] - tlo[2], 6, 1e-5, "tilt 90 stands the strip on its side")
 
 -- closed solids
 local tube = S.curve { {0,0,0}, {0,2,10}, {5,2,20} }:smooth { segments = 8 }
-  :sweep(core.profile_circle { radius = 1, segments = 16 }, { caps = true })
+  :sweep(S.profile.circle { radius = 1, segments = 16 }, { caps = true })
 T.check(tube:edges().closed and tube:signed_volume() > 0, "capped tube is a closed solid")
 local torus = S.curve { {10,0,0}, {0,0,10}, {-10,0,0}, {0,0,-10}, closed = true }:smooth { segments = 16 }
-  :sweep(core.profile_circle {})
+  :sweep(S.profile.circle {})
 T.check(torus:edges().closed and torus:signed_volume() > 0, "torus")
-local arch = S.curve { {0,0,0}, {0,0,8} }:sweep(core.profile_arch { width = 10, height = 6, thickness = 1 }, { caps = true })
+local arch = S.curve { {0,0,0}, {0,0,8} }:sweep(S.profile.arch { width = 10, height = 6, thickness = 1 }, { caps = true })
 T.check(arch:edges().closed and not arch:has_nonfinite(), "arch solid")
-local bank = core.profile_u { width = 8, bank_height = 2, bank_width = 3 }
+local bank = S.profile.u { width = 8, bank_height = 2, bank_width = 3 }
 local bx1, by1 = bank:point(1)
 T.check(#bank == 4 and bx1 == -7 and by1 == 2, "U profile: banks up each side")
 T.check(#road:sweep(bank) > 0)
 
--- errors name this file and line
-T.raises(function() return m:sweep(flat) end, "sweep: expected a strata.Curve, got strata.Mesh")
+-- errors name this file and line, in the registry's wording
+T.raises(function() return m:sweep(flat) end, "strata.Mesh has no method 'sweep' (it is a method of strata.Curve)")
 T.raises(function() return m:sweep(flat) end, "test_curve.lua:" .. line() .. ":")
-T.raises(function() return road:sweep(m) end, "sweep: profile: expected a strata.Curve, got strata.Mesh")
-T.raises(function() return m:smooth {} end, "smooth: expected a strata.Curve")
-T.raises(function() return m:length() end, "length: expected a strata.Curve")
-T.raises(function() return c:smooth { method = "spline" } end, "unknown method 'spline' (catmull-rom, bezier)")
-T.raises(function() return c:smooth { segs = 4 } end, "smooth: unknown option 'segs' (known: method, segments)")
-T.raises(function() return c:resample {} end, "resample: 'spacing' (metres) is required")
-T.raises(function() return c:resample { spacing = -1 } end, "'spacing' must be a positive number")
-T.raises(function() return road:sweep(flat, { cap = true }) end, "sweep: unknown option 'cap' (known: caps)")
-T.raises(function() return S.curve { {0,0,0} }:smooth() end, "at least 2 points (got 1)")
+T.raises(function() return road:sweep(m) end, "curve:sweep: argument 1 (profile) must be a strata.Curve, got a strata.Mesh")
+T.raises(function() return road:sweep() end, "curve:sweep: argument 1 (profile) is missing")
+-- smooth is a Curve method: a mesh has none (a future mesh smooth cannot collide)
+T.raises(function() return m:smooth {} end, "strata.Mesh has no method 'smooth' (it is a method of strata.Curve")
+T.raises(function() return m:smooth {} end, "test_curve.lua:" .. line() .. ":")
+T.raises(function() return c.smooth(m, {}) end, "curve:smooth: expected a strata.Curve to call it on")
+T.raises(function() return m:length() end, "strata.Mesh has no method 'length' (it is a method of strata.Curve)")
+T.raises(function() return c:smooth { method = "spline" } end,
+  "curve:smooth: option 'method' must be one of catmull-rom, bezier, got \"spline\"")
+T.raises(function() return c:smooth { segs = 4 } end,
+  "curve:smooth: unknown option 'segs' (known: method, segments)")
+T.raises(function() return c:smooth { segments = 0 } end, "curve:smooth: option 'segments' must be a whole number from 1 to 1024, got 0")
+T.raises(function() return c:smooth { segments = 1.5 } end, "curve:smooth: option 'segments' must be a whole number")
+T.raises(function() return c:resample {} end, "curve:resample: option 'spacing' is required")
+T.raises(function() return c:resample { spacing = -1 } end, "curve:resample: option 'spacing' must be more than 0, got -1")
+T.raises(function() return c:resample { spacing = 0 } end, "curve:resample: option 'spacing' must be more than 0, got 0")
+T.raises(function() return c:resample { spacing = 0 / 0 } end, "curve:resample: option 'spacing' must be a finite number")
+T.raises(function() return c:length(1) end, "curve:length: takes 0 arguments; got 1")
+T.raises(function() return road:sweep(flat, { cap = true }) end, "curve:sweep: unknown option 'cap' (did you mean 'caps'?) (known: caps)")
+T.raises(function() return road:sweep(flat, { caps = 1 }) end, "curve:sweep: option 'caps' must be true or false, got 1")
+T.raises(function() return S.curve { {0,0,0} }:smooth() end, "at least 2 points")
 T.raises(function() return S.curve { {0,0,0}, {1,0,0}, {1,0,0} }:sweep(flat) end,
   "sweep: path: points 2 and 3 coincide")
 local bow = S.curve { {0,0,0}, {1,1,0}, {1,0,0}, {0,1,0}, closed = true }
 T.raises(function() return road:sweep(bow) end, "segments 1 (points 1-2) and 3 (points 3-4) cross")
-T.raises(function() return core.profile_circle { radius = 0 } end, "'radius' must be a positive number")
-T.raises(function() return core.profile_arch { thickness = 5 } end, "profile_arch: thickness 5")
-T.raises(function() return core.profile_flat { width = 1, height = 2 } end, "profile_flat: unknown option 'height'")
+T.raises(function() return S.profile.circle { radius = 0 } end, "S.profile.circle: option 'radius' must be more than 0, got 0")
+T.raises(function() return S.profile.circle { segments = 2 } end, "S.profile.circle: option 'segments' must be a whole number from 3 to 4096, got 2")
+T.raises(function() return S.profile.flat { segments = 0 } end, "S.profile.flat: option 'segments' must be a whole number from 1 to 4096, got 0")
+T.raises(function() return S.profile.u { bank_height = 0 } end, "S.profile.u: option 'bank_height' must be more than 0, got 0")
+T.raises(function() return S.profile.arch { thickness = 5 } end,
+  "S.profile.arch: thickness (5) must be less than half the width (5) and the height (6)")
+T.raises(function() local _ = S.profile.arch { thickness = 5 } end, "test_curve.lua:" .. line() .. ":")
+T.raises(function() return S.profile.arch { segments = 1 } end, "S.profile.arch: option 'segments' must be a whole number from 2 to 4096, got 1")
+T.raises(function() return S.profile.flat { width = 1, height = 2 } end, "S.profile.flat: unknown option 'height'")
 T.raises(function() return c:set("width", S.array { 1, -1, 1 }):sweep(flat) end, "'width' at point 2 is -1")
+-- a released (<close>d) curve is refused by name, not with Lua's "bad argument"
+local gone
+do
+  local tmp <close> = S.curve { {0,0,0}, {1,0,0} }
+  gone = tmp
+end
+T.raises(function() return gone:length() end, "curve:length: the curve has been released")
+T.raises(function() return road:sweep(gone) end, "curve:sweep: the profile has been released")
 local ok, err = pcall(function() return S.curve { {0,0,0}, {0,0,0} }:length() end)
 T.check(not ok and tostring(err):find("test_curve.lua:" .. (line() - 1) .. ":", 1, true) ~= nil, tostring(err))
 
