@@ -124,8 +124,9 @@ int main(int argc, char **argv) {
         t0 = strata_now();
         if (strata_stamp(ctx, terrain, targets, 1, &so, &out, &rep)) return fail(ctx, "stamp");
         total[r] = strata_now() - t0;
-        hash = strata_geo_hash(out);
+        strata_status hs = strata_geo_hash(ctx, out, &hash);
         strata_geo_release(out);
+        if (hs) return fail(ctx, "hash");
     }
     double b = bench_median(build, REPEATS), t = bench_median(total, REPEATS);
     printf("{\"bench\":\"stamp\",\"threads\":%d,\"terrain_points\":%zu,\"path_triangles\":%zu,\"path_length_m\":%.0f,"

@@ -44,7 +44,12 @@ static int run_case(strata_context *ctx, const bench_case *c, int last) {
         build[r] = rep.build_s;
         faces = out->nfaces;
         points = out->npoints;
-        uint64_t h = strata_geo_hash(out);
+        uint64_t h;
+        if (strata_geo_hash(ctx, out, &h)) {
+            strata_geo_release(out);
+            fprintf(stderr, "bench_subdiv: %s: %s\n", c->name, strata_last_error(ctx));
+            return 1;
+        }
         if (r > 0 && h != hash) same = 0;
         hash = h;
         strata_geo_release(out);

@@ -885,15 +885,19 @@ double strata_volume_band(const strata_volume *v) { return v ? v->band : 0; }
 
 uint64_t strata_volume_memory_bytes(const strata_volume *v) { return v ? v->memory : 0; }
 
-uint64_t strata_volume_hash(const strata_volume *v) {
-    if (!v) return 0;
+strata_status strata_volume_hash(strata_context *ctx, const strata_volume *v, uint64_t *out) {
+    const char *what = "volume.hash";
+    if (out) *out = 0;
+    if (!v || !out) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: volume or result missing", what);
     strata_volume *mv = const_cast<strata_volume *>(v); /* the lazily computed cache only */
-    try {
+    /* grid_hash only reads the tree, but call_once may still throw (it is
+     * allowed to report a system error); guarded turns that into a status,
+     * and a throw leaves the flag unset, so the next call tries again. */
+    return guarded(ctx, what, [&]() -> strata_status {
         std::call_once(mv->hash_once, [mv] { mv->hash = grid_hash(*mv->grid); });
-    } catch (...) {
-        return 0; /* grid_hash only reads memory; cannot happen in practice */
-    }
-    return mv->hash;
+        *out = mv->hash;
+        return STRATA_OK;
+    });
 }
 
 strata_status strata_volume_to_mesh(strata_context *ctx, const strata_volume *v, const strata_to_mesh_opts *o,
@@ -1065,7 +1069,9 @@ strata_status strata_volume_save(strata_context *ctx, const strata_volume *v, co
         copy->setName(kGridName);
         copy->setGridClass(openvdb::GRID_LEVEL_SET);
         copy->insertMeta(kBandMeta, openvdb::DoubleMetadata(v->band));
-        uint64_t hash = strata_volume_hash(v);
+        uint64_t hash;
+        strata_status hs = strata_volume_hash(ctx, v, &hash); /* the file's UUID */
+        if (hs != STRATA_OK) return hs;
         tmp = temp_path_beside(path);
         in_arena(strata_context_threads(ctx), [&] {
             openvdb::io::File file(tmp);

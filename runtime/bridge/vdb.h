@@ -56,7 +56,9 @@ double strata_volume_voxel_size(const strata_volume *v);
 void strata_volume_bounds(const strata_volume *v, double min[3], double max[3]);
 double strata_volume_band(const strata_volume *v); /* half-width in voxels */
 uint64_t strata_volume_memory_bytes(const strata_volume *v);
-uint64_t strata_volume_hash(const strata_volume *v);
+/* Content hash (XXH64) of the grid, computed once and cached, written to *out.
+ * Fails (message in ctx, *out = 0) rather than return a hash that could be real. */
+strata_status strata_volume_hash(strata_context *ctx, const strata_volume *v, uint64_t *out);
 
 typedef struct strata_to_mesh_opts {
     double isovalue;     /* metres; 0 = surface */

@@ -6,6 +6,33 @@
 #include "geo/crop.h"
 #include "geo/fuse.h"
 
+strata_status strata_mesh_keep_faces(strata_context *ctx, const strata_geo *mesh, const unsigned char *keep,
+                                     const char *what, strata_geo **out) {
+    *out = NULL;
+    if (mesh->kind != STRATA_MESH) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: needs a mesh", what);
+    const uint32_t *fs = strata_geo_face_start(mesh), *cp = strata_geo_corners(mesh);
+    uint32_t *map = strata_malloc((mesh->npoints ? mesh->npoints : 1) * sizeof *map);
+    if (!map) return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", what);
+    for (size_t i = 0; i < mesh->npoints; i++) map[i] = UINT32_MAX;
+    for (size_t f = 0; f < mesh->nfaces; f++) {
+        if ((f & 0xffff) == 0xffff) {
+            strata_status st = strata_check_stop(ctx, what);
+            if (st) {
+                strata_free(map);
+                return st;
+            }
+        }
+        if (keep[f])
+            for (uint32_t k = fs[f]; k < fs[f + 1]; k++) map[cp[k]] = 0;
+    }
+    uint32_t next = 0; /* kept points keep their order */
+    for (size_t i = 0; i < mesh->npoints; i++)
+        if (map[i] == 0) map[i] = next++;
+    strata_status s = strata_mesh_remap(ctx, mesh, map, next, keep, NULL, out);
+    strata_free(map);
+    return s;
+}
+
 strata_status strata_mesh_crop_xz(strata_context *ctx, const strata_geo *mesh, const float min_xz[2],
                                   const float max_xz[2], strata_geo **out) {
     *out = NULL;
@@ -15,19 +42,12 @@ strata_status strata_mesh_crop_xz(strata_context *ctx, const strata_geo *mesh, c
     const float *P = strata_geo_P(mesh);
     const uint32_t *fs = strata_geo_face_start(mesh), *cp = strata_geo_corners(mesh);
     unsigned char *keep = strata_calloc(mesh->nfaces ? mesh->nfaces : 1, 1);
-    uint32_t *map = strata_malloc((mesh->npoints ? mesh->npoints : 1) * sizeof *map);
-    if (!keep || !map) {
-        strata_free(keep);
-        strata_free(map);
-        return strata_fail(ctx, STRATA_ERR_NOMEM, "crop: out of memory");
-    }
-    for (size_t i = 0; i < mesh->npoints; i++) map[i] = UINT32_MAX;
+    if (!keep) return strata_fail(ctx, STRATA_ERR_NOMEM, "crop: out of memory");
     for (size_t f = 0; f < mesh->nfaces; f++) {
         if ((f & 0xffff) == 0xffff) {
             strata_status st = strata_check_stop(ctx, "crop");
             if (st) {
                 strata_free(keep);
-                strata_free(map);
                 return st;
             }
         }
@@ -37,14 +57,8 @@ strata_status strata_mesh_crop_xz(strata_context *ctx, const strata_geo *mesh, c
         x /= n;
         z /= n;
         keep[f] = x >= min_xz[0] && x <= max_xz[0] && z >= min_xz[1] && z <= max_xz[1];
-        if (keep[f])
-            for (uint32_t k = fs[f]; k < fs[f + 1]; k++) map[cp[k]] = 0;
     }
-    uint32_t next = 0; /* kept points keep their order */
-    for (size_t i = 0; i < mesh->npoints; i++)
-        if (map[i] == 0) map[i] = next++;
-    strata_status s = strata_mesh_remap(ctx, mesh, map, next, keep, NULL, out);
+    strata_status s = strata_mesh_keep_faces(ctx, mesh, keep, "crop", out);
     strata_free(keep);
-    strata_free(map);
     return s;
 }

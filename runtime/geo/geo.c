@@ -407,7 +407,11 @@ static int attr_order(const void *x, const void *y) {
     return strcmp((*p)->name, (*q)->name);
 }
 
-uint64_t strata_geo_hash(const strata_geo *g) {
+strata_status strata_geo_hash(strata_context *ctx, const strata_geo *g, uint64_t *out) {
+    /* Failure is a status, never a sentinel hash: 0 is a possible XXH64
+     * value, so a cache keyed on it could not tell "failed" from "equal". */
+    if (out) *out = 0;
+    if (!g || !out) return strata_fail(ctx, STRATA_ERR_INVALID, "geo.hash: geometry or result missing");
     strata_hasher h;
     strata_hash_init(&h, 0);
     strata_hash_u64(&h, (uint64_t)g->kind);
@@ -418,7 +422,7 @@ uint64_t strata_geo_hash(const strata_geo *g) {
     if (g->face_start) strata_hash_update(&h, g->face_start->data, g->face_start->bytes);
     if (g->corner_point) strata_hash_update(&h, g->corner_point->data, g->corner_point->bytes);
     const strata_attr **order = strata_malloc((g->nattrs ? g->nattrs : 1) * sizeof *order);
-    if (!order) return 0;
+    if (!order) return strata_fail(ctx, STRATA_ERR_NOMEM, "geo.hash: out of memory sorting %zu attributes", g->nattrs);
     for (size_t i = 0; i < g->nattrs; i++) order[i] = &g->attrs[i];
     qsort(order, g->nattrs, sizeof *order, attr_order);
     for (size_t i = 0; i < g->nattrs; i++) {
@@ -428,5 +432,6 @@ uint64_t strata_geo_hash(const strata_geo *g) {
         strata_hash_update(&h, order[i]->data->data, order[i]->data->bytes);
     }
     strata_free(order);
-    return strata_hash_final(&h);
+    *out = strata_hash_final(&h);
+    return STRATA_OK;
 }

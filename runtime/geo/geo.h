@@ -137,8 +137,10 @@ typedef struct strata_edge_report {
 strata_status strata_geo_edge_report(strata_context *ctx, const strata_geo *g, strata_edge_report *out);
 /* Signed volume of a closed triangle/polygon mesh (divergence theorem). */
 double strata_geo_signed_volume(const strata_geo *g);
-/* Content hash: kind, counts, topology, and every attribute (sorted by class, name). */
-uint64_t strata_geo_hash(const strata_geo *g);
+/* Content hash (XXH64): kind, counts, topology, and every attribute (sorted by
+ * class, name), written to *out. Fails (STRATA_ERR_NOMEM, STRATA_ERR_INVALID,
+ * message in ctx, *out = 0) instead of returning a hash that could be real. */
+strata_status strata_geo_hash(strata_context *ctx, const strata_geo *g, uint64_t *out);
 
 /* ---- operations written here (one file each under runtime/geo/) ---- */
 typedef struct strata_grid_opts {

@@ -258,7 +258,9 @@ static int l_bounds(lua_State *L) {
 }
 
 static int l_hash(lua_State *L) {
-    strata_lua_push_hash(L, strata_volume_hash(check(L, 1)));
+    uint64_t h;
+    if (strata_volume_hash(strata_lua_ctx(L), check(L, 1), &h) != STRATA_OK) return strata_lua_raise(L);
+    strata_lua_push_hash(L, h);
     return 1;
 }
 

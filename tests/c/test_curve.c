@@ -467,7 +467,8 @@ int main(void) {
         CHECK_OK(ctx, strata_profile_arch(ctx, 4, 3, 0.5, 8, &arch));
         CHECK_OK(ctx, strata_curve_sweep(ctx, h, arch, &caps, &a));
         CHECK_OK(ctx, strata_curve_sweep(ctx, h, arch, &caps, &b));
-        CHECK(a && b && strata_geo_hash(a) == strata_geo_hash(b) && watertight(ctx, a));
+        uint64_t ha, hb;
+        CHECK(a && b && strata_geo_hash(ctx, a, &ha) == STRATA_OK && strata_geo_hash(ctx, b, &hb) == STRATA_OK && ha == hb && watertight(ctx, a));
         strata_geo_release(a);
         strata_geo_release(b);
         strata_geo_release(arch);

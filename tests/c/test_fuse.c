@@ -82,7 +82,8 @@ static void test_soup(strata_context *ctx) {
     strata_context_set_threads(ctx, 1);
     CHECK_OK(ctx, strata_mesh_fuse(ctx, g, 0.1f, &again, NULL));
     strata_context_set_threads(ctx, 0);
-    CHECK(again && strata_geo_hash(again) == strata_geo_hash(out));
+    uint64_t ha, hb;
+    CHECK(again && strata_geo_hash(ctx, again, &ha) == STRATA_OK && strata_geo_hash(ctx, out, &hb) == STRATA_OK && ha == hb);
     strata_geo_release(again);
     /* the default distance is half the median edge (1 m edges: 0.5 m) */
     double mean = 0, median = 0;
@@ -104,7 +105,8 @@ static void test_far_points_stay(strata_context *ctx) {
     /* edges are 1 m: nothing is within 0.99 m */
     CHECK_OK(ctx, strata_mesh_fuse(ctx, cube, 0.99f, &out, &r));
     CHECK(out && out->npoints == 8 && out->nfaces == 6 && r.merged_points == 0 && r.removed_faces == 0);
-    CHECK(out && strata_geo_hash(out) == strata_geo_hash(cube));
+    uint64_t ha, hb;
+    CHECK(out && strata_geo_hash(ctx, out, &ha) == STRATA_OK && strata_geo_hash(ctx, cube, &hb) == STRATA_OK && ha == hb);
     strata_geo_release(out);
     /* 1.01 m joins every corner through the edges: one point, no faces left */
     CHECK_OK(ctx, strata_mesh_fuse(ctx, cube, 1.01f, &out, &r));

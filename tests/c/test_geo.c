@@ -41,9 +41,10 @@ int main(void) {
     float *cp = strata_geo_P_write(c);
     cp[0] = 5;
     CHECK(strata_geo_P(t)[0] == 0 && strata_geo_P(c)[0] == 5);
-    CHECK(strata_geo_hash(c) != strata_geo_hash(t));
+    uint64_t ha, hb;
+    CHECK(strata_geo_hash(ctx, c, &ha) == STRATA_OK && strata_geo_hash(ctx, t, &hb) == STRATA_OK && ha != hb);
     strata_geo *c2 = strata_geo_clone(t);
-    CHECK(strata_geo_hash(c2) == strata_geo_hash(t));
+    CHECK(strata_geo_hash(ctx, c2, &ha) == STRATA_OK && strata_geo_hash(ctx, t, &hb) == STRATA_OK && ha == hb);
 
     /* bad input */
     uint32_t bad[] = {0, 1, 9};

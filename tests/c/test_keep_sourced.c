@@ -83,7 +83,9 @@ static void test_terrain(strata_context *ctx) {
     strata_context_set_threads(ctx, 8);
     CHECK_OK(ctx, strata_keep_sourced(ctx, s, src, 1, 1.0f, &many, NULL, NULL));
     strata_context_set_threads(ctx, 0);
-    CHECK(one && many && strata_geo_hash(one) == strata_geo_hash(out) && strata_geo_hash(many) == strata_geo_hash(out));
+    uint64_t ha, hb;
+    CHECK(one && many && strata_geo_hash(ctx, one, &ha) == STRATA_OK && strata_geo_hash(ctx, out, &hb) == STRATA_OK && ha == hb);
+    CHECK(one && many && strata_geo_hash(ctx, many, &ha) == STRATA_OK && strata_geo_hash(ctx, out, &hb) == STRATA_OK && ha == hb);
     strata_geo_release(one);
     strata_geo_release(many);
 

@@ -117,6 +117,7 @@ static void test_stamp_overlap_and_modes(strata_context *ctx) {
     const strata_geo *both[2] = {below, above};
     strata_stamp_opts o = {0.0f, STRATA_STAMP_BOTH};
     strata_geo *out = NULL;
+    uint64_t ha, hb; /* geometry hashes compared below */
     strata_stamp_report rep;
     /* nearest of two overlapping targets: +1 (1 m away) beats -3 (3 m away) */
     CHECK_OK(ctx, strata_stamp(ctx, terrain, both, 2, &o, &out, &rep));
@@ -148,7 +149,7 @@ static void test_stamp_overlap_and_modes(strata_context *ctx) {
     o.blend_m = 2;
     CHECK_OK(ctx, strata_stamp(ctx, terrain, up_only, 1, &o, &out, &rep));
     if (out) {
-        CHECK(strata_geo_hash(out) == strata_geo_hash(terrain));
+        CHECK(strata_geo_hash(ctx, out, &ha) == STRATA_OK && strata_geo_hash(ctx, terrain, &hb) == STRATA_OK && ha == hb);
         CHECK(rep.moved == 0 && rep.blended == 0);
         strata_geo_release(out);
     }
@@ -168,7 +169,7 @@ static void test_stamp_overlap_and_modes(strata_context *ctx) {
     /* mode up with only a target below: unchanged */
     const strata_geo *down_only[1] = {below};
     CHECK_OK(ctx, strata_stamp(ctx, terrain, down_only, 1, &o, &out, &rep));
-    if (out) { CHECK(strata_geo_hash(out) == strata_geo_hash(terrain)); strata_geo_release(out); }
+    if (out) { CHECK(strata_geo_hash(ctx, out, &ha) == STRATA_OK && strata_geo_hash(ctx, terrain, &hb) == STRATA_OK && ha == hb); strata_geo_release(out); }
 
     /* a target far away: a warning, counted, terrain unchanged */
     strata_geo *far = plane(ctx, 6, 3, 1000, 0, 0, 0, 0);
@@ -180,7 +181,7 @@ static void test_stamp_overlap_and_modes(strata_context *ctx) {
     strata_context_set_warn(ctx, NULL, NULL);
     CHECK(warnings == 1 && strstr(last_warning, "does not overlap") != NULL);
     CHECK(rep.missed_targets == 1 && rep.moved == 0 && rep.blended == 0);
-    if (out) { CHECK(strata_geo_hash(out) == strata_geo_hash(terrain)); strata_geo_release(out); }
+    if (out) { CHECK(strata_geo_hash(ctx, out, &ha) == STRATA_OK && strata_geo_hash(ctx, terrain, &hb) == STRATA_OK && ha == hb); strata_geo_release(out); }
 
     /* bad options */
     o.blend_m = -1;
@@ -353,9 +354,10 @@ static void test_determinism(strata_context *ctx) {
         CHECK_OK(ctx, strata_stamp(ctx, terrain, targets, 1, &so, &a, NULL));
         CHECK_OK(ctx, strata_distance_to(ctx, terrain, target, &dopt, &b));
         CHECK_OK(ctx, strata_curve_project(ctx, curve, terrain, 1.5f, &c, &missed));
-        h[t][0] = a ? strata_geo_hash(a) : 0;
-        h[t][1] = b ? strata_geo_hash(b) : 0;
-        h[t][2] = c ? strata_geo_hash(c) : 0;
+        h[t][0] = h[t][1] = h[t][2] = 0;
+        if (a) CHECK_OK(ctx, strata_geo_hash(ctx, a, &h[t][0]));
+        if (b) CHECK_OK(ctx, strata_geo_hash(ctx, b, &h[t][1]));
+        if (c) CHECK_OK(ctx, strata_geo_hash(ctx, c, &h[t][2]));
         strata_geo_release(a);
         strata_geo_release(b);
         strata_geo_release(c);

@@ -415,8 +415,9 @@ static void test_determinism_and_errors(strata_context *ctx) {
     CHECK_OK(ctx, strata_sphere(ctx, &so, &sph));
     if (!sph) return;
     strata_geo *a = subdiv(ctx, sph, STRATA_SUBDIV_CATMARK, 2), *b = subdiv(ctx, sph, STRATA_SUBDIV_CATMARK, 2);
-    CHECK(a && b && strata_geo_hash(a) == strata_geo_hash(b));
-    CHECK(a && strata_geo_hash(a) != strata_geo_hash(sph));
+    uint64_t ha, hb;
+    CHECK(a && b && strata_geo_hash(ctx, a, &ha) == STRATA_OK && strata_geo_hash(ctx, b, &hb) == STRATA_OK && ha == hb);
+    CHECK(a && strata_geo_hash(ctx, a, &ha) == STRATA_OK && strata_geo_hash(ctx, sph, &hb) == STRATA_OK && ha != hb);
     if (a) {
         CHECK(closed_manifold(ctx, a) && euler(ctx, a) == 2);
         /* N recomputed: radial */

@@ -339,13 +339,14 @@ static void test_files(strata_context *ctx) {
     CHECK_OK(ctx, strata_volume_load(ctx, path, &w));
     if (w && v) {
         CHECK(strata_volume_voxel_count(w) == strata_volume_voxel_count(v));
-        CHECK(strata_volume_hash(w) == strata_volume_hash(v));
+        uint64_t ha, hb;
+        CHECK(strata_volume_hash(ctx, w, &ha) == STRATA_OK && strata_volume_hash(ctx, v, &hb) == STRATA_OK && ha == hb);
         CHECK_NEAR(strata_volume_voxel_size(w), 0.05, 1e-12);
         CHECK_NEAR(strata_volume_band(w), 2.5, 1e-12);
         strata_geo *a = NULL, *b = NULL;
         CHECK_OK(ctx, strata_volume_to_mesh(ctx, v, NULL, &a));
         CHECK_OK(ctx, strata_volume_to_mesh(ctx, w, NULL, &b));
-        if (a && b) CHECK(strata_geo_hash(a) == strata_geo_hash(b));
+        if (a && b) CHECK(strata_geo_hash(ctx, a, &ha) == STRATA_OK && strata_geo_hash(ctx, b, &hb) == STRATA_OK && ha == hb);
         strata_geo_release(a);
         strata_geo_release(b);
     }
@@ -405,7 +406,8 @@ static void test_threads(void) {
         CHECK_OK(c2, strata_volume_from_mesh(c2, shapes[k], &o, &v2));
         if (!v1 || !v2) { strata_volume_release(v1); strata_volume_release(v2); continue; }
         CHECK(strata_volume_voxel_count(v1) == strata_volume_voxel_count(v2));
-        CHECK(strata_volume_hash(v1) == strata_volume_hash(v2));
+        uint64_t ha, hb;
+        CHECK(strata_volume_hash(c2, v1, &ha) == STRATA_OK && strata_volume_hash(c2, v2, &hb) == STRATA_OK && ha == hb);
         for (int a = 0; a < 2; a++) {
             strata_to_mesh_opts mo = {0, a ? 0.4 : 0, 0};
             strata_geo *m1 = NULL, *m2 = NULL;
@@ -413,7 +415,7 @@ static void test_threads(void) {
             CHECK_OK(c2, strata_volume_to_mesh(c2, v1, &mo, &m2));
             if (m1 && m2) {
                 CHECK(m1->nfaces == m2->nfaces);
-                CHECK(strata_geo_hash(m1) == strata_geo_hash(m2));
+                CHECK(strata_geo_hash(c2, m1, &ha) == STRATA_OK && strata_geo_hash(c2, m2, &hb) == STRATA_OK && ha == hb);
             }
             strata_geo_release(m1);
             strata_geo_release(m2);

@@ -143,9 +143,10 @@ static void test_smooth_union_spheres(strata_context *ctx) {
     strata_context_set_threads(ctx, 2);
     strata_volume *s2 = csg(ctx, a, b, STRATA_CSG_UNION, r), *e2 = csg(ctx, a, b, STRATA_CSG_SUBTRACT, 0);
     strata_context_set_threads(ctx, saved);
-    CHECK(strata_volume_hash(s1) == strata_volume_hash(s2));
-    CHECK(strata_volume_hash(s1) == strata_volume_hash(smooth));
-    CHECK(strata_volume_hash(e1) == strata_volume_hash(e2));
+    uint64_t ha, hb;
+    CHECK(strata_volume_hash(ctx, s1, &ha) == STRATA_OK && strata_volume_hash(ctx, s2, &hb) == STRATA_OK && ha == hb);
+    CHECK(strata_volume_hash(ctx, s1, &ha) == STRATA_OK && strata_volume_hash(ctx, smooth, &hb) == STRATA_OK && ha == hb);
+    CHECK(strata_volume_hash(ctx, e1, &ha) == STRATA_OK && strata_volume_hash(ctx, e2, &hb) == STRATA_OK && ha == hb);
 
     /* intersection: the lens, and smooth intersection removes volume */
     strata_volume *li = csg(ctx, a, b, STRATA_CSG_INTERSECT, 0), *ls = csg(ctx, a, b, STRATA_CSG_INTERSECT, 0.1);
@@ -199,7 +200,8 @@ static void test_local_smooth_union(strata_context *ctx) {
     strata_context_set_threads(ctx, 1);
     strata_volume *one = csg(ctx, slab, ball, STRATA_CSG_UNION, r);
     strata_context_set_threads(ctx, 2);
-    CHECK(one && smooth && strata_volume_hash(one) == strata_volume_hash(smooth));
+    uint64_t ha, hb;
+    CHECK(one && smooth && strata_volume_hash(ctx, one, &ha) == STRATA_OK && strata_volume_hash(ctx, smooth, &hb) == STRATA_OK && ha == hb);
     strata_geo_release(me);
     strata_geo_release(ms);
     strata_volume *vs[] = {slab, ball, exact, smooth, one};
@@ -348,7 +350,8 @@ static void test_filters(strata_context *ctx) {
     strata_context_set_threads(ctx, 2);
     CHECK_OK(ctx, strata_volume_smooth(ctx, rock, &mean, &t2));
     strata_context_set_threads(ctx, saved);
-    CHECK(strata_volume_hash(t1) == strata_volume_hash(t2));
+    uint64_t ha, hb;
+    CHECK(strata_volume_hash(ctx, t1, &ha) == STRATA_OK && strata_volume_hash(ctx, t2, &hb) == STRATA_OK && ha == hb);
 
     strata_geo *gs[] = {m0, mg, msh, m2, mi, mr, mm, mgs};
     for (size_t i = 0; i < sizeof gs / sizeof *gs; i++) strata_geo_release(gs[i]);
@@ -375,15 +378,16 @@ static void test_noise(strata_context *ctx) {
     strata_context_set_threads(ctx, 2);
     CHECK_OK(ctx, strata_volume_noise(ctx, v, &o, &n2));
     strata_context_set_threads(ctx, saved);
-    CHECK(strata_volume_hash(n1) == strata_volume_hash(n2));
-    CHECK(strata_volume_hash(n0) == strata_volume_hash(n1));
-    CHECK(strata_volume_hash(n0) != strata_volume_hash(v));
+    uint64_t ha, hb;
+    CHECK(strata_volume_hash(ctx, n1, &ha) == STRATA_OK && strata_volume_hash(ctx, n2, &hb) == STRATA_OK && ha == hb);
+    CHECK(strata_volume_hash(ctx, n0, &ha) == STRATA_OK && strata_volume_hash(ctx, n1, &hb) == STRATA_OK && ha == hb);
+    CHECK(strata_volume_hash(ctx, n0, &ha) == STRATA_OK && strata_volume_hash(ctx, v, &hb) == STRATA_OK && ha != hb);
     o.seed = 8;
     CHECK_OK(ctx, strata_volume_noise(ctx, v, &o, &other));
-    CHECK(strata_volume_hash(other) != strata_volume_hash(n0));
+    CHECK(strata_volume_hash(ctx, other, &ha) == STRATA_OK && strata_volume_hash(ctx, n0, &hb) == STRATA_OK && ha != hb);
     strata_volume_noise_opts z = {0, {2, 2, 2}, 5, 0, 0, 7};
     CHECK_OK(ctx, strata_volume_noise(ctx, v, &z, &zero));
-    CHECK(strata_volume_hash(zero) == strata_volume_hash(v));
+    CHECK(strata_volume_hash(ctx, zero, &ha) == STRATA_OK && strata_volume_hash(ctx, v, &hb) == STRATA_OK && ha == hb);
     /* an amplitude within the band: widened silently */
     strata_volume_noise_opts s = {0.05, {2, 2, 2}, 3, 0, 0, 7};
     g_warning[0] = 0;

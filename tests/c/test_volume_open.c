@@ -140,11 +140,12 @@ static void test_fill_winding(strata_context *ctx) {
         CHECK_NEAR(bmax[1], 2.0, 0.1);  /* the membrane spans the missing top */
     }
     /* the same bytes for 1 and 2 threads */
-    uint64_t h1 = v ? strata_volume_hash(v) : 0;
+    uint64_t h1 = 0, hv1 = 0;
+    if (v) CHECK_OK(ctx, strata_volume_hash(ctx, v, &h1));
     strata_context_set_threads(ctx, 1);
     strata_volume *v1 = NULL;
     CHECK_OK(ctx, strata_volume_from_mesh(ctx, open, &o, &v1));
-    CHECK(v1 && strata_volume_hash(v1) == h1);
+    CHECK(v1 && strata_volume_hash(ctx, v1, &hv1) == STRATA_OK && hv1 == h1);
     strata_context_set_threads(ctx, 2);
     strata_volume_release(v1);
     strata_geo_release(m);

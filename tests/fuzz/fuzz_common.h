@@ -125,7 +125,8 @@ static inline void fuzz_check_geo(const char *target, const strata_geo *g) {
         if (!a->data || a->data->bytes != want) fuzz_fail(target, "attribute buffer size does not match its class");
     }
     /* reads every buffer, so a short one shows up under AddressSanitizer */
-    (void)strata_geo_hash(g);
+    uint64_t hash;
+    (void)strata_geo_hash(NULL, g, &hash);
 }
 
 #endif
