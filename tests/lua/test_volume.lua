@@ -11,7 +11,7 @@ local lo, hi = v:bounds()
 T.near(lo[1], -5, 1.0, "bounds x min")
 T.near(hi[2], 0, 1.0, "bounds y max")
 local est = S.volume.estimate(box, { voxel = 0.25 })
-T.check(est >= v:voxel_count() * 0.5, "estimate is not far below the real count")
+T.check(est.voxels >= v:voxel_count() * 0.5, "estimate is not far below the real count")
 
 local m = v:to_mesh {}
 T.check(m:edges().closed, "to_mesh is closed")
@@ -33,15 +33,48 @@ T.check(back:voxel_count() == v:voxel_count() and back:hash() == v:hash(), "vdb 
 T.raises(function() S.volume.from_mesh(box, { voxel = 0 / 0 }) end, "voxel")
 T.raises(function() S.volume.from_mesh(box, { voxel = -1 }) end, "voxel")
 T.raises(function() S.volume.from_mesh(box, { voxel = 0 }) end, "voxel")
-T.raises(function() S.volume.from_mesh(box) end, "voxel")
-T.raises(function() S.volume.from_mesh(box, {}) end, "'voxel' (the voxel size in metres) is required")
-T.raises(function() S.volume.from_mesh(box, { voxel = 1, band = 0 }) end, "'band' must be at least 1")
-T.raises(function() S.volume.from_mesh(box, { voxle = 1 }) end, "unknown option 'voxle'")
-T.check(math.type(est) == "integer", "estimates are whole numbers")
+T.raises(function() S.volume.from_mesh(box) end, "S.volume.from_mesh: option 'voxel' is required")
+T.raises(function() S.volume.from_mesh(box, {}) end, "option 'voxel' is required (the voxel size")
+T.raises(function() S.volume.from_mesh(box, { voxel = 1, band = 0 }) end, "option 'band' must be from 1 to 1000, got 0")
+T.raises(function() S.volume.from_mesh(box, { voxle = 1 }) end, "unknown option 'voxle' (did you mean 'voxel'?)")
+T.raises(function() S.volume.from_mesh(box, { voxel = "1" }) end, "option 'voxel' must be a number")
+T.raises(function() S.volume.from_mesh(v, { voxel = 1 }) end, "argument 1 (mesh) must be a strata.Mesh, got a strata.Volume")
+T.check(math.type(est.voxels) == "integer", "estimates are whole numbers")
 T.raises(function() S.volume.from_mesh(S.grid { size = {4, 4}, cells = {2, 2} }, { voxel = 0.5 }) end, "numbered from 1")
 T.raises(function() S.volume.from_mesh(box, { voxel = 0.0005 }) end, "test_volume.lua:")
 T.raises(function() S.volume.load(S.out "none.vdb") end, "none.vdb")
-T.raises(function() v:to_mesh { adaptivity = 2 } end, "adaptivity")
+T.raises(function() S.volume.load() end, "S.volume.load: argument 1 (path) is missing")
+T.raises(function() S.volume.load(path, {}) end, "S.volume.load: takes 1 argument; got 2")
+T.raises(function() v:save() end, "volume:save: argument 1 (path) is missing")
+T.raises(function() v:to_mesh { adaptivity = 2 } end, "volume:to_mesh: option 'adaptivity' must be from 0 to 1, got 2")
+T.raises(function() v:to_mesh { resolution = 0 } end, "option 'resolution' must be from 0.125 to 16, got 0")
+T.raises(function() v:to_mesh { offset = 5 } end, "narrow band")
+T.raises(function() v.voxel_count(box) end, "volume:voxel_count: expected a strata.Volume")
+T.raises(function() v:voxel_count(1) end, "volume:voxel_count: takes 0 arguments; got 1")
+T.raises(function() v:to_mseh {} end, "strata.Volume has no method 'to_mseh' (did you mean 'to_mesh'?)")
+
+-- relative paths read from the recipe's folder (this file's), not the working
+-- directory, and the error names the path tried
+local here = debug.getinfo(1, "S").source:match("^@(.*)/[^/]*$")
+T.raises(function() S.volume.load "no_such_volume.vdb" end, here .. "/no_such_volume.vdb")
+-- a relative path from this folder to the saved file: up to the deepest common
+-- folder, then down (from the working directory it names another place)
+local function relative(from, to)
+  local a, b = {}, {}
+  for p in from:gmatch("[^/]+") do a[#a + 1] = p end
+  for p in to:gmatch("[^/]+") do b[#b + 1] = p end
+  local i = 1
+  while i <= #a and i < #b and a[i] == b[i] do i = i + 1 end
+  return string.rep("../", #a - i + 1) .. table.concat(b, "/", i)
+end
+local abs_here = here:sub(1, 1) == "/" and here or (os.getenv("PWD") .. "/" .. here)
+local abs_path = path:sub(1, 1) == "/" and path or (os.getenv("PWD") .. "/" .. path)
+local rel = relative(abs_here, abs_path)
+T.check(rel:sub(1, 1) ~= "/", "a relative path: " .. rel)
+local near = S.volume.load(rel)
+T.check(near:hash() == v:hash(), "a relative path resolves against the recipe's folder (" .. rel .. ")")
+-- a Volume method table of its own: geometry methods are not volume methods
+T.raises(function() v:crop {} end, "strata.Volume has no method 'crop'")
 
 -- open meshes: a sheet as a shell, a box without its top by winding number
 local sheet = S.grid { size = { 6, 6 }, cells = { 12, 12 } }
@@ -50,9 +83,15 @@ T.check(shell:edges().closed, "a shell around a sheet is closed")
 -- area x thickness, plus the rounded rim: half a cylinder of radius 0.25 m along the 24 m border
 local expect = 36 * 0.5 + 24 * math.pi * 0.25 ^ 2 / 2
 T.near(shell:signed_volume(), expect, expect * 0.04, "shell volume")
-T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.1, fill = "solid" }) end, "'fill' must be")
-T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.1, thickness = 1 }) end, "'thickness' applies only")
-T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.1, fill = "shell", thickness = -1 }) end, "'thickness' must be")
+T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.1, fill = "solid" }) end,
+  "option 'fill' must be one of closed, winding, shell, got \"solid\"")
+T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.1, thickness = 1 }) end,
+  "option 'thickness' applies only to fill = \"shell\" (fill is \"closed\")")
+T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.1, fill = "shell", thickness = -1 }) end,
+  "option 'thickness' must be more than 0, got -1")
+-- an explicit 0 is a value, not "the default": a shell of no thickness is refused
+T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.1, fill = "shell", thickness = 0 }) end,
+  "option 'thickness' must be more than 0, got 0")
 T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.5 }) end, 'fill = "winding"')
 
 T.done()
