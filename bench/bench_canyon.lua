@@ -22,7 +22,7 @@ local patched = false
 local function patch(volume)
   if patched then return end
   patched = true
-  local methods = getmetatable(volume).__index
+  local methods = require("strata.registry").methods.Volume
   for _, name in ipairs { "union", "subtract", "intersect" } do
     local f = methods[name]
     methods[name] = function(a, b, opts)
@@ -42,10 +42,10 @@ local function patch(volume)
   end
 end
 
--- the detail methods live in the shared geometry method table
-local gm = core.geo_methods
+-- the mesh methods live in the registry's Mesh method table (the metatable's __index)
+local gm = require("strata.registry").methods.Mesh
 local function wrap_geo(name, unit, count)
-  local f = gm[name]
+  local f = rawget(gm, name)
   if not f then return end
   gm[name] = function(g, ...)
     local t0 = core.now()

@@ -121,7 +121,10 @@ R.op {
   summary = "Hex content hash (XXH64) of a Lua value: tables by sorted keys, geometry, volumes and arrays by content.",
   doc = [[It hashes the value's type too, so `S.hash(mesh)` differs from `mesh:hash()`
 (which hashes the geometry alone). The same value gives the same hash on every
-run and thread count.]],
+run and thread count. XXH64, checked against the reference implementation's
+answers (tests/c/test_core.c); a hash that cannot be computed (out of memory,
+a released object) raises an error rather than returning a value that could
+collide.]],
   args = { { "value", "any", doc = "what to hash (nil, booleans, numbers, strings, tables, strata objects)" } },
   returns = { { "string", "16 hex digits" } },
   example = "local key = S.hash { P.seed, ground }",

@@ -136,7 +136,7 @@ local function vec(n)
       for k = 1, n do comps[k] = v end
     elseif type(v) == "table" then
       local len = #v
-      if len ~= n then return nil, string.format("must be %s a list of %d numbers (got %d)", o.no_scalar and "" or "a number or", n, len) end
+      if len ~= n then return nil, string.format("must be %sa list of %d numbers (got %d)", o.no_scalar and "" or "a number or ", n, len) end
       for k = 1, n do comps[k] = v[k] end
     else
       return nil, string.format("must be %sa list of %d numbers", o.no_scalar and "" or "a number or ", n)
@@ -332,6 +332,13 @@ function R.find(name)
       return { op }
     end
     if op.name == name then found[#found + 1] = op end
+  end
+  -- "mesh:displace" names a Geometry method too (meshes have every Geometry method)
+  local kind, opname = name:match("^(%a+)[:.]([%w_]+)$")
+  if kind and #found == 0 then
+    for _, k in ipairs { "mesh", "points", "curve" } do
+      if kind:lower() == k and by_key["Geometry." .. opname] then return { by_key["Geometry." .. opname] } end
+    end
   end
   return found
 end
@@ -534,18 +541,9 @@ function R.install(S)
   table.sort(missing)
   if #missing > 0 then error("registry: C functions without a declaration: " .. table.concat(missing, ", ")) end
   -- a missing method names the kinds that have it
-  local count = {}
-  for _, op in ipairs(ops) do
-    if op.method then
-      count[op.kind] = (count[op.kind] or 0) + 1
-      if op.kind == "Geometry" then for _, k in ipairs { "Mesh", "Points", "Curve" } do count[k] = (count[k] or 0) + 1 end end
-    end
-  end
-  local legacy = core.geo_methods -- (transition) geometry methods not declared yet
   for id, t in pairs(methods) do
     setmetatable(t, { __index = function(_, name)
       if type(name) ~= "string" or name:match("^__") then return nil end
-      if legacy and (id == "Mesh" or id == "Points" or id == "Curve") and legacy[name] then return legacy[name] end
       local has = {}
       for _, k in ipairs(R.kinds) do
         if methods[k.id] and rawget(methods[k.id], name) and k.id ~= "Geometry" then has[#has + 1] = k.lua end
@@ -558,7 +556,7 @@ function R.install(S)
         #has > 0 and (" (it is a method of " .. table.concat(has, " and ") .. ")")
         or hint and (" (did you mean '" .. hint .. "'?)") or ""))
     end })
-    if id ~= "Geometry" and count[id] then core.set_methods(id, t) end
+    if id ~= "Geometry" then core.set_methods(id, t) end
   end
   R.methods = methods
 end
@@ -583,6 +581,17 @@ local function default_text(o)
   if o.required then return "required" end
   return o.default_doc or "none"
 end
+
+local function type_text(o)
+  local t = type_doc[o.type] or o.type
+  if o.type:match("^vec") then
+    local n = tonumber(o.type:sub(4))
+    t = string.format("{%d %s}", n, o.integer and "integers" or "numbers")
+    if not o.no_scalar then t = (o.integer and "integer" or "number") .. "|" .. t end
+  end
+  return t
+end
+R.type_text = type_text
 
 local function limits_text(o)
   if o.choices then return table.concat(o.choices, " \\| ") end
@@ -642,10 +651,32 @@ local function wrap_text(text, width, indent)
   return table.concat(out, "\n")
 end
 
+-- paragraphs wrapped; list items ("- ", "* ", "1. ") and table rows keep their own lines
 local function paragraphs(text, width, indent)
   local out = {}
   for para in (text .. "\n\n"):gmatch("(.-)\n%s*\n") do
-    if para:match("%S") then out[#out + 1] = wrap_text(para, width, indent) end
+    if para:match("%S") then
+      local items, cur = {}, nil
+      for line in (para .. "\n"):gmatch("(.-)\n") do
+        if line:match("^%s*[-*] ") or line:match("^%s*%d+%. ") or line:match("^%s*|") or not cur then
+          cur = { line }
+          items[#items + 1] = cur
+        else
+          cur[#cur + 1] = line
+        end
+      end
+      local wrapped = {}
+      for _, item in ipairs(items) do
+        local first = table.concat(item, " ")
+        local bullet = first:match("^(%s*[-*] )") or first:match("^(%s*%d+%. )")
+        if first:match("^%s*|") then wrapped[#wrapped + 1] = indent .. first
+        elseif bullet then
+          local body = wrap_text(first:sub(#bullet + 1), width, indent .. string.rep(" ", #bullet))
+          wrapped[#wrapped + 1] = indent .. bullet .. body:sub(#indent + #bullet + 1)
+        else wrapped[#wrapped + 1] = wrap_text(first, width, indent) end
+      end
+      out[#out + 1] = table.concat(wrapped, "\n")
+    end
   end
   return table.concat(out, "\n\n")
 end
@@ -688,13 +719,13 @@ function R.help(name)
   L[#L + 1] = R.signature(op) .. "  ->  " .. returns_text(op)
   L[#L + 1] = ""
   L[#L + 1] = wrap_text(op.summary:gsub("`", ""), 78, "  ")
-  if op.doc then L[#L + 1] = ""; L[#L + 1] = paragraphs(op.doc:gsub("`", ""), 78, "  ") end
+  if op.doc then L[#L + 1] = ""; L[#L + 1] = paragraphs((op.doc:gsub("`", ""):gsub("%*%*", "")), 78, "  ") end
   local function fields(title, list)
     if #list == 0 then return end
     L[#L + 1] = ""
     L[#L + 1] = title
     for _, o in ipairs(list) do
-      local meta = { type_doc[o.type] }
+      local meta = { type_text(o) }
       meta[#meta + 1] = "default " .. default_text(o)
       if o.unit then meta[#meta + 1] = o.unit end
       local lim = limits_text(o):gsub("\\|", "|")
@@ -748,7 +779,7 @@ function R.reference()
           for _, r in ipairs(rows) do
             local o = r[1]
             out[#out + 1] = string.format("| `%s`%s | %s | %s | %s | %s | %s |", o.name,
-              r[2] == "argument" and " (argument)" or "", md_escape(type_doc[o.type]),
+              r[2] == "argument" and " (argument)" or "", md_escape(type_text(o)),
               md_escape(default_text(o)), o.unit or "", limits_text(o), md_escape(o.doc))
           end
           out[#out + 1] = ""

@@ -346,8 +346,6 @@ int luaopen_strata_core(lua_State *L) {
     strata_lua_open_noise(L);
     strata_lua_open_detail(L);
     strata_lua_open_edit(L);
-    lua_getfield(L, LUA_REGISTRYINDEX, "strata.geo_methods");
-    lua_setfield(L, -2, "geo_methods");
     lua_pushliteral(L, STRATA_VERSION);
     lua_setfield(L, -2, "version");
     /* C limits the registry's declarations quote (lua/strata/ops_*.lua) */

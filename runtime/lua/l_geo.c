@@ -512,20 +512,16 @@ void strata_lua_open_geo(lua_State *L) {
         {"Mesh.edges", l_edges}, {"Mesh.signed_volume", l_signed_volume}, {"Mesh.displace_noise", l_displace_noise},
         {"Mesh.extrude", l_extrude}, {"Mesh.crop", l_crop}, {NULL, NULL}};
     const char *mts[] = {STRATA_MESH_MT, STRATA_POINTS_MT, STRATA_CURVE_MT};
-    /* (transition) the shared table families not converted yet still write
-     * into; the registry's method tables replace it as __index at install */
-    lua_newtable(L);
+    /* no __index yet: the registry installs each kind's method table
+     * (lua/strata/registry.lua, core.set_methods) */
     for (int i = 0; i < 3; i++) {
         luaL_newmetatable(L, mts[i]);
-        lua_pushvalue(L, -2);
-        lua_setfield(L, -2, "__index");
         lua_pushcfunction(L, l_gc); lua_setfield(L, -2, "__gc");
         lua_pushcfunction(L, l_gc); lua_setfield(L, -2, "__close");
         lua_pushcfunction(L, l_tostring); lua_setfield(L, -2, "__tostring");
         lua_pushcfunction(L, l_len); lua_setfield(L, -2, "__len");
         lua_pop(L, 1);
     }
-    lua_setfield(L, LUA_REGISTRYINDEX, "strata.geo_methods");
     luaL_newmetatable(L, SAVED_MT);
     lua_pushcfunction(L, saved_gc); lua_setfield(L, -2, "__gc");
     lua_pop(L, 1);

@@ -45,9 +45,9 @@ void strata_lua_push_hash(lua_State *L, uint64_t h);
 void strata_lua_push_vec3(lua_State *L, const double v[3]);
 
 /* types */
-void strata_lua_open_geo(lua_State *L);     /* registers metatables, pushes nothing */
-void strata_lua_open_array(lua_State *L);
-void strata_lua_open_volume(lua_State *L);
+void strata_lua_open_geo(lua_State *L);     /* metatables, and Geometry.* / Mesh.* into the core table */
+void strata_lua_open_array(lua_State *L);   /* the metatable, and Array.* into the core table */
+void strata_lua_open_volume(lua_State *L);  /* the metatable, and S.volume.* / Volume.* into the core table */
 /* Takes ownership of g (pushes the right type for its kind). */
 void strata_lua_push_geo(lua_State *L, strata_geo *g);
 strata_geo *strata_lua_check_geo(lua_State *L, int idx);

@@ -75,7 +75,7 @@ T.raises(function() return road:sweep() end, "curve:sweep: argument 1 (profile) 
 T.raises(function() return m:smooth {} end, "strata.Mesh has no method 'smooth' (it is a method of strata.Curve")
 T.raises(function() return m:smooth {} end, "test_curve.lua:" .. line() .. ":")
 T.raises(function() return c.smooth(m, {}) end, "curve:smooth: expected a strata.Curve to call it on")
-T.raises(function() return m:length() end, "strata.Mesh has no method 'length' (it is a method of strata.Curve)")
+T.raises(function() return m:length() end, "strata.Mesh has no method 'length' (it is a method of strata.Curve")
 T.raises(function() return c:smooth { method = "spline" } end,
   "curve:smooth: option 'method' must be one of catmull-rom, bezier, got \"spline\"")
 T.raises(function() return c:smooth { segs = 4 } end,

@@ -8,10 +8,10 @@ rm -rf "$tmp"; mkdir -p "$tmp"
 # strata help: every operation by kind; one in full
 "$bin" help > "$tmp/index.txt"; check "help exits 0" test $? -eq 0
 check "help lists S.grid" grep -q '^  S.grid ' "$tmp/index.txt"
-check "help lists mesh:displace" grep -q '^  mesh:displace ' "$tmp/index.txt"
+check "help lists displace" grep -qE '^  (mesh|geometry):displace ' "$tmp/index.txt"
 check "help lists volume:union" grep -q '^  volume:union ' "$tmp/index.txt"
 "$bin" help mesh:displace > "$tmp/displace.txt"; check "help OP exits 0" test $? -eq 0
-check "help OP shows the signature" grep -q '^mesh:displace' "$tmp/displace.txt"
+check "help OP shows the signature" grep -qE '^(mesh|geometry):displace' "$tmp/displace.txt"
 check "help OP shows options" grep -q '^options:' "$tmp/displace.txt"
 check "help OP shows returns" grep -q '^returns:' "$tmp/displace.txt"
 check "help OP shows an example" grep -q '^example:' "$tmp/displace.txt"
@@ -34,7 +34,7 @@ expect_fail "params checks -p values" "expected a number" -- "$bin" params recip
 check "stubs file exists" test -s "$tmp/stubs/strata.lua"
 check "stub is LuaCATS meta" grep -q '^---@meta' "$tmp/stubs/strata.lua"
 check "stub declares strata.Mesh" grep -q '^---@class strata.Mesh : strata.Geometry' "$tmp/stubs/strata.lua"
-printf 'assert(loadfile(%q))\n' "$tmp/stubs/strata.lua" > "$tmp/load_stub.lua"
+printf 'assert(loadfile("%s"))\n' "$tmp/stubs/strata.lua" > "$tmp/load_stub.lua"
 "$bin" run "$tmp/load_stub.lua" --out "$tmp/ls" --quiet; check "the stub is valid Lua" test $? -eq 0
 # every operation that help lists is a function in the stub
 missing=0
