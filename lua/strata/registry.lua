@@ -230,7 +230,15 @@ checkers.Meshes = function(_, v)
   end
   return out
 end
-R.types = checkers
+-- families add types from their ops files (R.types.faces = ...); a name
+-- taken twice would make one family's options check with the other's rule
+R.types = setmetatable({}, {
+  __index = checkers,
+  __newindex = function(_, k, v)
+    if checkers[k] then error("registry: type '" .. tostring(k) .. "' is defined twice", 2) end
+    checkers[k] = v
+  end,
+})
 
 -- how a type reads in help, the reference and the stubs
 local type_doc = {
