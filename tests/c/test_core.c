@@ -1,6 +1,8 @@
 /* Core: hashing, counter RNG, parallel loop, buffers, allocation failures. */
 #include "testutil.h"
 #include "core/core.h"
+#include "bridge/vdb.h"
+#include <stdlib.h>
 #include <string.h>
 
 typedef struct sq { double *out; } sq;
@@ -12,6 +14,108 @@ static strata_status square_range(void *u, size_t b, size_t e) {
 static strata_status fail_at_500(void *u, size_t b, size_t e) {
     (void)u;
     return (b <= 500 && 500 < e) || b > 900 ? STRATA_ERR_INVALID : STRATA_OK;
+}
+
+/* XXH64 known answers for lengths on both sides of every branch of the
+ * algorithm (the < 32-byte tail-only path, exactly one and just over one
+ * 32-byte stripe, the 8/4/1-byte tail steps) and a multi-megabyte input.
+ * Byte i of the input is ((i * 2654435761) >> 24) & 0xff, computed in 64 bits
+ * (Knuth's multiplicative hash: every byte value occurs, no short period).
+ * The answers were computed by the reference C library (libxxhash 0.8.1,
+ * through Debian's python3-xxhash: xxhash.xxh64(data, seed).intdigest(); the
+ * seed-0 column agrees with `xxhsum -H1`), not by strata's own code. */
+#define KAT_BIG (3u * 1024 * 1024 + 5)
+#define KAT_SEED 0x0123456789abcdefULL
+static const struct { size_t len; uint64_t seed0, seeded; } xxh64_kat[] = {
+    {0, 0xef46db3751d8e999ULL, 0x51e24c0e9077a48cULL},
+    {1, 0xe934a84adb052768ULL, 0xaffd9d6bd53cf137ULL},
+    {14, 0x65ef9f2cde8f47f3ULL, 0xd2babfe820441da4ULL},
+    {31, 0x4071dd1310fa5da9ULL, 0x5a6c2b69cdf25e6cULL},
+    {32, 0x13ee8a64346f0691ULL, 0x80fff6f15b64e647ULL},
+    {33, 0xf75619499e2e2e99ULL, 0xc440d3c3dac58e8dULL},
+    {63, 0x63a89bd4f10c9d1eULL, 0x37644eed82feeb92ULL},
+    {64, 0xfb24d94de825912fULL, 0x605ee40597ac02b9ULL},
+    {100, 0x8a5b7a72e578e053ULL, 0xffd6b0a93daf6bd3ULL},
+    {1000, 0x8420addb9882cc1bULL, 0x42957e771ee2ea52ULL},
+    {KAT_BIG, 0xdbdc62873e2ed44eULL, 0xc6df2dbdd6d12b2fULL},
+};
+
+/* Feeds data to the streaming hasher in pieces of 1, 2, 3, 5, 7, 11, 13, 31,
+ * 32, 33, 64, 4099 bytes, over and over: pieces that fill the 32-byte stripe
+ * buffer partly, exactly, and that cross several stripes at once. */
+static uint64_t hash_in_pieces(const unsigned char *data, size_t len, uint64_t seed) {
+    static const size_t piece[] = {1, 2, 3, 5, 7, 11, 13, 31, 32, 33, 64, 4099};
+    strata_hasher h;
+    strata_hash_init(&h, seed);
+    size_t at = 0;
+    for (size_t k = 0; at < len; k++) {
+        size_t n = piece[k % (sizeof piece / sizeof piece[0])];
+        if (n > len - at) n = len - at;
+        strata_hash_update(&h, data + at, n);
+        at += n;
+    }
+    return strata_hash_final(&h);
+}
+
+static void test_xxh64_reference(void) {
+    unsigned char *buf = malloc(KAT_BIG);
+    CHECK(buf != NULL);
+    if (!buf) return;
+    for (size_t i = 0; i < KAT_BIG; i++) buf[i] = (unsigned char)((((uint64_t)i * 2654435761u) >> 24) & 0xff);
+    for (size_t k = 0; k < sizeof xxh64_kat / sizeof xxh64_kat[0]; k++) {
+        size_t n = xxh64_kat[k].len;
+        uint64_t one0 = strata_hash_bytes(buf, n, 0), one1 = strata_hash_bytes(buf, n, KAT_SEED);
+        uint64_t str0 = hash_in_pieces(buf, n, 0), str1 = hash_in_pieces(buf, n, KAT_SEED);
+        if (one0 != xxh64_kat[k].seed0 || str0 != xxh64_kat[k].seed0 || one1 != xxh64_kat[k].seeded ||
+            str1 != xxh64_kat[k].seeded)
+            fprintf(stderr, "XXH64 of %zu bytes: one-shot %016llx/%016llx, streamed %016llx/%016llx\n", n,
+                    (unsigned long long)one0, (unsigned long long)one1, (unsigned long long)str0,
+                    (unsigned long long)str1);
+        CHECK(one0 == xxh64_kat[k].seed0);
+        CHECK(str0 == xxh64_kat[k].seed0);
+        CHECK(one1 == xxh64_kat[k].seeded);
+        CHECK(str1 == xxh64_kat[k].seeded);
+    }
+    /* the finaliser reads a snapshot: hashing on after a final changes nothing before it */
+    strata_hasher h;
+    strata_hash_init(&h, KAT_SEED);
+    strata_hash_update(&h, buf, 33);
+    uint64_t at33 = strata_hash_final(&h);
+    strata_hash_update(&h, buf + 33, 67);
+    CHECK(at33 == xxh64_kat[5].seeded && strata_hash_final(&h) == xxh64_kat[8].seeded);
+    free(buf);
+}
+
+/* A hash that cannot be computed is a status with a message, never a
+ * made-up value such as 0 (which a cache key could not tell from a real one). */
+static void test_hash_failures(strata_context *ctx) {
+    strata_geo *g = test_cube(ctx);
+    CHECK(g != NULL);
+    if (!g) return;
+    uint64_t ok = 0, got = 1;
+    CHECK_OK(ctx, strata_geo_hash(ctx, g, &ok));
+    /* the attribute sort's scratch array is the hash's one allocation */
+    strata_clear_error(ctx);
+    strata_alloc_fail_from(1);
+    strata_status s = strata_geo_hash(ctx, g, &got);
+    strata_alloc_fail_after(0);
+    CHECK(s == STRATA_ERR_NOMEM && strata_last_status(ctx) == STRATA_ERR_NOMEM);
+    CHECK(strstr(strata_last_error(ctx), "geo.hash") != NULL);
+    CHECK(got == 0);
+    uint64_t again = 0;
+    CHECK_OK(ctx, strata_geo_hash(ctx, g, &again));
+    CHECK(again == ok);
+    strata_clear_error(ctx);
+    CHECK(strata_geo_hash(ctx, NULL, &got) == STRATA_ERR_INVALID && strstr(strata_last_error(ctx), "geo.hash"));
+    CHECK(strata_geo_hash(ctx, g, NULL) == STRATA_ERR_INVALID);
+    strata_geo_release(g);
+    /* a volume's hash only reads its tree, so the one failure to reach
+     * is a missing volume (OpenVDB's exceptions are caught the same way) */
+    strata_clear_error(ctx);
+    got = 1;
+    CHECK(strata_volume_hash(ctx, NULL, &got) == STRATA_ERR_INVALID && got == 0);
+    CHECK(strstr(strata_last_error(ctx), "volume.hash") != NULL);
+    strata_clear_error(ctx);
 }
 
 int main(void) {
@@ -32,6 +136,8 @@ int main(void) {
     strata_hash_update(&h, big + 41, 959);
     CHECK(strata_hash_final(&h) == strata_hash_bytes(big, 1000, 5));
     CHECK(strata_hash_bytes(big, 1000, 5) != strata_hash_bytes(big, 1000, 6));
+    test_xxh64_reference();
+    test_hash_failures(ctx);
 
     /* Philox4x32-10 known-answer vectors (Random123's kat_vectors) */
     strata_rng_out z = strata_philox(0, 0, 0);
