@@ -1,7 +1,9 @@
 /* XXH64, after the published xxHash specification (Yann Collet,
  * https://github.com/Cyan4973/xxHash/blob/dev/doc/xxhash_spec.md).
  * Little-endian byte order is assumed for the input words, as on every
- * platform strata targets; the result is therefore the same everywhere. */
+ * platform strata targets; the result is therefore the same everywhere.
+ * tests/c/test_core.c compares it with answers of the reference library for
+ * inputs of 0 bytes to 3 MiB, two seeds, one call and streamed in pieces. */
 #include "core/core.h"
 #include <string.h>
 
