@@ -46,6 +46,18 @@ local function copy(t)
   return r
 end
 
+-- a mistake on the command line (-p, --params): exit status 2 and no
+-- traceback, as for any other bad command line (the host reads the flag)
+local function usage_error(msg)
+  run.usage_error = true
+  core.error(msg)
+end
+
+local function did_you_mean(word, names)
+  local hint = R.suggest(word, names)
+  return hint and (" (did you mean '" .. hint .. "'?)") or ""
+end
+
 local function parse_value(default, text, key, origin)
   local kind = type(default)
   if kind == "number" then
@@ -53,14 +65,14 @@ local function parse_value(default, text, key, origin)
     -- -p voxel=0.5 (an operation that needs a whole number says so itself)
     local v = tonumber(text)
     if v == nil or v ~= v or v == math.huge or v == -math.huge then
-      core.error(string.format("parameter '%s' (%s): expected a number, got '%s'", key, origin, text))
+      usage_error(string.format("parameter '%s' (%s): expected a number, got '%s'", key, origin, text))
     end
     if math.type(default) == "integer" and math.tointeger(v) then return math.tointeger(v) end
     return v + 0.0
   elseif kind == "boolean" then
     if text == "true" or text == "1" or text == "yes" then return true end
     if text == "false" or text == "0" or text == "no" then return false end
-    core.error(string.format("parameter '%s' (%s): expected true or false (or yes/no, 1/0), got '%s'", key, origin, text))
+    usage_error(string.format("parameter '%s' (%s): expected true or false (or yes/no, 1/0), got '%s'", key, origin, text))
   elseif kind == "string" then
     -- a value typed on the command line that names a file there is the
     -- shell's path: made absolute, so it does not resolve against the recipe's folder
@@ -70,7 +82,7 @@ local function parse_value(default, text, key, origin)
     end
     return text
   end
-  core.error(string.format("parameter '%s' cannot be set from the command line (its default is a %s)", key, kind))
+  usage_error(string.format("parameter '%s' cannot be set from the command line (its default is a %s)", key, kind))
 end
 
 -- A read-only view that names unknown keys instead of returning nil.
@@ -83,8 +95,9 @@ local function freeze(t, prefix)
     __index = function(_, k)
       local v = t[k]
       if v == nil then
-        core.error(string.format("unknown parameter '%s%s' (known: %s)", prefix, tostring(k),
-          table.concat(leaves(t, prefix, {}), ", ")))
+        local known = leaves(t, prefix, {})
+        core.error(string.format("unknown parameter '%s%s'%s (known: %s)", prefix, tostring(k),
+          did_you_mean(prefix .. tostring(k), known), table.concat(known, ", ")))
       end
       return v
     end,
@@ -112,8 +125,9 @@ function S.params(defaults)
     local leaf = nil -- (not `a and b or c`: a false default must survive)
     if type(node) == "table" then leaf = node[parts[#parts]] end
     if leaf == nil or type(leaf) == "table" then
-      core.error(string.format("unknown parameter '%s' (from %s); known parameters: %s", key, ov.origin,
-        table.concat(leaves(values, "", {}), ", ")))
+      local known = leaves(values, "", {})
+      usage_error(string.format("unknown parameter '%s' (from %s)%s; known parameters: %s", key, ov.origin,
+        did_you_mean(key, known), table.concat(known, ", ")))
     end
     node[parts[#parts]] = parse_value(leaf, ov.value, key, ov.origin)
   end
@@ -215,6 +229,11 @@ function S.out(name)
   return run.staging .. "/" .. name
 end
 S.output_dir = run.out
+-- a relative path a recipe saves to is a file of its outputs (staged)
+R.output_path = function(path)
+  if path:find("%.%.") then core.error("expected a file name inside the output folder, got " .. path) end
+  return S.out(path)
+end
 -- true when the recipe runs in the sandbox (--sandbox): a library can tell
 -- what it may do (no io, os or debug; files only through strata)
 S.sandboxed = run.sandboxed and true or false
@@ -232,6 +251,7 @@ local preview_op = R.op {
 The camera frames the union of the meshes' bounds automatically. Without
 `--preview` the call only checks its arguments.]],
   signature = "S.preview(mesh, ... [, {width = 1280, height = 720, azimuth = 35, elevation = 35, colour = true}])",
+  stub = { { "...", "strata.Mesh|strata.Mesh[]|strata.preview.opts", "meshes (or lists of them), then the options" } },
   options = {
     { "width", "integer", 1280, min = 1, max = 8192, unit = "pixels", doc = "image width" },
     { "height", "integer", 720, min = 1, max = 8192, unit = "pixels", doc = "image height" },
@@ -248,11 +268,18 @@ local function preview_args(op, first, ...)
   local n = select("#", ...)
   for i = 1, n do
     local v = select(i, ...)
-    if type(v) == "table" and core.typeof(v) == nil then
+    if type(v) == "table" and core.typeof(v) == nil and core.typeof(v[1]) == nil then
       if i ~= n then core.error(string.format("%s: the options table must come last (argument %d of %d)", first, i, n)) end
       opts = v
     elseif core.typeof(v) == "Mesh" then
       meshes[#meshes + 1] = v
+    elseif type(v) == "table" and core.typeof(v[1]) == "Mesh" then -- a list of meshes
+      for j = 1, #v do
+        if core.typeof(v[j]) ~= "Mesh" then
+          core.error(string.format("%s: argument %d[%d] must be a strata.Mesh, got %s", first, i, j, type(v[j])))
+        end
+        meshes[#meshes + 1] = v[j]
+      end
     else
       core.error(string.format("%s: argument %d must be a strata.Mesh (or the options table, last), got %s", first, i,
         core.typeof(v) and ("a strata." .. core.typeof(v)) or type(v)))
@@ -285,6 +312,8 @@ local view_op = R.op {
 cropped mesh for a close-up. Options as for `S.preview`. Wrap work only a view
 needs in `if S.previewing then ... end`.]],
   signature = "S.view(name, mesh, ... [, opts])",
+  stub = { { "name", "string", "the image's name" },
+           { "...", "strata.Mesh|strata.Mesh[]|strata.preview.opts", "meshes (or lists of them), then the options" } },
   options = preview_op.options,
   returns = {},
   example = 'S.view("arch", level:crop { min = { -20, -20 }, max = { 20, 20 } }, { elevation = 10 })',
@@ -352,6 +381,8 @@ R.op { kind = "S", name = "stage", raw = true, lua = S.stage,
   summary = "Runs one named step of the recipe, reports its time and returns its results.",
   doc = "Stage names are unique. `inputs` (a list) are passed to `fn` as arguments.",
   signature = "S.stage(name, [inputs,] fn)",
+  stub = { { "name", "string", "the stage's name" }, { "inputs_or_fn", "any[]|fun(...): ...", "inputs (a list), or the work" },
+           { "fn?", "fun(...): ...", "the work, when inputs are given" } },
   args = {
     { "name", "string", doc = "the stage's name" },
     { "inputs", "list", optional = true, doc = "values passed to fn" },
@@ -370,6 +401,7 @@ R.op { kind = "S", name = "out", raw = true, lua = S.out,
 R.op { kind = "S", name = "log", raw = true, lua = S.log,
   summary = "Prints `[recipe] message` to stderr (not with --quiet); arguments as string.format's.",
   signature = "S.log(fmt, ...)",
+  stub = { { "fmt", "string", "a string.format format" }, { "...", "any", "its values" } },
   args = { { "fmt", "string", doc = "a string.format format" } },
   returns = {},
   example = 'S.log("%d faces", m:face_count())',

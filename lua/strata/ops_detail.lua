@@ -55,7 +55,8 @@ inherited by every child face; float point attributes (masks) are interpolated;
 `corner_angle` on open borders are kept as corners. The result's size is
 estimated first and refused over the memory cap (docs/subdivision.md).]],
   options = {
-    { "levels", "integer", 1, min = 1, max = core.limits.subdiv_max_levels, doc = "refinement levels (each about 4x the faces)" },
+    { "levels", "integer", 1, min = 0, max = core.limits.subdiv_max_levels,
+      doc = "refinement levels (each about 4x the faces); 0 returns the mesh as it is" },
     { "scheme", "string", "catmark", choices = { "catmark", "loop", "bilinear" },
       doc = "catmark (quads, Catmull-Clark), loop (triangles) or bilinear (no smoothing)" },
     { "smooth_uv", "boolean", false, doc = "interpolate `uv` smoothly instead of linearly" },

@@ -124,15 +124,21 @@ checkers.path = function(o, v)
   if type(v) ~= "string" or v == "" then return nil, "must be a file path (a string)" end
   return R.resolve(v)
 end
--- a file to write: as given (S.out names the output folder)
+-- a file to write: a relative path is a file in the run's output folder
+-- (staged with the other outputs, as S.out(path) gives); absolute paths as given
 checkers.outpath = function(_, v)
   if type(v) ~= "string" or v == "" then return nil, "must be a file path (a string)" end
+  if v:sub(1, 1) ~= "/" and R.output_path then return R.output_path(v) end
   return v
 end
 local function vec(n)
   return function(o, v)
     local comps = {}
     if type(v) == "number" and not o.no_scalar then
+      local r, why = number(o, v)
+      if r == nil then return nil, why end
+      if o.integer and math.tointeger(r) == nil then return nil, "must be a whole number" end
+      if not check_range(o, r) then return nil, "must be " .. (o.integer and "a whole number " or "") .. range_text(o) end
       for k = 1, n do comps[k] = v end
     elseif type(v) == "table" then
       local len = #v
@@ -302,7 +308,7 @@ function R.op(spec)
     summary = spec.summary, doc = spec.doc, example = spec.example, raw = spec.raw,
     returns = spec.returns or {}, impl_name = spec.impl or key, array_part = spec.array_part,
     shorthand = spec.shorthand, signature = spec.signature, check = spec.check, lua = spec.lua,
-    options_doc = spec.options_doc, self = spec.self,
+    options_doc = spec.options_doc, self = spec.self, stub = spec.stub,
   }
   op.args = {}
   for i, a in ipairs(spec.args or {}) do op.args[i] = norm_field(a, display) end
@@ -699,7 +705,8 @@ function R.help_index()
       lines[#lines + 1] = k.title .. (k.base and (" (also every " .. k.base .. " method)") or "")
       for _, op in ipairs(list) do
         local sum = op.summary:gsub("`", "")
-        lines[#lines + 1] = string.format("  %-26s %s", op.display, sum)
+        local body = wrap_text(sum, 100, string.rep(" ", 29))
+        lines[#lines + 1] = string.format("  %-26s %s", op.display, body:sub(30))
       end
       lines[#lines + 1] = ""
     end
@@ -818,23 +825,44 @@ function R.stubs()
     "-- from the operation registry. Do not edit: regenerate. See docs/lua-api.md.",
     "",
   }
-  local function fieldtype(o) return lua_type[o.type] or "any" end
-  local function ret_lines(op)
-    for _, r in ipairs(op.returns) do
-      local t = lua_type[r[1]] or (r[1]:match("^strata%.") and r[1]) or r[1]
-      out[#out + 1] = "---@return " .. t .. " # " .. md_escape(r[2])
+  local function fieldtype(o)
+    if o.type:match("^vec") then
+      local e = o.integer and "integer" or "number"
+      return o.no_scalar and (e .. "[]") or (e .. "|" .. e .. "[]")
     end
+    return lua_type[o.type] or "any"
+  end
+  local function ret_type(op, r)
+    local t = lua_type[r[1]] or (r[1]:match("^strata%.") and r[1]) or r[1]
+    -- a Geometry method returning geometry returns the kind it was called on
+    if op.kind == "Geometry" and r[1] == "Geometry" then t = "T" end
+    if r[2]:find("or nil", 1, true) then t = t .. "?" end
+    return t
   end
   local function comment(text)
     for line in (text .. "\n"):gmatch("(.-)\n") do out[#out + 1] = "---" .. line end
   end
   local groups = by_kind()
+  local ops_of = {
+    "---@operator add(strata.Array|number|number[]): strata.Array",
+    "---@operator sub(strata.Array|number|number[]): strata.Array",
+    "---@operator mul(strata.Array|number|number[]): strata.Array",
+    "---@operator div(strata.Array|number|number[]): strata.Array",
+    "---@operator pow(strata.Array|number|number[]): strata.Array",
+    "---@operator unm: strata.Array",
+    "---@operator len: integer",
+  }
   local classes = {
-    { "Geometry", "strata.Geometry", nil }, { "Mesh", "strata.Mesh", "strata.Geometry" },
+    { "Geometry", "strata.Geometry", nil, { "---@operator len: integer" } },
+    { "Mesh", "strata.Mesh", "strata.Geometry" },
     { "Points", "strata.Points", "strata.Geometry" }, { "Curve", "strata.Curve", "strata.Geometry" },
-    { "Volume", "strata.Volume" }, { "Array", "strata.Array" },
+    { "Volume", "strata.Volume" }, { "Array", "strata.Array", nil, ops_of },
   }
   out[#out + 1] = "---@class strata"
+  out[#out + 1] = "---@field version string the runtime version"
+  out[#out + 1] = "---@field output_dir string the final output folder"
+  out[#out + 1] = "---@field sandboxed boolean true under --sandbox"
+  out[#out + 1] = "---@field previewing boolean true when the run renders previews (--preview)"
   out[#out + 1] = "local S = {}"
   for _, k in ipairs(R.kinds) do
     if k.module and k.id ~= "S" then out[#out + 1] = k.id .. " = {}" end
@@ -842,6 +870,7 @@ function R.stubs()
   out[#out + 1] = ""
   for _, c in ipairs(classes) do
     out[#out + 1] = "---@class " .. c[2] .. (c[3] and (" : " .. c[3]) or "")
+    for _, line in ipairs(c[4] or {}) do out[#out + 1] = line end
     out[#out + 1] = "local " .. c[1] .. " = {}"
     out[#out + 1] = ""
   end
@@ -849,34 +878,53 @@ function R.stubs()
     for _, op in ipairs(groups[k.id] or {}) do
       local cls = (k.module and k.id or ("strata." .. k.id)) .. "." .. op.name .. ".opts"
       cls = cls:gsub("^S%.", "strata.")
+      local required = false
       if op.options and #op.options > 0 then
         out[#out + 1] = "---@class " .. cls
         for _, o in ipairs(op.options) do
           if o.name ~= op.array_part then
-            out[#out + 1] = string.format("---@field %s%s %s %s (default %s%s)", o.name, o.required and "" or "?",
-              fieldtype(o), md_escape(o.doc), default_text(o), o.unit and (", " .. o.unit) or "")
+            required = required or o.required
+            local dflt = (o.required or o.doc:find("(default", 1, true)) and ""
+              or (" (default " .. default_text(o) .. (o.unit and (", " .. o.unit) or "") .. ")")
+            out[#out + 1] = string.format("---@field %s%s %s %s%s", o.name, o.required and "" or "?",
+              fieldtype(o), md_escape(o.doc), dflt)
           end
         end
+        if op.array_part then out[#out + 1] = "---@field [integer] " .. fieldtype(op.option_by_name[op.array_part]):gsub("%[%]$", "") end
       end
       comment(op.summary)
+      local generic = false
+      for _, r in ipairs(op.returns) do
+        if op.kind == "Geometry" and r[1] == "Geometry" then generic = true end
+      end
+      if generic then
+        out[#out + 1] = "---@generic T: strata.Geometry"
+        out[#out + 1] = "---@param self T"
+      end
       local params = {}
-      for _, a in ipairs(op.args) do
-        out[#out + 1] = string.format("---@param %s%s %s %s", a.name, (a.optional or a.default ~= nil) and "?" or "", fieldtype(a), md_escape(a.doc))
-        params[#params + 1] = a.name
-      end
-      if op.options then
-        local t = #op.options > 0 and cls or "table"
-        if op.array_part then t = t .. "|table" end
-        if op.shorthand then t = t .. "|" .. fieldtype(op.option_by_name[op.shorthand]) end
-        out[#out + 1] = "---@param opts? " .. t
-        params[#params + 1] = "opts"
-      end
-      ret_lines(op)
-      if k.module then
-        out[#out + 1] = "function " .. k.id .. "." .. op.name .. "(" .. table.concat(params, ", ") .. ") end"
+      if op.stub then
+        for _, a in ipairs(op.stub) do
+          out[#out + 1] = string.format("---@param %s %s %s", a[1], a[2], a[3])
+          params[#params + 1] = a[1]:gsub("%?$", "")
+        end
       else
-        out[#out + 1] = "function " .. k.id .. ":" .. op.name .. "(" .. table.concat(params, ", ") .. ") end"
+        for _, a in ipairs(op.args) do
+          out[#out + 1] = string.format("---@param %s%s %s %s", a.name, (a.optional or a.default ~= nil) and "?" or "",
+            fieldtype(a), md_escape(a.doc))
+          params[#params + 1] = a.name
+        end
+        if op.options then
+          local t = #op.options > 0 and cls or "table"
+          if op.shorthand then t = t .. "|" .. fieldtype(op.option_by_name[op.shorthand]) end
+          out[#out + 1] = "---@param opts" .. (required and " " or "? ") .. t
+          params[#params + 1] = "opts"
+        end
       end
+      for _, r in ipairs(op.returns) do
+        out[#out + 1] = "---@return " .. ret_type(op, r) .. " # " .. md_escape(r[2])
+      end
+      local sep = k.module and "." or ":"
+      out[#out + 1] = "function " .. k.id .. sep .. op.name .. "(" .. table.concat(params, ", ") .. ") end"
       out[#out + 1] = ""
     end
   end

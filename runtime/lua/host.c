@@ -342,11 +342,25 @@ void strata_lua_preload(lua_State *L) {
 /* Message handler: the cause, then a traceback (Lua's lua.c msghandler). */
 static const char PARAMS_SENTINEL = 'p';
 
+/* 1 when the recipe failed on a bad command line (-p, --params): the library
+ * set registry["strata.run"].usage_error; no Lua allocation */
+static int usage_error(lua_State *L) {
+    int r = 0;
+    if (lua_getfield(L, LUA_REGISTRYINDEX, "strata.run") == LUA_TTABLE) {
+        lua_getfield(L, -1, "usage_error");
+        r = lua_toboolean(L, -1);
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+    return r;
+}
+
 static int msghandler(lua_State *L) {
     /* `strata params`: S.params raised the sentinel once it listed them */
     lua_rawgetp(L, LUA_REGISTRYINDEX, &PARAMS_SENTINEL);
     if (!lua_isnil(L, -1) && lua_rawequal(L, 1, -1)) return 1;
     lua_pop(L, 1);
+    if (usage_error(L) && lua_type(L, 1) == LUA_TSTRING) return 1; /* a command-line mistake: no traceback */
     const char *msg = lua_tostring(L, 1);
     if (!msg) msg = lua_pushfstring(L, "(error object is a %s value)", luaL_typename(L, 1));
     luaL_traceback(L, L, msg, 1);
@@ -639,6 +653,9 @@ int strata_host_run(const strata_host_opts *o) {
         signal(SIGINT, on_stop_signal);
         signal(SIGTERM, on_stop_signal);
         signal(SIGHUP, on_stop_signal);
+        /* `strata run ... | head`: a closed pipe makes writes fail (EPIPE)
+         * instead of killing the run halfway, staging folder and all */
+        signal(SIGPIPE, SIG_IGN);
         if (o->timeout_seconds > 0) {
             timeout_seconds = o->timeout_seconds;
             signal(SIGALRM, on_alarm);
@@ -680,7 +697,7 @@ int strata_host_run(const strata_host_opts *o) {
         lua_sethook(L, NULL, 0, 0);
         if (rc != LUA_OK) {
             print_message("strata: ", msg, staging, shown);
-            status = why || stop_signal || timed_out ? exit_status() : 1;
+            status = why || stop_signal || timed_out ? exit_status() : usage_error(L) ? 2 : 1;
         }
     }
     if (L) lua_close(L); /* finalizers run: every object is released before files move */
@@ -719,6 +736,7 @@ int strata_host_run(const strata_host_opts *o) {
     }
     signal(SIGINT, SIG_DFL);
     signal(SIGTERM, SIG_DFL);
+    signal(SIGPIPE, SIG_DFL);
     signal(SIGHUP, SIG_DFL);
     signal(SIGALRM, SIG_DFL);
     free(name);

@@ -41,7 +41,8 @@ static int l_heightmap(lua_State *L) {
     strata_lua_get_vecf(L, 1, "height", o.height, 2);
     strata_lua_get_vecf(L, 1, "center", o.center, 3);
     strata_geo **out = strata_lua_new_geo(L);
-    if (strata_heightmap_png(strata_lua_ctx(L), path, &o, out)) return strata_lua_raise(L);
+    if (strata_heightmap_png(strata_lua_ctx(L), path, &o, out))
+        return strata_lua_error(L, "S.heightmap: %s", strata_last_error(strata_lua_ctx(L)));
     return 1;
 }
 
@@ -129,7 +130,7 @@ static int l_load(lua_State *L) {
     const char *path = luaL_checkstring(L, 1);
     strata_lua_check_read(L, "S.load", path);
     strata_geo **out = strata_lua_new_geo(L);
-    if (strata_load(strata_lua_ctx(L), path, out)) return strata_lua_raise(L);
+    if (strata_load(strata_lua_ctx(L), path, out)) return strata_lua_error(L, "S.load: %s", strata_last_error(strata_lua_ctx(L)));
     strata_lua_geo_ready(L, -1);
     return 1;
 }

@@ -52,6 +52,22 @@ static int l_subdivide(lua_State *L) {
     strata_subdiv_opts o;
     memset(&o, 0, sizeof o);
     o.levels = (int)strata_lua_get_integer(L, 2, "levels");
+    if (o.levels == 0) { /* Houdini's depth 0: the mesh as it is, so a recipe needs no special case */
+        strata_geo **same = strata_lua_new_geo(L);
+        *same = strata_geo_clone(g);
+        if (!*same) return strata_lua_error(L, "mesh:subdivide: out of memory");
+        lua_createtable(L, 0, 9);
+        lua_pushinteger(L, (lua_Integer)g->nfaces); lua_setfield(L, -2, "faces");
+        lua_pushinteger(L, (lua_Integer)g->npoints); lua_setfield(L, -2, "points");
+        lua_pushinteger(L, (lua_Integer)g->ncorners); lua_setfield(L, -2, "corners");
+        lua_pushinteger(L, 0); lua_setfield(L, -2, "levels");
+        lua_pushstring(L, strata_lua_get_string(L, 2, "scheme")); lua_setfield(L, -2, "scheme");
+        lua_pushnumber(L, 0); lua_setfield(L, -2, "estimate_bytes");
+        lua_pushnumber(L, 0); lua_setfield(L, -2, "refine_s");
+        lua_pushnumber(L, 0); lua_setfield(L, -2, "build_s");
+        lua_pushinteger(L, 0); lua_setfield(L, -2, "dropped");
+        return 2;
+    }
     if (strata_subdiv_scheme_parse(strata_lua_get_string(L, 2, "scheme"), &o.scheme))
         strata_lua_error(L, "internal: subdivide scheme");
     o.smooth_uv = strata_lua_get_bool(L, 2, "smooth_uv");

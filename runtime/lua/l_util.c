@@ -25,26 +25,38 @@ static int user_frame(lua_Debug *ar) {
     return ar->currentline > 0 && strncmp(ar->source, "@lua/strata/", 12) != 0 && ar->source[0] == '@';
 }
 
-void strata_lua_where(lua_State *L) {
+/* Pushes "file:line" of the innermost user frame; returns 1 when the recipe
+ * reached the operation through a tail call (`return op{...}`), which Lua does
+ * not keep: the line is then where the enclosing function was called. */
+static int where_tail(lua_State *L) {
     lua_Debug ar;
+    int tail = 0;
     for (int level = 1; lua_getstack(L, level, &ar); level++) {
-        lua_getinfo(L, "Sl", &ar);
+        lua_getinfo(L, "Slt", &ar);
         if (user_frame(&ar)) {
             lua_pushfstring(L, "%s:%d", ar.source + 1, ar.currentline);
-            return;
+            return tail;
         }
+        /* the registry's wrapper is what a recipe calls; entered by a tail
+         * call, the recipe's calling frame is gone (tail calls inside the
+         * library, wrapper to binding, do not count) */
+        if (ar.istailcall && strcmp(ar.source, "@lua/strata/registry.lua") == 0) tail = 1;
     }
     lua_pushliteral(L, "?");
+    return 0;
 }
+
+void strata_lua_where(lua_State *L) { where_tail(L); }
 
 int strata_lua_error(lua_State *L, const char *fmt, ...) {
     va_list ap;
     va_start(ap, fmt);
-    strata_lua_where(L);
+    int tail = where_tail(L);
     lua_pushliteral(L, ": ");
     lua_pushvfstring(L, fmt, ap);
     va_end(ap);
-    lua_concat(L, 3);
+    if (tail) lua_pushliteral(L, " (the line of a function that called it with `return ...`: Lua keeps no line for a tail call)");
+    lua_concat(L, 3 + tail);
     if (strstr(lua_tostring(L, -1), "nan")) { /* "NaN", never "-nan" (lua_pushfstring's %f is printf's) */
         size_t n;
         const char *m = lua_tolstring(L, -1, &n);

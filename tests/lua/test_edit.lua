@@ -106,7 +106,7 @@ l = line(); T.raises(function() box:transform { scale = { 1, 0, 1 } } end,
 T.raises(function() box:transform { rotate = "x" } end, "geometry:transform: option 'rotate' must be a number or a list of 3 numbers")
 T.raises(function() box:transform { order = "xyz" } end, "geometry:transform: option 'order' must be one of srt, str, rst, rts, tsr, trs, got \"xyz\"")
 T.raises(function() box:transform { translat = 1 } end, "geometry:transform: unknown option 'translat' (did you mean 'translate'?)")
-T.raises(function() box:transform { scale = 1e39 } end, "option 'scale'[1] must be a finite number")
+T.raises(function() box:transform { scale = 1e39 } end, "option 'scale' must be a finite number")
 l = line(); T.raises(function() path:slice { from = 2, to = 9 } end,
   "test_edit.lua:" .. l .. ": curve:slice: to = 9 is outside the curve's 5 points (1 to 5)")
 T.raises(function() path:slice { from = 1, to = 5, by = "length" } end, "curve:slice: to = 5 m is outside the curve's length (0 to 4 m)")

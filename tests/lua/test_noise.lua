@@ -144,10 +144,10 @@ T.raises(function() S.noise.sample({ type = "worley", feature = "f3" }, grid) en
 T.raises(function() S.noise.sample({ type = "worley", metric = "cosine" }, grid) end, "option 'metric' must be one of")
 T.raises(function() S.noise.sample({ type = "worley", jitter = 1.5 }, grid) end, "option 'jitter' must be from 0 to 1, got 1.5")
 T.raises(function() S.noise.sample({ type = "veins", width = 0 }, grid) end, "option 'width' must be more than 0 and at most 1, got 0")
-T.raises(function() S.noise.sample({ type = "perlin", frequency = -1 }, grid) end, "option 'frequency'[1] must be at least 0, got -1")
+T.raises(function() S.noise.sample({ type = "perlin", frequency = -1 }, grid) end, "option 'frequency' must be at least 0, got -1")
 T.raises(function() S.noise.sample({ type = "perlin", frequency = {1, 2} }, grid) end,
   "option 'frequency' must be a number or a list of 3 numbers (got 2)")
-T.raises(function() S.noise.sample({ type = "perlin", frequency = 0 / 0 }, grid) end, "option 'frequency'[1] must be a finite number, got NaN")
+T.raises(function() S.noise.sample({ type = "perlin", frequency = 0 / 0 }, grid) end, "option 'frequency' must be a finite number, got NaN")
 T.raises(function() S.noise.sample({ type = "perlin", seed = 1.5 }, grid) end, "option 'seed' must be a whole number, got 1.5")
 T.raises(function() S.noise.sample({ type = "perlin", fractal = "none", octaves = 3 }, grid) end, "need fractal = 'fbm' or 'turbulence'")
 T.raises(function() S.noise.sample({ type = "perlin", gain = -1 }, grid) end, "option 'gain' must be more than 0 and at most 16, got -1")
@@ -157,7 +157,7 @@ T.raises(function() S.noise.sample({ type = "perlin", warp = { noise = { type = 
 T.raises(function() S.noise.sample({ type = "perlin", warp = { noise = { type = "perlin", octaves = 99 } } }, grid) end,
   "S.noise.sample: spec.warp.noise: option 'octaves' must be a whole number from 1 to 16, got 99")
 T.raises(function() S.noise.sample({ type = "perlin", warp = { noise = { type = "perlin" }, amplitude = -1 } }, grid) end,
-  "spec.warp: option 'amplitude'[1] must be at least 0, got -1")
+  "spec.warp: option 'amplitude' must be at least 0, got -1")
 local deep = { type = "perlin" }
 for _ = 1, 5 do deep = { type = "perlin", warp = { noise = deep } } end
 T.raises(function() S.noise.range(deep) end, "warps nest more than 4 deep")

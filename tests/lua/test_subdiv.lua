@@ -75,7 +75,7 @@ T.check(box:subdivide { levels = 2 }:hash() == box:subdivide { levels = 2 }:hash
 
 -- bad input
 T.raises(function() cube:subdivide { level = 2 } end, "unknown option 'level'")
-T.raises(function() cube:subdivide { levels = 7 } end, "option 'levels' must be a whole number from 1 to 6, got 7")
+T.raises(function() cube:subdivide { levels = 7 } end, "option 'levels' must be a whole number from 0 to 6, got 7")
 T.raises(function() cube:subdivide { levels = 1.5 } end, "got 1.5")
 T.raises(function() cube:subdivide { scheme = "sqrt3" } end, "option 'scheme' must be one of catmark, loop, bilinear, got \"sqrt3\"")
 T.raises(function() cube:subdivide { scheme = 3 } end, "option 'scheme' must be a string, got 3")
@@ -85,9 +85,9 @@ T.raises(function() cube:subdivide { corner_angle = 0 } end, "option 'corner_ang
 T.check(S.grid { size = {2, 2}, cells = {4, 4} }:subdivide { corner_angle = 90, scheme = "loop" }:face_count() == 32 * 4,
   "corner_angle accepted")
 T.raises(function() S.box { size = {1, -2, 1} } end, "option 'size'[2] must be more than 0, got -2")
-T.raises(function() S.box { size = 0 } end, "option 'size'[1] must be more than 0, got 0")
+T.raises(function() S.box { size = 0 } end, "option 'size' must be more than 0, got 0")
 T.raises(function() S.box { size = {1, 2} } end, "option 'size' must be a number or a list of 3 numbers (got 2)")
-T.raises(function() S.box { divisions = 0 } end, "option 'divisions'[1] must be a whole number from 1 to 65535, got 0")
+T.raises(function() S.box { divisions = 0 } end, "option 'divisions' must be a whole number from 1 to 65535, got 0")
 T.raises(function() S.box { divisions = {1, 2.5, 1} } end, "got 2.5")
 T.raises(function() S.box { center = {0, 0 / 0, 0} } end, "option 'center'[2] must be a finite number, got NaN")
 T.raises(function() S.box { divisions = 60000 } end, "2.16e+10 faces")
@@ -98,4 +98,7 @@ T.raises(function() S.torus { major = 1, minor = 2 } end, "minor (2) must be les
 T.raises(function() S.torus { rings = 2 } end, "option 'rings' must be a whole number from 3")
 T.raises(function() S.torus { minor = 0 } end, "option 'minor' must be more than 0, got 0")
 
+-- levels = 0 is the mesh as it is (Houdini's depth 0), so recipes need no special case
+local same, r0 = cube:subdivide { levels = 0 }
+T.check(same:hash() == cube:hash() and r0.levels == 0 and r0.faces == cube:face_count(), "levels = 0 returns the mesh unchanged")
 T.done()
