@@ -267,7 +267,11 @@ strata_status strata_mesh_fuse(strata_context *ctx, const strata_geo *mesh, floa
     if (distance_m == 0) {
         double median;
         strata_status s = strata_mesh_edge_lengths(ctx, mesh, NULL, &median);
-        if (s) return strata_fail(ctx, s, "fuse: the default distance (half the median edge length) needs faces");
+        /* only a mesh without faces is the user's to fix; out of memory and a
+         * stop keep their own message */
+        if (s == STRATA_ERR_INVALID)
+            return strata_fail(ctx, s, "fuse: the default distance (half the median edge length) needs faces");
+        if (s) return s;
         distance_m = (float)(0.5 * median);
         if (!(distance_m > 0))
             return strata_fail(ctx, STRATA_ERR_INVALID, "fuse: the median edge length is 0; give a distance");
