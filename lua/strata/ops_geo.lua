@@ -147,7 +147,7 @@ R.op {
 R.op {
   kind = "Geometry", name = "hash",
   summary = "A content hash (XXH64, 16 hex digits) of the geometry: kind, points, faces and every attribute.",
-  doc = "Equal geometry hashes equal whatever its history. `S.hash(g)` also hashes the value's type, so it differs from `g:hash()`.",
+  doc = "Equal geometry hashes equal whatever its history. `S.hash(g)` also hashes the value's type, so it differs from `g:hash()`. A hash that cannot be computed (out of memory) raises an error: it never returns a value that could collide.",
   returns = { { "string", "16 hex digits" } },
   example = 'assert(a:hash() == b:hash())',
 }

@@ -196,7 +196,7 @@ R.op {
   returns = { { "table", "{x, y, z}: the minimum corner" }, { "table", "{x, y, z}: the maximum corner" } },
   example = 'local lo, hi = v:bounds()',
 }
-property("hash", "A content hash of the grid (16 hex digits): equal volumes hash equal.",
+property("hash", "A content hash (XXH64, 16 hex digits) of the grid's voxel size, background, tiles and leaves: equal volumes hash equal; raises if it cannot be computed.",
   { "string", "16 hex digits" }, 'assert(a:hash() == b:hash())')
 
 R.op {
