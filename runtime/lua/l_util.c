@@ -265,15 +265,17 @@ void strata_lua_register(lua_State *L, const luaL_Reg *fns) {
     }
 }
 
+/* the userdata kinds the registry knows, by metatable */
+static const char *const kind_mts[] = {STRATA_MESH_MT, STRATA_POINTS_MT, STRATA_CURVE_MT, STRATA_VOLUME_MT,
+                                       STRATA_ARRAY_MT};
+static const char *const kind_names[] = {"Mesh", "Points", "Curve", "Volume", "Array", NULL};
+
 /* typeof(v) -> "Mesh", "Points", "Curve", "Volume", "Array" or nil: the
  * registry's type checks (metatables are hidden from recipes). */
 int strata_lua_typeof(lua_State *L) {
-    static const char *const mts[] = {STRATA_MESH_MT, STRATA_POINTS_MT, STRATA_CURVE_MT, STRATA_VOLUME_MT,
-                                      STRATA_ARRAY_MT};
-    static const char *const names[] = {"Mesh", "Points", "Curve", "Volume", "Array"};
     if (lua_type(L, 1) == LUA_TUSERDATA)
-        for (int i = 0; i < 5; i++)
-            if (luaL_testudata(L, 1, mts[i])) { lua_pushstring(L, names[i]); return 1; }
+        for (int i = 0; kind_names[i]; i++)
+            if (luaL_testudata(L, 1, kind_mts[i])) { lua_pushstring(L, kind_names[i]); return 1; }
     lua_pushnil(L);
     return 1;
 }
@@ -281,14 +283,11 @@ int strata_lua_typeof(lua_State *L) {
 /* set_methods(kind, table): the registry's method table of a kind becomes its
  * metatable's __index (for Array, the "methods" field its __index reads). */
 int strata_lua_set_methods(lua_State *L) {
-    static const char *const names[] = {"Mesh", "Points", "Curve", "Volume", "Array", NULL};
-    static const char *const mts[] = {STRATA_MESH_MT, STRATA_POINTS_MT, STRATA_CURVE_MT, STRATA_VOLUME_MT,
-                                      STRATA_ARRAY_MT};
-    int i = luaL_checkoption(L, 1, NULL, names);
+    int i = luaL_checkoption(L, 1, NULL, kind_names);
     luaL_checktype(L, 2, LUA_TTABLE);
-    luaL_getmetatable(L, mts[i]);
+    luaL_getmetatable(L, kind_mts[i]);
     lua_pushvalue(L, 2);
-    lua_setfield(L, -2, i == 4 ? "methods" : "__index");
+    lua_setfield(L, -2, strcmp(kind_names[i], "Array") == 0 ? "methods" : "__index");
     return 0;
 }
 
