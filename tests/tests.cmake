@@ -5,7 +5,7 @@ foreach(src ${STRATA_C_TESTS})
   add_executable(${name} ${src} ${CMAKE_SOURCE_DIR}/tests/c/testutil.c)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests/c)
   target_link_libraries(${name} PRIVATE strata_runtime)
-  if(name STREQUAL "test_host") # runs recipes through the host
+  if(name STREQUAL "test_host" OR name STREQUAL "test_lua_oom") # the host / Lua states with the embedded library
     target_link_libraries(${name} PRIVATE strata_lua)
   endif()
   target_compile_definitions(${name} PRIVATE STRATA_TEST_TMP="${CMAKE_BINARY_DIR}/test-tmp")
