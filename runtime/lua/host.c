@@ -343,7 +343,10 @@ void strata_lua_preload(lua_State *L) {
 static const char PARAMS_SENTINEL = 'p';
 
 /* 1 when the recipe failed on a bad command line (-p, --params): the library
- * set registry["strata.run"].usage_error; no Lua allocation */
+ * set registry["strata.run"].usage_error. Read in the message handler, inside
+ * the protected call (the lookup may allocate), and kept for the exit status. */
+static int usage_failed;
+
 static int usage_error(lua_State *L) {
     int r = 0;
     if (lua_getfield(L, LUA_REGISTRYINDEX, "strata.run") == LUA_TTABLE) {
@@ -360,7 +363,8 @@ static int msghandler(lua_State *L) {
     lua_rawgetp(L, LUA_REGISTRYINDEX, &PARAMS_SENTINEL);
     if (!lua_isnil(L, -1) && lua_rawequal(L, 1, -1)) return 1;
     lua_pop(L, 1);
-    if (usage_error(L) && lua_type(L, 1) == LUA_TSTRING) return 1; /* a command-line mistake: no traceback */
+    usage_failed = usage_error(L);
+    if (usage_failed && lua_type(L, 1) == LUA_TSTRING) return 1; /* a command-line mistake: no traceback */
     const char *msg = lua_tostring(L, 1);
     if (!msg) msg = lua_pushfstring(L, "(error object is a %s value)", luaL_typename(L, 1));
     luaL_traceback(L, L, msg, 1);
@@ -559,6 +563,7 @@ static int run_recipe(lua_State *L) {
 }
 
 int strata_host_run(const strata_host_opts *o) {
+    usage_failed = 0;
     strata_context *ctx = strata_context_new();
     if (!ctx) { fprintf(stderr, "strata: out of memory\n"); return 1; }
     strata_context_set_threads(ctx, o->threads);
@@ -697,7 +702,7 @@ int strata_host_run(const strata_host_opts *o) {
         lua_sethook(L, NULL, 0, 0);
         if (rc != LUA_OK) {
             print_message("strata: ", msg, staging, shown);
-            status = why || stop_signal || timed_out ? exit_status() : usage_error(L) ? 2 : 1;
+            status = why || stop_signal || timed_out ? exit_status() : usage_failed ? 2 : 1;
         }
     }
     if (L) lua_close(L); /* finalizers run: every object is released before files move */

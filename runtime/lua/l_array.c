@@ -14,17 +14,6 @@ larray *strata_lua_new_array(lua_State *L) {
     return a;
 }
 
-larray *strata_lua_push_array(lua_State *L, strata_buffer *buf, size_t n, int comps, strata_attr_type type) {
-    larray *a = lua_newuserdatauv(L, sizeof *a, 0);
-    memset(a, 0, sizeof *a);
-    luaL_setmetatable(L, STRATA_ARRAY_MT);
-    a->buf = buf;
-    a->n = n;
-    a->comps = comps;
-    a->type = type;
-    return a;
-}
-
 larray *strata_lua_check_array(lua_State *L, int idx) {
     larray *a = luaL_checkudata(L, idx, STRATA_ARRAY_MT);
     luaL_argcheck(L, a->buf != NULL, idx, "released strata.Array");
@@ -40,9 +29,13 @@ static larray *new_float(lua_State *L, size_t n, int comps) {
     size_t bytes;
     if (strata_mul_overflow(n, (size_t)comps * 4, &bytes) || bytes > strata_context_memory_cap(strata_lua_ctx(L)))
         strata_lua_error(L, "array of %d x %d values is larger than the memory cap", (int)n, comps);
-    strata_buffer *b = strata_buffer_new(bytes);
-    if (!b) strata_lua_error(L, "out of memory for an array of %d bytes", (int)bytes);
-    return strata_lua_push_array(L, b, n, comps, STRATA_FLOAT);
+    larray *a = strata_lua_new_array(L); /* userdata first: a Lua failure leaks no buffer */
+    a->buf = strata_buffer_new(bytes);
+    if (!a->buf) strata_lua_error(L, "out of memory for an array of %d bytes", (int)bytes);
+    a->n = n;
+    a->comps = comps;
+    a->type = STRATA_FLOAT;
+    return a;
 }
 
 /* Operand: an array, a number (broadcast), or a table of comps numbers (per component). */

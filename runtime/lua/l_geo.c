@@ -16,15 +16,6 @@ static const char *mt_of(strata_geo_kind k) {
     return k == STRATA_MESH ? STRATA_MESH_MT : (k == STRATA_POINTS ? STRATA_POINTS_MT : STRATA_CURVE_MT);
 }
 
-void strata_lua_push_geo(lua_State *L, strata_geo *g) {
-    /* created empty first (liolib's newprefile): a failure below still leaves a
-     * consistent object for __gc */
-    lgeo *u = lua_newuserdatauv(L, sizeof *u, 0);
-    u->g = NULL;
-    luaL_setmetatable(L, mt_of(g->kind));
-    u->g = g;
-}
-
 strata_geo **strata_lua_new_geo(lua_State *L) {
     lgeo *u = lua_newuserdatauv(L, sizeof *u, 0);
     u->g = NULL;

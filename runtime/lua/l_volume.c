@@ -17,13 +17,6 @@ strata_volume **strata_lua_new_volume(lua_State *L) {
     return &u->v;
 }
 
-void strata_lua_push_volume(lua_State *L, strata_volume *v) {
-    lvolume *u = lua_newuserdatauv(L, sizeof *u, 0);
-    u->v = NULL;
-    luaL_setmetatable(L, STRATA_VOLUME_MT);
-    u->v = v;
-}
-
 /* The registry has checked the type; a volume can still have been released
  * by `<close>`, which only the slot knows. */
 static strata_volume *check(lua_State *L, int idx, const char *what) {

@@ -48,14 +48,9 @@ void strata_lua_push_vec3(lua_State *L, const double v[3]);
 void strata_lua_open_geo(lua_State *L);     /* metatables, and Geometry.* / Mesh.* into the core table */
 void strata_lua_open_array(lua_State *L);   /* the metatable, and Array.* into the core table */
 void strata_lua_open_volume(lua_State *L);  /* the metatable, and S.volume.* / Volume.* into the core table */
-/* Takes ownership of g (pushes the right type for its kind). */
-void strata_lua_push_geo(lua_State *L, strata_geo *g);
 strata_geo *strata_lua_check_geo(lua_State *L, int idx);
 strata_geo *strata_lua_check_mesh(lua_State *L, int idx);
-/* Takes a reference to buf. */
-larray *strata_lua_push_array(lua_State *L, strata_buffer *buf, size_t n, int comps, strata_attr_type type);
 larray *strata_lua_check_array(lua_State *L, int idx);
-void strata_lua_push_volume(lua_State *L, strata_volume *v);
 
 /* option-table helpers: read field `name` of the table at idx */
 double strata_lua_opt_number(lua_State *L, int idx, const char *name, double def);
