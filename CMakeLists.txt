@@ -49,7 +49,9 @@ add_custom_command(
 file(GLOB STRATA_C_SOURCES CONFIGURE_DEPENDS
   runtime/core/*.c runtime/geo/*.c runtime/io/*.c runtime/ray/*.c)
 file(GLOB STRATA_BRIDGE_SOURCES CONFIGURE_DEPENDS runtime/bridge/*.cpp)
-add_library(strata_runtime STATIC ${STRATA_C_SOURCES} ${STRATA_BRIDGE_SOURCES})
+# runtime/core/pool.cpp: the thread pool (TBB arenas) behind strata_parallel_for
+# and the bridges; C++ because TBB is, C ABI in core.h.
+add_library(strata_runtime STATIC ${STRATA_C_SOURCES} runtime/core/pool.cpp ${STRATA_BRIDGE_SOURCES})
 target_include_directories(strata_runtime PUBLIC runtime)
 target_include_directories(strata_runtime PRIVATE ${OSD_INCLUDE})
 target_link_libraries(strata_runtime PUBLIC

@@ -12,8 +12,9 @@
  * This is the only C++ file that includes OpenVDB (its headers are heavy).
  * Every entry point runs its body inside guarded(): every exception becomes a
  * status + message in the context, none crosses the C ABI (STYLE.md, "LOVE").
- * Every call that may run TBB work runs it inside a tbb::task_arena sized by
- * strata_context_threads(ctx), so OpenVDB never uses more threads than the
+ * Every call that may run TBB work runs it inside the thread pool's arena for
+ * strata_context_threads(ctx) (in_arena, core/pool.hpp), the arena
+ * strata_parallel_for uses too, so OpenVDB never uses more threads than the
  * context allows, and concurrent calls from contexts with different thread
  * counts do not fight over one process-wide setting.
  */
@@ -31,7 +32,6 @@
 #include <openvdb/tools/ValueTransformer.h>
 #include <openvdb/util/NullInterrupter.h>
 #include <tbb/blocked_range.h>
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -66,10 +66,6 @@ constexpr double kDefaultBand = 3.0;
  * reports the same band as the one saved. */
 const char *const kBandMeta = "strata_band";
 const char *const kGridName = "surface";
-
-/* Process-wide cap set by strata_vdb_set_threads (on top of the per-call arenas). */
-std::mutex g_control_mutex;
-std::unique_ptr<tbb::global_control> g_control;
 
 /* ---- mesh checks and the memory estimate ---- */
 
@@ -495,18 +491,12 @@ strata_volume *strata_vdb::new_volume(FloatGrid::Ptr grid, double band) {
 
 extern "C" {
 
-void strata_vdb_set_threads(int n) {
-    try {
-        std::lock_guard<std::mutex> lock(g_control_mutex);
-        g_control.reset();
-        if (n >= 1)
-            g_control = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                              (size_t)n);
-    } catch (...) {
-        /* Only bad_alloc is possible; without the cap the per-call arenas still
-         * limit every strata call. */
-    }
-}
+/* Does nothing now: every call runs in the pool's arena for its context's
+ * count, which alone bounds OpenVDB's threads (TBB work started in an arena
+ * stays in it; tests/c/test_pool.c counts the threads of a volume call). The
+ * process-wide tbb::global_control this used to set was one value for all
+ * contexts. Kept until its callers are gone. */
+void strata_vdb_set_threads(int n) { (void)n; }
 
 strata_status strata_volume_estimate(strata_context *ctx, const strata_geo *mesh, const strata_volume_opts *o,
                                      double *voxels, double *bytes) {

@@ -11,7 +11,7 @@
 
 #include <openvdb/openvdb.h>
 #include <openvdb/util/NullInterrupter.h>
-#include <tbb/task_arena.h>
+#include "core/pool.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -66,12 +66,16 @@ template <class F> strata_status guarded(strata_context *ctx, const char *what, 
     }
 }
 
-/* Runs f inside an arena of the context's thread count. task_arena::execute
- * runs f on the calling thread and rethrows exceptions thrown inside it. */
+/* Runs f inside the thread pool's arena for the context's thread count, the
+ * one strata_parallel_for uses (core/pool.hpp): OpenVDB's TBB loops started in
+ * f stay in it, so they never use more threads than the context allows, and
+ * concurrent calls with different counts do not share one process-wide
+ * setting. Exceptions thrown inside f are rethrown here (guarded() catches
+ * them). f usually runs on the calling thread, but not always (see
+ * strata_pool::run): ProgressInterrupter then skips the progress callback and
+ * still sees stops. */
 template <class F> auto in_arena(int threads, F &&f) -> decltype(f()) {
-    if (threads < 1) threads = 1;
-    tbb::task_arena arena(threads);
-    return arena.execute(std::forward<F>(f));
+    return strata_pool::run(threads, std::forward<F>(f));
 }
 
 

@@ -35,9 +35,11 @@ const char *strata_status_name(strata_status s) {
     return "unknown status";
 }
 
+/* All cores, but at most STRATA_MAX_THREADS: the default must always be a
+ * count the pool accepts, also on a machine with more cores than that. */
 static int online_cores(void) {
     long n = sysconf(_SC_NPROCESSORS_ONLN);
-    return n < 1 ? 1 : (int)n;
+    return n < 1 ? 1 : n > STRATA_MAX_THREADS ? STRATA_MAX_THREADS : (int)n;
 }
 
 static uint64_t physical_memory(void) {
@@ -56,7 +58,13 @@ strata_context *strata_context_new(void) {
 
 void strata_context_release(strata_context *ctx) { free(ctx); }
 
-void strata_context_set_threads(strata_context *ctx, int n) { ctx->threads = n < 1 ? online_cores() : n; }
+strata_status strata_context_set_threads(strata_context *ctx, int n) {
+    if (n > STRATA_MAX_THREADS)
+        return strata_fail(ctx, STRATA_ERR_INVALID, "threads: %d is more than the limit of %d", n,
+                           STRATA_MAX_THREADS);
+    ctx->threads = n < 1 ? online_cores() : n;
+    return STRATA_OK;
+}
 int strata_context_threads(const strata_context *ctx) { return ctx ? ctx->threads : 1; }
 void strata_context_set_memory_cap(strata_context *ctx, uint64_t bytes) { ctx->memory_cap = bytes; }
 uint64_t strata_context_memory_cap(const strata_context *ctx) { return ctx->memory_cap; }

@@ -43,8 +43,16 @@ typedef struct strata_context strata_context;
 strata_context *strata_context_new(void);
 void strata_context_release(strata_context *ctx);
 
-/* Thread count used by every parallel loop, TBB (OpenVDB) and Embree. n < 1 = all cores. */
-void strata_context_set_threads(strata_context *ctx, int n);
+/* The most threads a context may use. The thread pool keeps one TBB arena per
+ * count in use (runtime/core/pool.cpp) in a table of this size, and TBB's own
+ * worker limit is never below 256 on any machine; a larger count is taken as
+ * a mistake rather than silently cut. */
+#define STRATA_MAX_THREADS 256
+
+/* Thread count used by every parallel loop, TBB (OpenVDB) and Embree. n < 1 =
+ * all cores (at most STRATA_MAX_THREADS). n > STRATA_MAX_THREADS is refused
+ * with STRATA_ERR_INVALID and a message; the count is then left as it was. */
+strata_status strata_context_set_threads(strata_context *ctx, int n);
 int strata_context_threads(const strata_context *ctx);
 
 /* The memory cap in bytes: what the whole process may hold (its resident set).
@@ -187,10 +195,23 @@ uint64_t strata_rng_stream(const char *name);
  * thread count), run on up to ctx threads. fn must only write to its own range
  * and must not call strata_fail (chunks run concurrently on one context): it
  * returns a status, and the caller words the message. Returns the status of the
- * lowest failing chunk, so the result is deterministic. ---- */
+ * lowest failing chunk, so the result is deterministic. A stop request skips
+ * the chunks not yet started (STRATA_ERR_INTERRUPTED, "parallel work: stopped
+ * by a signal"). With 1 thread the chunks run in order on the calling thread;
+ * otherwise on the thread pool's arena for ctx's count (strata_pool_run). ---- */
 typedef strata_status (*strata_range_fn)(void *user, size_t begin, size_t end);
 strata_status strata_parallel_for(strata_context *ctx, size_t n, size_t grain,
                                   strata_range_fn fn, void *user);
+
+/* The thread pool (runtime/core/pool.cpp): calls fn(user, c) once for every c
+ * in [0, nchunks), concurrently on at most `threads` threads (clamped to
+ * 1..STRATA_MAX_THREADS; usually the calling thread is one of them) of the
+ * process's arena for that count, made on first use and kept. The C++ bridges run their
+ * TBB work in the same arenas (core/pool.hpp). Returns STRATA_OK once every
+ * call has returned, or STRATA_ERR_NOMEM / STRATA_ERR_INTERNAL (no message)
+ * when the pool failed, in which case some chunks may not have run. */
+typedef void (*strata_chunk_fn)(void *user, size_t chunk);
+strata_status strata_pool_run(int threads, size_t nchunks, strata_chunk_fn fn, void *user);
 
 /* Monotonic seconds, for benchmarks and timing reports. */
 double strata_now(void);
