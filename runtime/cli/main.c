@@ -19,7 +19,7 @@ static void usage(FILE *f) {
             "  --out DIR            output folder (default out/<recipe name>)\n"
             "  -p key.path=value    override a parameter declared with S.params (repeatable)\n"
             "  --params FILE        read key.path=value lines from FILE (then -p wins)\n"
-            "  --threads N          threads for every stage (default: all cores)\n"
+            "  --threads N          threads for every stage, 1 to 256 (default: all cores)\n"
             "  --preview            also write preview.png beside the outputs\n"
             "  --memory-cap GIB     the most memory the whole run may hold, Lua included; steps\n"
             "                       that would pass it are refused (default 3/4 of RAM)\n"
@@ -57,8 +57,10 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--threads") && more) {
             char *end;
             long n = strtol(argv[++i], &end, 10);
-            if (*end || n < 1 || n > 1024) {
-                fprintf(stderr, "strata: --threads %s: expected a whole number from 1 to 1024\n", argv[i]);
+            /* the pool's limit (core.h): refused, not silently cut to fewer threads */
+            if (*end || n < 1 || n > STRATA_MAX_THREADS) {
+                fprintf(stderr, "strata: --threads %s: expected a whole number from 1 to %d\n", argv[i],
+                        STRATA_MAX_THREADS);
                 free(params); free(allow);
                 return 2;
             }
