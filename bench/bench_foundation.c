@@ -106,7 +106,6 @@ int main(int argc, char **argv) {
     if (!ctx) return 1;
     strata_context_set_threads(ctx, threads);
     threads = strata_context_threads(ctx);
-    strata_vdb_set_threads(threads);
 
     strata_geo *solid = terrain_solid(ctx);
     if (!solid) return 1;
@@ -174,7 +173,7 @@ int main(int argc, char **argv) {
         if (strata_glb_read(ctx, glb_path, &back) != STRATA_OK) return fail(ctx, "glb_read");
         st[GLBREAD].seconds[r] = strata_now() - t0;
 
-        strata_preview_opts po = {1280, 720, 35, 35, 1};
+        strata_preview_opts po = {1280, 720, 35, 35, 1, 1};
         const strata_geo *list[1] = {m};
         t0 = strata_now();
         if (strata_preview_png(ctx, list, 1, &po, png_path) != STRATA_OK) return fail(ctx, "preview");

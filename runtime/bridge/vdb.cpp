@@ -491,13 +491,6 @@ strata_volume *strata_vdb::new_volume(FloatGrid::Ptr grid, double band) {
 
 extern "C" {
 
-/* Does nothing now: every call runs in the pool's arena for its context's
- * count, which alone bounds OpenVDB's threads (TBB work started in an arena
- * stays in it; tests/c/test_pool.c counts the threads of a volume call). The
- * process-wide tbb::global_control this used to set was one value for all
- * contexts. Kept until its callers are gone. */
-void strata_vdb_set_threads(int n) { (void)n; }
-
 strata_status strata_volume_estimate(strata_context *ctx, const strata_geo *mesh, const strata_volume_opts *o,
                                      double *voxels, double *bytes) {
     const char *what = "volume.estimate";

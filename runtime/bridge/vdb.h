@@ -135,9 +135,6 @@ strata_status strata_volume_noise(strata_context *ctx, const strata_volume *v, c
 strata_status strata_volume_save(strata_context *ctx, const strata_volume *v, const char *path);
 strata_status strata_volume_load(strata_context *ctx, const char *path, strata_volume **out);
 
-/* Applies the context's thread count to TBB for the calls that follow. */
-void strata_vdb_set_threads(int n);
-
 #ifdef __cplusplus
 }
 #endif

@@ -568,7 +568,6 @@ int strata_host_run(const strata_host_opts *o) {
     if (!ctx) { fprintf(stderr, "strata: out of memory\n"); return 1; }
     strata_context_set_threads(ctx, o->threads);
     if (o->memory_cap_bytes > 0) strata_context_set_memory_cap(ctx, o->memory_cap_bytes);
-    strata_vdb_set_threads(strata_context_threads(ctx));
     uint64_t cap = strata_context_memory_cap(ctx);
     uint64_t start_rss = strata_memory_in_use();
     if (o->memory_cap_bytes > 0 && start_rss >= cap) {

@@ -423,13 +423,6 @@ static void test_threads(void) {
         strata_volume_release(v1);
         strata_volume_release(v2);
     }
-    /* The process-wide cap coexists with the per-context arenas. */
-    strata_vdb_set_threads(1);
-    strata_volume_opts o = {0.05, 0, 0, STRATA_FILL_CLOSED, 0};
-    strata_volume *v = NULL;
-    CHECK_OK(c2, strata_volume_from_mesh(c2, sphere, &o, &v));
-    strata_volume_release(v);
-    strata_vdb_set_threads(0);
     strata_geo_release(sphere);
     strata_geo_release(box);
     strata_context_release(c1);
