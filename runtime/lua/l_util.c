@@ -1,4 +1,4 @@
-/* Context lookup, recipe-located errors and option-table helpers. */
+/* Context lookup, recipe-located errors, and the getters and helpers the registry's bindings use. */
 #define _DEFAULT_SOURCE /* realpath */
 #include "lua/lstrata.h"
 #include <stdio.h>
@@ -89,94 +89,6 @@ int strata_lua_raise(lua_State *L) {
     strata_context *ctx = strata_lua_ctx(L);
     const char *m = strata_last_error(ctx);
     return strata_lua_error(L, "%s", m && *m ? m : strata_status_name(strata_last_status(ctx)));
-}
-
-static int field(lua_State *L, int idx, const char *name) {
-    if (lua_isnoneornil(L, idx)) return LUA_TNIL;
-    luaL_checktype(L, idx, LUA_TTABLE);
-    return lua_getfield(L, idx, name);
-}
-
-double strata_lua_opt_number(lua_State *L, int idx, const char *name, double def) {
-    int t = field(L, idx, name);
-    double v = def;
-    if (t == LUA_TNUMBER) v = lua_tonumber(L, -1);
-    else if (t != LUA_TNIL) strata_lua_error(L, "option '%s' must be a number, got %s", name, luaL_typename(L, -1));
-    if (t != LUA_TNIL || !lua_isnoneornil(L, idx)) lua_pop(L, 1);
-    return v;
-}
-
-int strata_lua_opt_integer(lua_State *L, int idx, const char *name, int def) {
-    int t = field(L, idx, name);
-    int v = def;
-    if (t == LUA_TNUMBER) {
-        int ok;
-        lua_Integer i = lua_tointegerx(L, -1, &ok);
-        if (!ok || i < -2147483647 || i > 2147483647)
-            strata_lua_error(L, "option '%s' must be an integer, got %s", name, lua_tostring(L, -1));
-        v = (int)i;
-    } else if (t != LUA_TNIL) strata_lua_error(L, "option '%s' must be an integer, got %s", name, luaL_typename(L, -1));
-    if (!lua_isnoneornil(L, idx)) lua_pop(L, 1);
-    return v;
-}
-
-int strata_lua_opt_bool(lua_State *L, int idx, const char *name, int def) {
-    int t = field(L, idx, name);
-    int v = def;
-    if (t == LUA_TBOOLEAN) v = lua_toboolean(L, -1);
-    else if (t != LUA_TNIL) strata_lua_error(L, "option '%s' must be a boolean, got %s", name, luaL_typename(L, -1));
-    if (!lua_isnoneornil(L, idx)) lua_pop(L, 1);
-    return v;
-}
-
-int strata_lua_opt_vec(lua_State *L, int idx, const char *name, double *out, int n) {
-    int t = field(L, idx, name), got = 0;
-    if (t == LUA_TNUMBER) {
-        for (int i = 0; i < n; i++) out[i] = lua_tonumber(L, -1);
-        got = n;
-    } else if (t == LUA_TTABLE) {
-        lua_Integer len = luaL_len(L, -1);
-        if (len != n) strata_lua_error(L, "option '%s' must have %d numbers, got %d", name, n, (int)len);
-        for (int i = 0; i < n; i++) {
-            if (lua_rawgeti(L, -1, i + 1) != LUA_TNUMBER)
-                strata_lua_error(L, "option '%s'[%d] must be a number", name, i + 1);
-            out[i] = lua_tonumber(L, -1);
-            lua_pop(L, 1);
-        }
-        got = n;
-    } else if (t != LUA_TNIL) strata_lua_error(L, "option '%s' must be a number or a table of %d numbers", name, n);
-    if (!lua_isnoneornil(L, idx)) lua_pop(L, 1);
-    return got;
-}
-
-void strata_lua_check_keys(lua_State *L, int idx, const char *what, const char *const *known, int allow_list) {
-    if (lua_isnoneornil(L, idx)) return;
-    if (lua_type(L, idx) != LUA_TTABLE) strata_lua_error(L, "%s: options must be a table, got %s", what, luaL_typename(L, idx));
-    idx = lua_absindex(L, idx);
-    /* the alphabetically first unknown key is reported, so the message does not
-     * depend on table iteration order */
-    const char *unknown = NULL;
-    lua_pushnil(L);
-    while (lua_next(L, idx)) {
-        lua_pop(L, 1);
-        if (lua_type(L, -1) == LUA_TNUMBER && allow_list && lua_isinteger(L, -1)) continue;
-        if (lua_type(L, -1) != LUA_TSTRING) strata_lua_error(L, "%s: option names must be strings", what);
-        const char *k = lua_tostring(L, -1);
-        int found = 0;
-        for (const char *const *p = known; *p; p++)
-            if (strcmp(*p, k) == 0) { found = 1; break; }
-        if (!found && (!unknown || strcmp(k, unknown) < 0)) unknown = k; /* key stays alive in the table */
-    }
-    if (unknown) {
-        luaL_Buffer b;
-        luaL_buffinit(L, &b);
-        for (const char *const *p = known; *p; p++) {
-            if (p != known) luaL_addstring(&b, ", ");
-            luaL_addstring(&b, *p);
-        }
-        luaL_pushresult(&b);
-        strata_lua_error(L, "%s: unknown option '%s' (known: %s)", what, unknown, lua_tostring(L, -1));
-    }
 }
 
 void strata_lua_push_hash(lua_State *L, uint64_t h) {

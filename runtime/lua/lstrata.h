@@ -52,18 +52,6 @@ strata_geo *strata_lua_check_geo(lua_State *L, int idx);
 strata_geo *strata_lua_check_mesh(lua_State *L, int idx);
 larray *strata_lua_check_array(lua_State *L, int idx);
 
-/* option-table helpers: read field `name` of the table at idx */
-double strata_lua_opt_number(lua_State *L, int idx, const char *name, double def);
-int strata_lua_opt_integer(lua_State *L, int idx, const char *name, int def);
-int strata_lua_opt_bool(lua_State *L, int idx, const char *name, int def);
-/* reads a table field of n numbers (or a single number repeated); returns count read */
-int strata_lua_opt_vec(lua_State *L, int idx, const char *name, double *out, int n);
-
-/* Raises "<what>: unknown option 'x' (known: a, b)" when the table at idx has a
- * key outside known (NULL-terminated); allow_list also accepts integer keys. */
-void strata_lua_check_keys(lua_State *L, int idx, const char *what, const char *const *known, int allow_list);
-#define STRATA_KEYS(...) ((const char *const[]){__VA_ARGS__, NULL})
-
 /* ---- the operation registry (lua/strata/registry.lua, docs/lua-api.md) ----
  * Every Lua-visible operation is declared once, in lua/strata/ops_*.lua: its
  * kind, options (type, default, unit, range, doc) and returns. The registry's
