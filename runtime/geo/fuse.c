@@ -1,6 +1,10 @@
 /* Point fusing (see fuse.h). Report 3.4 merges the points the volume-to-mesh
  * conversion leaves along its "cutting lines" closer than half a polygon,
  * averaging their positions (Houdini's Fuse SOP, "average" snapping).
+ * Unlike a plain distance weld it merges only along short edges and between
+ * open boundaries, and undoes any merge that makes an edge non-manifold: the
+ * canyon's 18 non-manifold edges after fusing (issue 11) were points half a
+ * voxel apart on the two sides of a thin gap, which a distance weld joins.
  *
  * Neighbour search: a uniform grid of cubic cells with side = distance, so
  * two points within distance lie in the same or adjacent cells (the classic
@@ -250,6 +254,90 @@ static void uf_union(uint32_t *parent, uint32_t a, uint32_t b) {
  * float-to-integer overflow; far beyond any real level (1e12 cells). */
 #define FUSE_MAX_CELLS 1e12
 
+/* ---- edges, for the boundary test and the manifold check ---- */
+
+typedef struct fuse_edge { uint32_t a, b; } fuse_edge;
+
+static int cmp_fuse_edge(const void *x, const void *y) {
+    const fuse_edge *p = x, *q = y;
+    if (p->a != q->a) return p->a < q->a ? -1 : 1;
+    return p->b < q->b ? -1 : p->b > q->b;
+}
+
+/* The edges of the kept faces (each face's consecutive corner pairs, after
+ * map when map is not NULL and only kept corners), as sorted (low, high)
+ * pairs into e; returns how many. Edges whose two ends map to one point are
+ * left out (the face drops that corner). */
+static size_t collect_edges(const strata_geo *mesh, const uint32_t *map, const unsigned char *keep_face,
+                            const unsigned char *keep_corner, fuse_edge *e) {
+    const uint32_t *fs = strata_geo_face_start(mesh), *cp = strata_geo_corners(mesh);
+    size_t n = 0;
+    for (size_t f = 0; f < mesh->nfaces; f++) {
+        if (keep_face && !keep_face[f]) continue;
+        uint32_t first = UINT32_MAX, prev = UINT32_MAX;
+        for (uint32_t c = fs[f]; c < fs[f + 1]; c++) {
+            if (keep_corner && !keep_corner[c]) continue;
+            uint32_t p = map ? map[cp[c]] : cp[c];
+            if (first == UINT32_MAX) first = p;
+            else if (p != prev) { e[n].a = p < prev ? p : prev; e[n].b = p < prev ? prev : p; n++; }
+            prev = p;
+        }
+        if (first != UINT32_MAX && prev != first) {
+            e[n].a = first < prev ? first : prev; e[n].b = first < prev ? prev : first; n++;
+        }
+    }
+    qsort(e, n, sizeof *e, cmp_fuse_edge);
+    return n;
+}
+
+/* Faces and corners that survive a point map (see strata_mesh_fuse). */
+static void surviving_faces(const strata_geo *mesh, const uint32_t *map, unsigned char *keep_face,
+                            unsigned char *keep_corner, size_t *removed_faces, size_t *removed_corners) {
+    const uint32_t *fs = strata_geo_face_start(mesh), *cp = strata_geo_corners(mesh);
+    *removed_faces = *removed_corners = 0;
+    for (size_t f = 0; f < mesh->nfaces; f++) {
+        const uint32_t b = fs[f], en = fs[f + 1];
+        size_t kept = 0;
+        uint32_t first = 0, prev = 0;
+        for (uint32_t c = b; c < en; c++) {
+            uint32_t p = map[cp[c]];
+            keep_corner[c] = kept == 0 || p != prev;
+            if (keep_corner[c]) {
+                if (kept == 0) first = p;
+                prev = p;
+                kept++;
+            }
+        }
+        /* the last kept corner equal to the first closes the loop on itself */
+        for (uint32_t c = en; kept > 1 && c-- > b;)
+            if (keep_corner[c]) {
+                if (map[cp[c]] == first) { keep_corner[c] = 0; kept--; }
+                break;
+            }
+        size_t distinct = 0;
+        if (kept >= 3) {
+            /* distinct points among the kept corners (non-consecutive repeats,
+             * a pinched polygon, still count once); polygons are small */
+            for (uint32_t c = b; c < en; c++) {
+                if (!keep_corner[c]) continue;
+                int seen = 0;
+                for (uint32_t q = b; q < c && !seen; q++) seen = keep_corner[q] && map[cp[q]] == map[cp[c]];
+                distinct += !seen;
+                if (distinct >= 3) break;
+            }
+        }
+        keep_face[f] = distinct >= 3;
+        if (keep_face[f]) *removed_corners += (en - b) - kept;
+        else (*removed_faces)++;
+    }
+}
+
+/* Rounds of blocking before giving up on a merge: each round blocks every
+ * cluster that made an edge non-manifold, so the rounds needed are the
+ * longest chain of clusters that only go wrong once a neighbour is blocked;
+ * the canyon needs 2. */
+#define FUSE_MAX_ROUNDS 32
+
 strata_status strata_mesh_fuse(strata_context *ctx, const strata_geo *mesh, float distance_m, strata_geo **out,
                                strata_fuse_report *report) {
     if (!out) return strata_fail(ctx, STRATA_ERR_INVALID, "fuse: missing output");
@@ -285,89 +373,114 @@ strata_status strata_mesh_fuse(strata_context *ctx, const strata_geo *mesh, floa
                                (double)distance_m, (double)mx[k] - mn[k]);
 
     strata_status s = STRATA_OK;
+    const size_t nc = mesh->ncorners;
     cell_entry *e = strata_malloc((np ? np : 1) * sizeof *e);
     uint32_t *parent = strata_malloc((np ? np : 1) * sizeof *parent);
     uint32_t *map = strata_malloc((np ? np : 1) * sizeof *map);
+    unsigned char *flags = strata_calloc(np ? np : 1, 1); /* 1: on an open edge; 2: blocked */
     unsigned char *keep_face = strata_malloc(mesh->nfaces ? mesh->nfaces : 1);
-    unsigned char *keep_corner = strata_malloc(mesh->ncorners ? mesh->ncorners : 1);
-    if (!e || !parent || !map || !keep_face || !keep_corner) {
+    unsigned char *keep_corner = strata_malloc(nc ? nc : 1);
+    fuse_edge *edges = strata_malloc((nc ? nc : 1) * sizeof *edges);
+    size_t *cluster_size = strata_malloc((np ? np : 1) * sizeof *cluster_size);
+    if (!e || !parent || !map || !flags || !keep_face || !keep_corner || !edges || !cluster_size) {
         s = strata_fail(ctx, STRATA_ERR_NOMEM, "fuse: out of memory for %zu points", np);
         goto done;
     }
     const double d = distance_m, d2 = d * d;
-    for (size_t i = 0; i < np; i++) {
-        for (int k = 0; k < 3; k++) e[i].c[k] = (int64_t)floor(((double)P[3 * i + k] - mn[k]) / d);
-        e[i].point = (uint32_t)i;
-        parent[i] = (uint32_t)i;
+    /* The input's edges: a point on an edge used by one face lies on an open
+     * boundary; non-manifold input edges are counted so fusing is judged only
+     * by the ones it would add. */
+    size_t ne = collect_edges(mesh, NULL, NULL, NULL, edges), input_nonmanifold = 0;
+    for (size_t i = 0; i < ne;) {
+        size_t j = i;
+        while (j < ne && edges[j].a == edges[i].a && edges[j].b == edges[i].b) j++;
+        if (j - i == 1) flags[edges[i].a] |= 1, flags[edges[i].b] |= 1;
+        if (j - i > 2) input_nonmanifold++;
+        i = j;
     }
-    if ((s = sort_entries(ctx, e, np))) goto done;
-    /* Each point looks at the 27 cells around its own; a pair is tested from
-     * both ends, which is harmless (union is idempotent). Distances in double
-     * from the float positions: the same test on every machine. */
+    /* boundary points only, sorted by cell, for the weld search */
+    size_t nb = 0;
     for (size_t i = 0; i < np; i++) {
-        if ((i & 0x3fff) == 0x3fff && (s = strata_check_stop(ctx, "fuse"))) goto done;
-        const uint32_t pi = e[i].point;
-        const float *a = P + 3 * (size_t)pi;
-        for (int dx = -1; dx <= 1; dx++)
-            for (int dy = -1; dy <= 1; dy++)
-                for (int dz = -1; dz <= 1; dz++) {
-                    int64_t key[3] = {e[i].c[0] + dx, e[i].c[1] + dy, e[i].c[2] + dz};
-                    for (size_t j = find_cell(e, np, key); j < np && cmp_cell_key(e[j].c, key) == 0; j++) {
-                        const uint32_t pj = e[j].point;
-                        if (pj <= pi) continue;
-                        const float *b = P + 3 * (size_t)pj;
-                        double ex = (double)a[0] - b[0], ey = (double)a[1] - b[1], ez = (double)a[2] - b[2];
-                        if (ex * ex + ey * ey + ez * ez <= d2) uf_union(parent, pi, pj);
+        if (!(flags[i] & 1)) continue;
+        for (int k = 0; k < 3; k++) e[nb].c[k] = (int64_t)floor(((double)P[3 * i + k] - mn[k]) / d);
+        e[nb++].point = (uint32_t)i;
+    }
+    if ((s = sort_entries(ctx, e, nb))) goto done;
+
+    size_t removed_faces = 0, removed_corners = 0, nout = 0;
+    for (int round = 0;; round++) {
+        for (size_t i = 0; i < np; i++) parent[i] = (uint32_t)i;
+        /* 1. short edges collapse: a sliver the mesher left along a cutting line */
+        for (size_t i = 0; i < ne; i++) {
+            if ((i & 0xffff) == 0xffff && (s = strata_check_stop(ctx, "fuse"))) goto done;
+            const uint32_t a = edges[i].a, b = edges[i].b;
+            if ((flags[a] | flags[b]) & 2) continue;
+            const float *pa = P + 3 * (size_t)a, *pb = P + 3 * (size_t)b;
+            double ex = (double)pa[0] - pb[0], ey = (double)pa[1] - pb[1], ez = (double)pa[2] - pb[2];
+            if (ex * ex + ey * ey + ez * ez <= d2) uf_union(parent, a, b);
+        }
+        /* 2. open boundaries weld to close-by open boundaries (split seams, a
+         * triangle soup). A point inside a surface never merges with a point it
+         * shares no edge with: across a thin gap that would join two surfaces
+         * that must stay apart. Each point looks at the 27 cells around its
+         * own; distances in double from the float positions. */
+        for (size_t i = 0; i < nb; i++) {
+            if ((i & 0x3fff) == 0x3fff && (s = strata_check_stop(ctx, "fuse"))) goto done;
+            const uint32_t pi = e[i].point;
+            if (flags[pi] & 2) continue;
+            const float *a = P + 3 * (size_t)pi;
+            for (int dx = -1; dx <= 1; dx++)
+                for (int dy = -1; dy <= 1; dy++)
+                    for (int dz = -1; dz <= 1; dz++) {
+                        int64_t key[3] = {e[i].c[0] + dx, e[i].c[1] + dy, e[i].c[2] + dz};
+                        for (size_t j = find_cell(e, nb, key); j < nb && cmp_cell_key(e[j].c, key) == 0; j++) {
+                            const uint32_t pj = e[j].point;
+                            if (pj <= pi || (flags[pj] & 2)) continue;
+                            const float *b = P + 3 * (size_t)pj;
+                            double ex = (double)a[0] - b[0], ey = (double)a[1] - b[1], ez = (double)a[2] - b[2];
+                            if (ex * ex + ey * ey + ez * ez <= d2) uf_union(parent, pi, pj);
+                        }
                     }
+        }
+        /* New numbering in order of the lowest index of each cluster: a root is
+         * always met before the other members of its cluster. */
+        nout = 0;
+        for (size_t i = 0; i < np; i++) cluster_size[i] = 0;
+        for (size_t i = 0; i < np; i++) {
+            uint32_t r = uf_find(parent, (uint32_t)i);
+            map[i] = r == i ? (uint32_t)nout++ : map[r];
+            cluster_size[map[i]]++;
+        }
+        /* Faces: drop a corner equal to the one before it (cyclically), then
+         * faces with fewer than 3 distinct points left. */
+        surviving_faces(mesh, map, keep_face, keep_corner, &removed_faces, &removed_corners);
+        if ((s = strata_check_stop(ctx, "fuse"))) goto done;
+        /* 3. the manifold check: an edge of the fused mesh used by more than
+         * two faces (where the input had none) blocks the clusters at its
+         * ends, and the round runs again without them */
+        size_t nfe = collect_edges(mesh, map, keep_face, keep_corner, edges + 0), bad = 0, blocked = 0;
+        for (size_t i = 0; i < nfe;) {
+            size_t j = i;
+            while (j < nfe && edges[j].a == edges[i].a && edges[j].b == edges[i].b) j++;
+            if (j - i > 2) {
+                bad++;
+                for (int k = 0; k < 2; k++) {
+                    uint32_t q = k ? edges[i].b : edges[i].a;
+                    if (cluster_size[q] > 1) { cluster_size[q] = 0; blocked++; } /* 0: block this cluster */
                 }
-    }
-    /* New numbering in order of the lowest index of each cluster: a root is
-     * always met before the other members of its cluster. */
-    size_t nout = 0;
-    for (size_t i = 0; i < np; i++) {
-        uint32_t r = uf_find(parent, (uint32_t)i);
-        map[i] = r == i ? (uint32_t)nout++ : map[r];
-    }
-    /* Faces: drop a corner equal to the one before it (cyclically, so the last
-     * is compared with the first kept one), then drop faces with fewer than 3
-     * distinct points left. */
-    const uint32_t *fs = strata_geo_face_start(mesh), *cp = strata_geo_corners(mesh);
-    size_t removed_faces = 0, removed_corners = 0;
-    for (size_t f = 0; f < mesh->nfaces; f++) {
-        if ((f & 0xffff) == 0xffff && (s = strata_check_stop(ctx, "fuse"))) goto done;
-        const uint32_t b = fs[f], en = fs[f + 1];
-        size_t kept = 0;
-        uint32_t first = 0, prev = 0;
-        for (uint32_t c = b; c < en; c++) {
-            uint32_t p = map[cp[c]];
-            keep_corner[c] = kept == 0 || p != prev;
-            if (keep_corner[c]) {
-                if (kept == 0) first = p;
-                prev = p;
-                kept++;
             }
+            i = j;
         }
-        /* the last kept corner equal to the first closes the loop on itself */
-        for (uint32_t c = en; kept > 1 && c-- > b;)
-            if (keep_corner[c]) {
-                if (map[cp[c]] == first) { keep_corner[c] = 0; kept--; }
-                break;
-            }
-        size_t distinct = 0;
-        if (kept >= 3) {
-            /* distinct points among the kept corners (non-consecutive repeats,
-             * a pinched polygon, still count once); polygons are small */
-            for (uint32_t c = b; c < en; c++) {
-                if (!keep_corner[c]) continue;
-                int seen = 0;
-                for (uint32_t q = b; q < c && !seen; q++) seen = keep_corner[q] && map[cp[q]] == map[cp[c]];
-                distinct += !seen;
-                if (distinct >= 3) break;
-            }
+        if (bad <= input_nonmanifold || blocked == 0 || round + 1 >= FUSE_MAX_ROUNDS) {
+            if (bad > input_nonmanifold && blocked > 0)
+                strata_warn(ctx, "fuse: %zu merges still make edges non-manifold after %d rounds", blocked,
+                            FUSE_MAX_ROUNDS);
+            break;
         }
-        keep_face[f] = distinct >= 3;
-        if (keep_face[f]) removed_corners += (en - b) - kept;
-        else removed_faces++;
+        for (size_t i = 0; i < np; i++)
+            if (cluster_size[map[i]] == 0) flags[i] |= 2;
+        /* the edge list held the fused edges: rebuild the input's */
+        ne = collect_edges(mesh, NULL, NULL, NULL, edges);
     }
     s = strata_mesh_remap(ctx, mesh, map, nout, keep_face, keep_corner, out);
     if (s == STRATA_OK && report) {
@@ -380,7 +493,10 @@ done:
     strata_free(e);
     strata_free(parent);
     strata_free(map);
+    strata_free(flags);
     strata_free(keep_face);
     strata_free(keep_corner);
+    strata_free(edges);
+    strata_free(cluster_size);
     return s;
 }

@@ -20,19 +20,24 @@ typedef struct strata_fuse_report {
     float distance_m;       /* the distance used (the default when 0 was asked for) */
 } strata_fuse_report;
 
-/* Merges every pair of points at most distance_m apart, transitively (a chain
- * of close points is one cluster). distance_m == 0 means the default: half the
- * median edge length. Deterministic: clusters are found with a sorted cell
- * grid (cell = distance) and union-find whose root is always the lowest point
- * index; output points are numbered in the order of their lowest input point.
+/* Merges points at most distance_m apart that are joined by an edge, or
+ * that both lie on open edges (a weld of split seams or a triangle soup),
+ * transitively (a chain of such points is one cluster). Two points that share
+ * no edge and lie inside a surface never merge: across a thin gap that would
+ * join surfaces that must stay apart. A merge that would leave an edge used by
+ * more than two faces is undone (its clusters stay apart, and the rest is
+ * fused again, up to 32 rounds), so fusing never adds non-manifold edges.
+ * distance_m == 0 means the default: half the median edge length.
+ * Deterministic: clusters come from union-find whose root is always the
+ * lowest point index (boundary pairs from a sorted cell grid, cell =
+ * distance); output points are numbered in the order of their lowest input point.
  *  - position and every float point attribute: the cluster's mean, summed in
  *    double in input index order; int point attributes: the lowest index's value;
  *  - faces: corners re-indexed, repeated consecutive corners dropped (cyclic),
  *    faces left with fewer than 3 distinct points removed; vertex and face
  *    attributes follow the surviving corners and faces; detail attributes kept.
  * Unused points are kept (fusing does not delete geometry).
- * Cost: O(n log n) plus the pairs in neighbouring cells (a distance much
- * larger than the point spacing makes it quadratic in the points per cell). */
+ * Cost: O(n log n) per round plus the boundary pairs in neighbouring cells. */
 strata_status strata_mesh_fuse(strata_context *ctx, const strata_geo *mesh, float distance_m, strata_geo **out,
                                strata_fuse_report *report);
 

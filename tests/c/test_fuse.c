@@ -119,23 +119,100 @@ static void test_far_points_stay(strata_context *ctx) {
     strata_geo_release(cube);
 }
 
-/* A chain 0 - 0.6 - 1.2 (steps under the distance 0.7, ends 1.2 apart) is
- * one cluster at the mean; a point 2.0 further on stays. */
+/* A chain of open-boundary points 0 - 0.6 - 1.2 (steps under the distance
+ * 0.7, ends 1.2 apart; one triangle each) is one cluster at the mean; a
+ * triangle's point 2.0 further on stays. */
 static void test_chain(strata_context *ctx) {
-    const float P[] = {0, 0, 0, 0.6f, 0, 0, 1.2f, 0, 0, 3.2f, 0, 0, 3.2f, 1, 0};
-    const uint32_t tris[] = {0, 3, 4, 1, 3, 4, 2, 3, 4};
+    float P[4 * 3 * 3];
+    uint32_t tris[12];
+    const float x[4] = {0, 0.6f, 1.2f, 3.2f};
+    for (int k = 0; k < 4; k++) {
+        const float t[9] = {x[k], 0, 0, x[k], 2.0f + 2.0f * (float)k, 0, x[k], 2.0f + 2.0f * (float)k, 1};
+        memcpy(P + 9 * k, t, sizeof t);
+        for (int c = 0; c < 3; c++) tris[3 * k + c] = (uint32_t)(3 * k + c);
+    }
     strata_geo *g = NULL, *out = NULL;
-    CHECK_OK(ctx, strata_mesh_from_triangles(ctx, P, 5, tris, 3, &g));
+    CHECK_OK(ctx, strata_mesh_from_triangles(ctx, P, 12, tris, 4, &g));
     if (!g) return;
     strata_fuse_report r;
     CHECK_OK(ctx, strata_mesh_fuse(ctx, g, 0.7f, &out, &r));
-    CHECK(out && out->npoints == 3 && out->nfaces == 3 && r.merged_points == 2);
+    CHECK(out && out->npoints == 10 && out->nfaces == 4 && r.merged_points == 2);
     if (out) {
         const float *Q = strata_geo_P(out);
         CHECK_NEAR(Q[0], 0.6, 1e-6);
-        CHECK(Q[3] == 3.2f && Q[6] == 3.2f && Q[7] == 1.0f);
+        const uint32_t *cp = strata_geo_corners(out);
+        CHECK(cp[0] == 0 && cp[3] == 0 && cp[6] == 0 && Q[3 * cp[9]] == 3.2f);
     }
     strata_geo_release(out);
+    strata_geo_release(g);
+}
+
+/* Two parallel grids 0.2 m apart (a thin gap in a surface): fusing at 0.25 m
+ * merges nothing across the gap, since no edge joins the two sides and
+ * neither side's inner points lie on an open edge (issue 11: a distance weld
+ * joined such surfaces and made non-manifold edges). */
+static void test_thin_gap(strata_context *ctx) {
+    enum { N = 5 };
+    float P[2 * N * N * 3];
+    uint32_t tris[2 * 2 * (N - 1) * (N - 1) * 3];
+    size_t nt = 0;
+    for (int s = 0; s < 2; s++) {
+        for (int i = 0; i < N; i++)
+            for (int j = 0; j < N; j++) {
+                float *p = P + 3 * (s * N * N + i * N + j);
+                p[0] = (float)i; p[1] = s ? 0.2f : 0.0f; p[2] = (float)j;
+            }
+        for (int i = 0; i + 1 < N; i++)
+            for (int j = 0; j + 1 < N; j++) {
+                uint32_t a = (uint32_t)(s * N * N + i * N + j), b = a + N, c = b + 1, d = a + 1;
+                const uint32_t q[6] = {a, b, c, a, c, d};
+                memcpy(tris + 3 * nt, q, sizeof q);
+                nt += 2;
+            }
+    }
+    strata_geo *g = NULL, *out = NULL;
+    CHECK_OK(ctx, strata_mesh_from_triangles(ctx, P, 2 * N * N, tris, nt, &g));
+    if (!g) return;
+    strata_fuse_report r;
+    CHECK_OK(ctx, strata_mesh_fuse(ctx, g, 0.25f, &out, &r));
+    /* only the two grids' border points (open edges) may weld, 16 pairs;
+     * the two corner triangles that would then coincide (their diagonal used
+     * by four faces) keep their 4 points apart, so 12 merge */
+    CHECK(out && r.merged_points == 4 * (N - 1) - 4);
+    strata_edge_report e;
+    if (out) {
+        CHECK_OK(ctx, strata_geo_edge_report(ctx, out, &e));
+        CHECK(e.nonmanifold_edges == 0);
+        CHECK(out->npoints == 2 * N * N - r.merged_points);
+    }
+    strata_geo_release(out);
+    strata_geo_release(g);
+}
+
+/* Three separate triangles whose edges lie on the same segment (a book of
+ * three pages): welding them would make that edge non-manifold, so the weld
+ * is undone and every point stays. */
+static void test_no_nonmanifold_weld(strata_context *ctx) {
+    const float P[] = {0, 0, 0, 1, 0, 0, 0.5f, 1, 0,
+                       0, 0, 0, 1, 0, 0, 0.5f, -1, 0,
+                       0, 0, 0, 1, 0, 0, 0.5f, 0, 1};
+    const uint32_t tris[] = {0, 1, 2, 4, 3, 5, 6, 7, 8};
+    strata_geo *g = NULL, *out = NULL;
+    CHECK_OK(ctx, strata_mesh_from_triangles(ctx, P, 9, tris, 3, &g));
+    if (!g) return;
+    strata_fuse_report r;
+    CHECK_OK(ctx, strata_mesh_fuse(ctx, g, 0.01f, &out, &r));
+    CHECK(out && out->npoints == 9 && r.merged_points == 0 && out->nfaces == 3);
+    strata_geo_release(out);
+    /* two pages weld into a manifold fold */
+    strata_geo *two = NULL;
+    CHECK_OK(ctx, strata_mesh_from_triangles(ctx, P, 9, tris, 2, &two));
+    if (two) {
+        CHECK_OK(ctx, strata_mesh_fuse(ctx, two, 0.01f, &out, &r));
+        CHECK(out && r.merged_points == 2);
+        strata_geo_release(out);
+        strata_geo_release(two);
+    }
     strata_geo_release(g);
 }
 
@@ -206,6 +283,8 @@ int main(void) {
     test_soup(ctx);
     test_far_points_stay(ctx);
     test_chain(ctx);
+    test_thin_gap(ctx);
+    test_no_nonmanifold_weld(ctx);
     test_degenerate(ctx);
     test_bad_input(ctx);
     oom_job j = {cube_soup(ctx)};
