@@ -165,31 +165,6 @@ static int l_range(lua_State *L) {
     return 2;
 }
 
-/* One float per point from a mask value at idx (an Array or a point attribute
- * name); an int mask is converted into a userdata left on the stack. */
-static const float *read_mask(lua_State *L, int idx, const strata_geo *g) {
-    if (lua_type(L, idx) == LUA_TSTRING) {
-        const char *name = lua_tostring(L, idx);
-        const strata_attr *a = strata_geo_find(g, STRATA_POINT, name);
-        if (!a) strata_lua_error(L, "geometry:displace: mask attribute '%s' not found (a float point attribute, e.g. from distance_to)", name);
-        if (a->components != 1) strata_lua_error(L, "geometry:displace: mask attribute '%s' has %d components (needs 1)", name, a->components);
-        if (a->type == STRATA_FLOAT) return a->data->data;
-        float *m = lua_newuserdatauv(L, (g->npoints ? g->npoints : 1) * sizeof *m, 0);
-        for (size_t i = 0; i < g->npoints; i++) m[i] = (float)((const int32_t *)a->data->data)[i];
-        return m;
-    }
-    larray *a = luaL_testudata(L, idx, STRATA_ARRAY_MT);
-    if (!a) strata_lua_error(L, "internal: geometry:displace: mask");
-    if (!a->buf) strata_lua_error(L, "geometry:displace: option 'mask' is a released strata.Array");
-    if (a->comps != 1) strata_lua_error(L, "geometry:displace: the mask Array has %d components (needs 1)", a->comps);
-    if (a->n != g->npoints)
-        strata_lua_error(L, "geometry:displace: the mask has %d values but the geometry has %d points", (int)a->n, (int)g->npoints);
-    if (a->type == STRATA_FLOAT) return a->buf->data;
-    float *m = lua_newuserdatauv(L, (a->n ? a->n : 1) * sizeof *m, 0);
-    for (size_t i = 0; i < a->n; i++) m[i] = (float)((const int32_t *)a->buf->data)[i];
-    return m;
-}
-
 /* _displace(geo, chains, amplitudes, inverts, offsets, direction | nil, mask | nil) -> geo, {min, max, moved} */
 static int l_displace(lua_State *L) {
     lua_settop(L, 7);
@@ -221,7 +196,7 @@ static int l_displace(lua_State *L) {
             dir[k] = (float)lua_tonumber(L, -1);
             lua_pop(L, 1);
         }
-    const float *mask = lua_isnil(L, 7) ? NULL : read_mask(L, 7, g); /* its data stays alive on the stack */
+    const float *mask = lua_isnil(L, 7) ? NULL : strata_lua_point_floats(L, 7, g, "geometry:displace", "mask"); /* its data stays alive on the stack */
 
     /* userdata first: the copy is modified in place in its slot (__gc releases it on an error) */
     strata_geo **out = strata_lua_new_geo(L);

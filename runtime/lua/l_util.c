@@ -221,3 +221,30 @@ int strata_lua_retain(lua_State *L) {
     strata_lua_geo_ready(L, -1);
     return 1;
 }
+
+/* One float per point from an option value at idx: an Array or the name of a
+ * point attribute (displace's mask, reduce's weight). An int source is
+ * converted into a userdata left on the stack, which keeps it alive. */
+const float *strata_lua_point_floats(lua_State *L, int idx, const strata_geo *g, const char *display,
+                                     const char *option) {
+    if (lua_type(L, idx) == LUA_TSTRING) {
+        const char *name = lua_tostring(L, idx);
+        const strata_attr *a = strata_geo_find(g, STRATA_POINT, name);
+        if (!a) strata_lua_error(L, "%s: %s attribute '%s' not found (a float point attribute, e.g. from distance_to)", display, option, name);
+        if (a->components != 1) strata_lua_error(L, "%s: %s attribute '%s' has %d components (needs 1)", display, option, name, a->components);
+        if (a->type == STRATA_FLOAT) return a->data->data;
+        float *m = lua_newuserdatauv(L, (g->npoints ? g->npoints : 1) * sizeof *m, 0);
+        for (size_t i = 0; i < g->npoints; i++) m[i] = (float)((const int32_t *)a->data->data)[i];
+        return m;
+    }
+    larray *a = luaL_testudata(L, idx, STRATA_ARRAY_MT);
+    if (!a) strata_lua_error(L, "internal: %s: %s", display, option);
+    if (!a->buf) strata_lua_error(L, "%s: option '%s' is a released strata.Array", display, option);
+    if (a->comps != 1) strata_lua_error(L, "%s: the %s Array has %d components (needs 1)", display, option, a->comps);
+    if (a->n != g->npoints)
+        strata_lua_error(L, "%s: the %s has %d values but the geometry has %d points", display, option, (int)a->n, (int)g->npoints);
+    if (a->type == STRATA_FLOAT) return a->buf->data;
+    float *m = lua_newuserdatauv(L, (a->n ? a->n : 1) * sizeof *m, 0);
+    for (size_t i = 0; i < a->n; i++) m[i] = (float)((const int32_t *)a->buf->data)[i];
+    return m;
+}

@@ -51,6 +51,10 @@ void strata_lua_open_volume(lua_State *L);  /* the metatable, and S.volume.* / V
 strata_geo *strata_lua_check_geo(lua_State *L, int idx);
 strata_geo *strata_lua_check_mesh(lua_State *L, int idx);
 larray *strata_lua_check_array(lua_State *L, int idx);
+/* One float per point from an Array or a point attribute name at idx (errors
+ * name display and option); may leave a userdata on the stack holding the values. */
+const float *strata_lua_point_floats(lua_State *L, int idx, const strata_geo *g, const char *display,
+                                     const char *option);
 
 /* ---- the operation registry (lua/strata/registry.lua, docs/lua-api.md) ----
  * Every Lua-visible operation is declared once, in lua/strata/ops_*.lua: its
@@ -101,6 +105,7 @@ void strata_lua_open_surface(lua_State *L); /* l_surface.c: fuse, keep_sourced *
 void strata_lua_open_noise(lua_State *L);   /* l_noise.c: the noise library, displacement */
 void strata_lua_open_detail(lua_State *L);  /* l_detail.c: primitives, subdivision */
 void strata_lua_open_edit(lua_State *L);    /* l_edit.c: transform, slice, select, delete, group masks */
+void strata_lua_open_game(lua_State *L);    /* l_game.c: reduction and UVs (the game mesh) */
 
 /* ---- what a recipe may load and touch (l_sandbox.c) ---- */
 typedef struct strata_sandbox {
