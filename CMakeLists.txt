@@ -81,12 +81,23 @@ install(FILES ${STRATA_STUBS} DESTINATION ${CMAKE_INSTALL_DATADIR}/strata/stubs)
 
 # ---- benchmarks ----
 file(GLOB STRATA_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.c)
+# bench_reduce compares with meshoptimizer: built only when it is installed
+# (Debian: libmeshoptimizer-dev); the rest of the project never needs it.
+list(REMOVE_ITEM STRATA_BENCH_SOURCES ${CMAKE_SOURCE_DIR}/bench/bench_reduce.c)
 foreach(src ${STRATA_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE strata_runtime)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 endforeach()
+find_package(meshoptimizer CONFIG QUIET)
+if(meshoptimizer_FOUND)
+  add_executable(bench_reduce bench/bench_reduce.c)
+  target_link_libraries(bench_reduce PRIVATE strata_runtime meshoptimizer::meshoptimizer)
+  set_target_properties(bench_reduce PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+else()
+  message(STATUS "meshoptimizer not found: bench_reduce is not built")
+endif()
 
 # ---- tests ----
 enable_testing()
