@@ -31,10 +31,20 @@ local P = S.params {
   arch_blend = 2,       -- metres of smooth blend where the arch meets the ground (0: a sharp join)
   tunnel_blend = 0,     -- metres of smooth blend at the tunnel mouths
   tunnel_radius = 3.5,  -- metres
+  retopo = 35000,       -- triangles of the even surface the detail stage subdivides (0: the meshed surface as it is)
   detail = {
-    levels = 1,         -- loop subdivision levels (each x4 triangles; 0: none)
+    levels = 2,         -- loop subdivision levels (each x4 triangles; 0: none)
     clear = 4,          -- metres from a path over which the rock fades in
     rock = 1.8,         -- metres of rock displacement
+  },
+  budget = 50000,       -- triangles of the game mesh (terrain.glb)
+  near_track = 8,       -- the reduction's importance weight within 10 m of the track (1 farther away)
+  near_shells = 4,      -- the reduction's importance weight on the tunnel and the arch
+  regularize = 0.01,    -- the reductions' edge length term: even triangles, and the weight acts on flat ground
+  uv = {
+    scale = 0.25,       -- uv units per metre (a texture repeats every 4 m)
+    conformal = true,   -- least-squares conformal uv per chart on the even (retopologised) surface
+    dense_steps = 100,  -- conjugate gradient steps of the conformal map on the dense, displaced surface
   },
 }
 
@@ -118,16 +128,36 @@ local surface = S.stage("shape", { layout, stamped }, function(l, ground)
 end)
 
 
+-- retopology (report 5.1): the meshed surface, reduced to a few tens of
+-- thousands of even triangles, is what detail subdivides; sources, tunnel
+-- mouths and the level's border stay put (keep_groups, keep_boundary)
+local even = S.stage("retopo", { surface }, function(g)
+  if P.retopo <= 0 then return g end
+  local m, r = g:reduce { target = P.retopo, measure = false, regularize = P.regularize }
+  S.log("retopo: %d -> %d triangles (largest error %.3f m)", r.faces_before, r.faces_after, r.max_error)
+  return m
+end)
+
 -- detail (report chapter 4): the rough surface becomes rock while the paths
 -- stay clean. The masks are made on the rough surface and subdivision carries
 -- them to the dense one (float point attributes are interpolated); face
 -- sources and groups are inherited by every child face.
-local detailed = S.stage("detail", { layout, surface }, function(l, g)
+local detailed = S.stage("detail", { layout, stamped, even }, function(l, ground, g)
+  -- UVs per source (report 5.3), on the even surface where the projection is
+  -- smooth and the relaxation converges in a few hundred cheap steps; the
+  -- subdivision carries them (face-varying: seams stay split) to the dense
+  -- surface. The terrain from above, the tunnel and the arch from their shells.
+  local sources = { { "terrain", ground, mode = "top" }, { "tunnel", l.subtract, mode = "shell" },
+                    { "arch", l.add, mode = "shell" } }
+  local relax
+  g, relax = g:project_uvs(sources, { scale = P.uv.scale }):smooth_uvs { conformal = P.uv.conformal, iterations = 0 }
+  S.log("uv: %d charts, conformal map in %d steps", relax.charts, relax.cg_iterations)
   -- 0 on a path, easing to 1 over P.detail.clear metres from it (3D distance,
   -- so the tunnel under the embankment is rock, not path)
   local m = g:distance_to(l.targets[1], { blend = P.detail.clear, mode = "3d", name = "track_mask" })
              :distance_to(l.targets[2], { blend = P.detail.clear, mode = "3d", name = "plateau_mask" })
-  local dense = P.detail.levels > 0 and m:subdivide { levels = P.detail.levels, scheme = "loop" } or m
+             :distance_to(l.targets[1], { blend = 10, mode = "3d", name = "near_track" })
+  local dense = P.detail.levels > 0 and m:subdivide { levels = P.detail.levels, scheme = "loop", smooth_uv = true } or m
   -- more rock where the ground is steep: 0.3 of it on flat ground, all of it
   -- on walls, ceilings and the arch's underside
   local steep = (1 - dense:attr("N"):component(2):abs()):remap(0.15, 0.6, 0.3, 1)
@@ -146,11 +176,65 @@ local detailed = S.stage("detail", { layout, surface }, function(l, g)
   S.log("detail: %s, displacement %.2f to %.2f m", tostring(rock), d.min, d.max)
   return rock
 end)
-S.stage("export", { layout, detailed }, function(l, g)
-  -- face sources and groups drive the later stages (UVs per source); the
-  -- interchange formats here do not hold them
+
+-- the game mesh (report chapter 5): the dense UVs smoothed over the rock,
+-- a reduction to the budget that keeps more triangles near the track, and
+-- the dense UVs carried over source by source (the report's double projection)
+-- triangles per square metre of a mesh's faces nearer than 10 m to the
+-- track (point attribute near_track below 1) and farther away
+local function densities(m)
+  local near, P = m:attr("near_track"):totable(), m:attr("P"):totable()
+  local n, a = { 0, 0 }, { 0, 0 }
+  for f = 1, m:face_count() do
+    local c = m:face(f)
+    local i, j, k = 3 * c[1] - 2, 3 * c[2] - 2, 3 * c[3] - 2
+    local ux, uy, uz = P[j] - P[i], P[j + 1] - P[i + 1], P[j + 2] - P[i + 2]
+    local vx, vy, vz = P[k] - P[i], P[k + 1] - P[i + 1], P[k + 2] - P[i + 2]
+    local cx, cy, cz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+    local side = (near[c[1]] + near[c[2]] + near[c[3]]) / 3 < 1 and 1 or 2
+    n[side], a[side] = n[side] + 1, a[side] + 0.5 * math.sqrt(cx * cx + cy * cy + cz * cz)
+  end
+  return n[1] / a[1], n[2] / a[2]
+end
+
+-- the game mesh (report chapter 5): the dense UVs relaxed to a conformal map
+-- over the rock, a reduction to the budget that keeps more triangles near the
+-- track (and keeps each corner's uv, so no reduced triangle straddles a seam),
+-- and the dense UVs carried to it source by source (the report's double projection)
+local game = S.stage("game", { detailed }, function(dense)
+  local uv, relax = dense:smooth_uvs { iterations = 0, conformal = P.uv.conformal,
+                                       conformal_iterations = P.uv.dense_steps }
+  -- more triangles near the track, and on the tunnel and the arch (small,
+  -- curved, and seen up close)
+  local weight = (1 - uv:attr "near_track") * (P.near_track - 1) + 1
+  local shells = (uv:group_mask "tunnel" + uv:group_mask "arch"):clamp(0, 1)
+  weight = weight + shells * (P.near_shells - 1)
+  local lo, r = uv:reduce { target = P.budget, weight = weight, regularize = P.regularize }
+  local out, t = lo:transfer_uvs(uv)
+  local q
+  out, q = out:uv_quality()
+  S.log("uv: dense conformal map in %d steps; %d corners farther than 1 m from the dense faces", relax.cg_iterations, t.far)
+  S.log("game mesh: %d -> %d triangles, Hausdorff %.3f m (%.5f of the diagonal), largest error %.3f m",
+        r.faces_before, r.faces_after, r.hausdorff, r.hausdorff_relative, r.max_error)
+  local dn, df = densities(out)
+  S.log("game mesh: %.2f triangles per m^2 within 10 m of the track, %.2f farther away (%.1fx)", dn, df, dn / df)
+  for _, name in ipairs { "terrain", "tunnel", "arch" } do
+    local s = q.sources[name]
+    if s then S.log("uv %-8s stretch median %.3f, p95 %.3f, %d flipped (%d faces)", name, s.stretch_median,
+                    s.stretch_p95, s.flipped, s.faces) end
+  end
+  return { mesh = out, dense = uv, report = r, uv = q, transfer = t }
+end)
+
+S.stage("export", { layout, game }, function(l, gm)
+  local g = gm.mesh
+  -- face sources and groups drive the later stages; the interchange formats
+  -- here do not hold them
   local out = g:remove("source"):remove("group:terrain"):remove("group:tunnel"):remove("group:arch")
-               :remove("track_mask"):remove("plateau_mask")
+               :remove("track_mask"):remove("plateau_mask"):remove("near_track"):remove("uv_flipped")
+  for _, a in ipairs(out:attributes()) do
+    if a.class == "detail" then out = out:remove(a.name) end -- uv records and quality numbers
+  end
   out:save(S.out "terrain.glb")
   out:save(S.out "terrain.obj")
   -- the layout's own geometry, as OBJ (keeps UVs and face groups) for the next stages and for DCC tools
@@ -158,11 +242,11 @@ S.stage("export", { layout, detailed }, function(l, g)
   l.subtract[1]:save(S.out "inputs/tunnel.obj")
   l.add[1]:save(S.out "inputs/arch.obj")
   S.preview(g)
-  -- with --preview, close-ups of the rock: the arch and the plateau's edge, and
-  -- the canyon where it passes the tunnel under the embankment
+  -- with --preview, close-ups of the rock on the dense mesh: the arch and the
+  -- plateau's edge, and the canyon where it passes the tunnel under the embankment
   if S.previewing then
-    S.view("closeup_arch", g:crop { min = { -75, -40 }, max = { -5, 30 } }, { azimuth = 210, elevation = 28 })
-    S.view("closeup_canyon", g:crop { min = { -30, -50 }, max = { 40, 20 } }, { azimuth = 40, elevation = 32 })
+    S.view("closeup_arch", gm.dense:crop { min = { -75, -40 }, max = { -5, 30 } }, { azimuth = 210, elevation = 28 })
+    S.view("closeup_canyon", gm.dense:crop { min = { -30, -50 }, max = { 40, 20 } }, { azimuth = 40, elevation = 32 })
   end
   S.log("terrain: %s", tostring(g))
 end)

@@ -45,7 +45,8 @@ local function plain(t)
   return c
 end
 
-local function fail(fmt, ...) core.error("mesh:keep_sourced: " .. string.format(fmt, ...)) end
+local who = "mesh:keep_sourced"
+local function fail(fmt, ...) core.error(who .. ": " .. string.format(fmt, ...)) end
 
 -- one source's meshes (a mesh or a list of them) appended to meshes; returns the count
 local function add_meshes(name, v, meshes)
@@ -65,6 +66,48 @@ local function add_meshes(name, v, meshes)
     meshes[#meshes + 1] = list[i]
   end
   return n
+end
+
+-- The two source table shapes (see keep_sourced's doc) as flat lists: names,
+-- meshes per source, the meshes in order, and each list entry's other keys
+-- (e.g. project_uvs' mode and scale; {} for the map shape). `op` names the
+-- operation in errors.
+local function parse_sources(sources, op)
+  who = op
+  local t = plain(sources)
+  local names, counts, meshes, extras = {}, {}, {}, {}
+  local n = #t
+  if n > 0 then
+    -- the ordered list; no other keys (a mixed table is ambiguous)
+    for k in pairs(t) do
+      if math.type(k) ~= "integer" or k < 1 or k > n then fail("the source list mixes list entries with other keys") end
+    end
+    for i = 1, n do
+      local e = t[i]
+      if type(e) ~= "table" or core.typeof(e) then fail("source %d must be a table {name, mesh_or_list}, got %s", i, show(e)) end
+      e = plain(e)
+      local name, value = e.name, e[1]
+      if name == nil then name, value = e[1], e[2] end
+      if type(name) ~= "string" then fail('source %d needs a name string first ({"terrain", mesh})', i) end
+      names[i] = name
+      counts[i] = add_meshes(name, value, meshes)
+      local x = {}
+      for k, v in pairs(e) do if type(k) == "string" and k ~= "name" then x[k] = v end end
+      extras[i] = x
+    end
+  else
+    for k in pairs(t) do
+      if type(k) ~= "string" then fail("source names must be strings (or give an ordered list {{name, mesh}, ...})") end
+      names[#names + 1] = k
+    end
+    if #names == 0 then fail("no sources given") end
+    table.sort(names)
+    for i, name in ipairs(names) do
+      counts[i] = add_meshes(name, t[name], meshes)
+      extras[i] = {}
+    end
+  end
+  return names, counts, meshes, extras
 end
 
 R.op {
@@ -99,36 +142,12 @@ points are removed. The input is unchanged. Options go in the second table:
   },
   example = 'local kept, report = mesh:keep_sourced({ { "terrain", ground }, { "tunnel", tubes } }, { tolerance = 1 })',
   lua = function(m, sources, o)
-    local t = plain(sources)
-    local names, counts, meshes = {}, {}, {}
-    local n = #t
-    if n > 0 then
-      -- the ordered list; no other keys (a mixed table is ambiguous)
-      for k in pairs(t) do
-        if math.type(k) ~= "integer" or k < 1 or k > n then fail("the source list mixes list entries with other keys") end
-      end
-      for i = 1, n do
-        local e = t[i]
-        if type(e) ~= "table" or core.typeof(e) then fail("source %d must be a table {name, mesh_or_list}, got %s", i, show(e)) end
-        e = plain(e)
-        local name, value = e.name, e[1]
-        if name == nil then name, value = e[1], e[2] end
-        if type(name) ~= "string" then fail('source %d needs a name string first ({"terrain", mesh})', i) end
-        names[i] = name
-        counts[i] = add_meshes(name, value, meshes)
-      end
-    else
-      for k in pairs(t) do
-        if type(k) ~= "string" then fail("source names must be strings (or give an ordered list {{name, mesh}, ...})") end
-        names[#names + 1] = k
-      end
-      if #names == 0 then fail("no sources given") end
-      table.sort(names)
-      for i, name in ipairs(names) do counts[i] = add_meshes(name, t[name], meshes) end
-    end
+    local names, counts, meshes = parse_sources(sources, "mesh:keep_sourced")
     local out, report, per_source = core._keep_sourced(m, names, counts, meshes, o.tolerance)
     report.counts, report.order = {}, names
     for i, name in ipairs(names) do report.counts[name] = per_source[i] end
     return out, report
   end,
 }
+
+return { parse_sources = parse_sources }

@@ -88,6 +88,8 @@ typedef struct reducer {
     uint32_t *tri;                /* 3 * nt corners */
     uint32_t *tri_face;           /* input face of each live triangle */
     uint64_t *face_class;         /* per input face: source / group key (keep_groups) */
+    unsigned char *seam;          /* per input face: bit k set when its edge k (corners k, k+1) is a uv seam */
+    float *tri_uv;                /* with a vertex uv: 6 per live triangle, its corners' uv now */
     uint32_t *adj_start, *adj;    /* vertex -> live triangles */
     unsigned char *kind, *locked;
     uint32_t *remap;              /* point -> the point it was collapsed onto (itself when alive) */
@@ -113,9 +115,16 @@ static void edge_faces(const reducer *r, uint32_t v, uint32_t x, int *count, int
     for (uint32_t k = r->adj_start[v]; k < r->adj_start[v + 1]; k++) {
         const uint32_t *t = r->tri + 3 * (size_t)r->adj[k];
         if (!tri_has(t, x)) continue;
-        uint64_t c = r->face_class ? r->face_class[r->tri_face[r->adj[k]]] : 0;
+        const uint32_t face = r->tri_face[r->adj[k]];
+        uint64_t c = r->face_class ? r->face_class[face] : 0;
         if (n == 0) first = c;
         else if (c != first) *class_differs = 1;
+        if (r->seam && r->seam[face]) {
+            /* the edge's index in the triangle: corners (k, k + 1) */
+            int i = t[0] == v ? 0 : t[1] == v ? 1 : 2, j = t[0] == x ? 0 : t[1] == x ? 1 : 2;
+            int e = j == (i + 1) % 3 ? i : j;
+            if (r->seam[face] & (1u << e)) *class_differs = 1;
+        }
         n++;
     }
     *count = n;
@@ -211,6 +220,11 @@ static strata_status cost_range(void *user, size_t begin, size_t end) {
             if (!direction_ok(r, v, w, count, differs)) continue;
             double e = quadric_error2(&r->Q[v], &r->Q[w], r->P + 3 * (size_t)w);
             double c = e;
+            if (r->o->regularize > 0) {
+                double d[3];
+                sub3(r->P + 3 * (size_t)w, r->P + 3 * (size_t)v, d);
+                c += r->o->regularize * dot3(d, d);
+            }
             if (wt) c *= (wt[v] > wt[w] ? wt[v] : wt[w]);
             if (c < best) { best = c; best_err = e; bv = v; bw = w; }
         }
@@ -256,11 +270,57 @@ static strata_status sort_candidates(reducer *r, size_t n) {
  * locked (so not removed) point. */
 static inline uint32_t cur(const reducer *r, uint32_t p) { return r->remap[p]; }
 
+/* Shape quality of a triangle, 1 for equilateral, 0 for degenerate:
+ * 4 sqrt(3) area / (sum of squared edge lengths); n2 = |cross|^2 = (2 area)^2. */
+#define MIN_QUALITY 0.05
+static double quality(const float *a, const float *b, const float *c, double n2) {
+    double e[3];
+    sub3(b, a, e);
+    double s = dot3(e, e);
+    sub3(c, b, e);
+    s += dot3(e, e);
+    sub3(a, c, e);
+    s += dot3(e, e);
+    return s > 0 ? 2.0 * sqrt(3.0) * sqrt(n2) / s : 0;
+}
+
 /* Step 4's checks for removing v onto w, on the current state. */
+static int corner_of(const uint32_t *t, uint32_t p) { return t[0] == p ? 0 : t[1] == p ? 1 : 2; }
+
+/* With uv: the uv w takes in triangle ti (a triangle around v that stays):
+ * from the removed triangle (v, w, x) on the same side of any seam at v,
+ * the one whose v corner carries the same uv. 0 when there is none. */
+static int uv_for_w(const reducer *r, uint32_t v, uint32_t w, uint32_t ti, const uint32_t *rem, int nrem, float out[2]) {
+    const uint32_t *t0 = r->tri + 3 * (size_t)ti;
+    uint32_t t[3] = {cur(r, t0[0]), cur(r, t0[1]), cur(r, t0[2])};
+    const float *uv_v = r->tri_uv + 6 * (size_t)ti + 2 * corner_of(t, v);
+    for (int i = 0; i < nrem; i++) {
+        const uint32_t *q0 = r->tri + 3 * (size_t)rem[i];
+        uint32_t q[3] = {cur(r, q0[0]), cur(r, q0[1]), cur(r, q0[2])};
+        const float *a = r->tri_uv + 6 * (size_t)rem[i] + 2 * corner_of(q, v);
+        if (a[0] == uv_v[0] && a[1] == uv_v[1]) {
+            const float *b = r->tri_uv + 6 * (size_t)rem[i] + 2 * corner_of(q, w);
+            out[0] = b[0];
+            out[1] = b[1];
+            return 1;
+        }
+    }
+    return 0;
+}
+
 static int collapse_ok(const reducer *r, uint32_t v, uint32_t w, int *removed) {
-    uint32_t nv[MAX_NEIGHBOURS * 2], nw[MAX_NEIGHBOURS * 2], opp[4];
-    int cv = 0, cw = 0, co = 0;
+    uint32_t nv[MAX_NEIGHBOURS * 2], nw[MAX_NEIGHBOURS * 2], opp[4], rem[4];
+    int cv = 0, cw = 0, co = 0, nrem = 0;
     const float *P = r->P;
+    for (uint32_t k = r->adj_start[v]; k < r->adj_start[v + 1]; k++) {
+        const uint32_t *t0 = r->tri + 3 * (size_t)r->adj[k];
+        uint32_t t[3] = {cur(r, t0[0]), cur(r, t0[1]), cur(r, t0[2])};
+        if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
+        if (tri_has(t, w)) {
+            if (nrem == 4) return 0;
+            rem[nrem++] = r->adj[k];
+        }
+    }
     for (uint32_t k = r->adj_start[v]; k < r->adj_start[v + 1]; k++) {
         const uint32_t *t0 = r->tri + 3 * (size_t)r->adj[k];
         uint32_t t[3] = {cur(r, t0[0]), cur(r, t0[1]), cur(r, t0[2])};
@@ -270,6 +330,21 @@ static int collapse_ok(const reducer *r, uint32_t v, uint32_t w, int *removed) {
             for (int c = 0; c < 3; c++)
                 if (t[c] != v && t[c] != w) opp[co++] = t[c];
             continue;
+        }
+        if (r->tri_uv) {
+            /* the uv triangle must not fold or collapse either: the reduced
+             * mesh then carries the dense mesh's uv without a fold */
+            float wuv[2];
+            if (!uv_for_w(r, v, w, r->adj[k], rem, nrem, wuv)) return 0;
+            const float *u = r->tri_uv + 6 * (size_t)r->adj[k];
+            const int jv = corner_of(t, v);
+            double d0 = ((double)u[2] - u[0]) * ((double)u[5] - u[1]) - ((double)u[4] - u[0]) * ((double)u[3] - u[1]);
+            float nu[6];
+            memcpy(nu, u, sizeof nu);
+            nu[2 * jv] = wuv[0];
+            nu[2 * jv + 1] = wuv[1];
+            double d1 = ((double)nu[2] - nu[0]) * ((double)nu[5] - nu[1]) - ((double)nu[4] - nu[0]) * ((double)nu[3] - nu[1]);
+            if (!(fabs(d1) > 1e-9 * fabs(d0)) || (d0 > 0) != (d1 > 0)) return 0;
         }
         /* the triangle keeps its other corners and takes w for v: it must not
          * turn over or lose its area */
@@ -283,6 +358,10 @@ static int collapse_ok(const reducer *r, uint32_t v, uint32_t w, int *removed) {
         tri_normal(q[0], q[1], q[2], n1);
         double l0 = dot3(n0, n0), l1 = dot3(n1, n1);
         if (!(l1 > 1e-12 * l0) || dot3(n0, n1) <= 0) return 0;
+        /* no new slivers: a triangle may not end up thinner than
+         * MIN_QUALITY unless it already was (and then not thinner still) */
+        double qa = quality(q[0], q[1], q[2], l1);
+        if (qa < MIN_QUALITY && qa < quality(p[0], p[1], p[2], l0)) return 0;
         for (int c = 0; c < 3; c++) {
             if (t[c] == v) continue;
             int seen = 0;
@@ -326,6 +405,30 @@ static int collapse_ok(const reducer *r, uint32_t v, uint32_t w, int *removed) {
      * neighbour outside the opposite set or the opposite corners repeat */
     *removed = co;
     return 1;
+}
+
+/* After a collapse v -> w is accepted (before remap[v] is set): the
+ * triangles around v that stay take w's uv on their side for their v corner. */
+static void apply_uv(reducer *r, uint32_t v, uint32_t w) {
+    uint32_t rem[4];
+    int nrem = 0;
+    for (uint32_t k = r->adj_start[v]; k < r->adj_start[v + 1]; k++) {
+        const uint32_t *t0 = r->tri + 3 * (size_t)r->adj[k];
+        uint32_t t[3] = {cur(r, t0[0]), cur(r, t0[1]), cur(r, t0[2])};
+        if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
+        if (tri_has(t, w) && nrem < 4) rem[nrem++] = r->adj[k];
+    }
+    for (uint32_t k = r->adj_start[v]; k < r->adj_start[v + 1]; k++) {
+        const uint32_t *t0 = r->tri + 3 * (size_t)r->adj[k];
+        uint32_t t[3] = {cur(r, t0[0]), cur(r, t0[1]), cur(r, t0[2])};
+        if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || tri_has(t, w)) continue;
+        float wuv[2];
+        if (uv_for_w(r, v, w, r->adj[k], rem, nrem, wuv)) {
+            float *u = r->tri_uv + 6 * (size_t)r->adj[k] + 2 * corner_of(t, v);
+            u[0] = wuv[0];
+            u[1] = wuv[1];
+        }
+    }
 }
 
 static void quadric_init(reducer *r) {
@@ -380,6 +483,28 @@ static void quadric_borders(reducer *r) {
     }
 }
 
+/* UV seams of the input (a vertex "uv"): an edge whose two triangles carry
+ * different uv at either end. Marked on both triangles, so the mark follows
+ * each triangle's own edge through later collapses; such edges then act as
+ * group borders (points slide along them only), so no reduced triangle
+ * straddles a seam. Uses the first pass's vertex -> triangle table, when
+ * triangles are still the input's (corner j of triangle t is corner 3t + j). */
+static void mark_seams(reducer *r, const float *uv) {
+    for (size_t t = 0; t < r->nt; t++)
+        for (int k = 0; k < 3; k++) {
+            uint32_t a = r->tri[3 * t + (size_t)k], b = r->tri[3 * t + (size_t)(k + 1) % 3];
+            for (uint32_t m = r->adj_start[a]; m < r->adj_start[a + 1]; m++) {
+                uint32_t t2 = r->adj[m];
+                if (t2 == t || !tri_has(r->tri + 3 * (size_t)t2, b)) continue;
+                const uint32_t *q = r->tri + 3 * (size_t)t2;
+                int ia = q[0] == a ? 0 : q[1] == a ? 1 : 2, ib = q[0] == b ? 0 : q[1] == b ? 1 : 2;
+                const float *ua = uv + 2 * (3 * t + (size_t)k), *ub = uv + 2 * (3 * t + (size_t)(k + 1) % 3);
+                const float *va = uv + 2 * (3 * (size_t)t2 + (size_t)ia), *vb = uv + 2 * (3 * (size_t)t2 + (size_t)ib);
+                if (ua[0] != va[0] || ua[1] != va[1] || ub[0] != vb[0] || ub[1] != vb[1]) r->seam[t] |= (unsigned char)(1u << k);
+            }
+        }
+}
+
 static strata_status build_adjacency(reducer *r) {
     memset(r->adj_start, 0, (r->np + 1) * sizeof *r->adj_start);
     for (size_t k = 0; k < 3 * r->nt; k++) r->adj_start[r->tri[k] + 1]++;
@@ -431,6 +556,8 @@ strata_status strata_mesh_reduce(strata_context *ctx, const strata_geo *mesh_in,
                            mesh_in->npoints);
     if (!(o->max_error >= 0) || !isfinite(o->max_error))
         return strata_fail(ctx, STRATA_ERR_INVALID, "mesh:reduce: max_error must be finite and >= 0");
+    if (!(o->regularize >= 0) || !isfinite(o->regularize))
+        return strata_fail(ctx, STRATA_ERR_INVALID, "mesh:reduce: regularize must be finite and >= 0");
     strata_status s = STRATA_OK;
     strata_geo *tri_mesh = NULL;
     const strata_geo *mesh = mesh_in;
@@ -495,6 +622,15 @@ strata_status strata_mesh_reduce(strata_context *ctx, const strata_geo *mesh_in,
         goto done;
     }
     if (o->keep_groups && (s = face_classes(ctx, mesh, &r.face_class))) goto done;
+    {
+        const strata_attr *uv = strata_geo_find(mesh, STRATA_VERTEX, "uv");
+        if (o->keep_groups && uv && uv->type == STRATA_FLOAT && uv->components == 2) {
+            r.seam = strata_calloc(nt0, 1);
+            r.tri_uv = strata_malloc(6 * nt0 * sizeof *r.tri_uv);
+            if (!r.seam || !r.tri_uv) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "mesh:reduce: out of memory"); goto done; }
+            memcpy(r.tri_uv, uv->data->data, 6 * nt0 * sizeof *r.tri_uv);
+        }
+    }
     memcpy(r.tri, strata_geo_corners(mesh), 3 * nt0 * sizeof *r.tri);
     for (size_t t = 0; t < nt0; t++) r.tri_face[t] = (uint32_t)t;
     for (size_t i = 0; i < np; i++) r.remap[i] = (uint32_t)i;
@@ -519,7 +655,10 @@ strata_status strata_mesh_reduce(strata_context *ctx, const strata_geo *mesh_in,
                             (double)b[2]);
             goto done;
         }
-        if (passes == 0) quadric_borders(&r);
+        if (passes == 0) {
+            if (r.seam) mark_seams(&r, (const float *)strata_geo_find(mesh, STRATA_VERTEX, "uv")->data->data);
+            quadric_borders(&r);
+        }
         /* candidates: a prefix sum of the per-point counts */
         size_t nc = 0;
         for (size_t v = 0; v < np; v++) { uint32_t c = r.cand_start[v]; r.cand_start[v] = (uint32_t)nc; nc += c; }
@@ -535,23 +674,29 @@ strata_status strata_mesh_reduce(strata_context *ctx, const strata_geo *mesh_in,
         float pass_limit = r.cand_cost[r.order[(goal < nc ? goal : nc) - 1]];
         memset(r.locked, 0, np);
         size_t removed = 0, done_collapses = 0;
-        for (size_t i = 0; i < nc && r.nt - removed > target; i++) {
-            if ((i & 0xffff) == 0xffff && (s = strata_check_stop(ctx, "mesh:reduce"))) goto done;
-            const uint32_t c = r.order[i];
-            const float cost = r.cand_cost[c];
-            if (!(cost <= pass_limit) || !isfinite(cost)) break;
-            if (r.cand_err[c] > limit2) { stopped_by_error = 1; continue; }
-            const uint32_t v = r.cand_v[c], w = r.cand_w[c];
-            if (r.locked[v] || r.locked[w]) continue;
-            int k;
-            if (!collapse_ok(&r, v, w, &k)) continue;
-            r.remap[v] = w;
-            for (int q = 0; q < 10; q++) r.Q[w].q[q] += r.Q[v].q[q];
-            r.Q[w].area += r.Q[v].area;
-            r.locked[v] = r.locked[w] = 1;
-            removed += (size_t)k;
-            done_collapses++;
-            if (r.cand_err[c] > max_err2) max_err2 = r.cand_err[c];
+        /* a pass whose cheapest share is all blocked (locks, flips, the link
+         * condition) tries every candidate before giving up */
+        for (int attempt = 0; attempt < 2 && done_collapses == 0; attempt++) {
+            if (attempt) pass_limit = INFINITY;
+            for (size_t i = 0; i < nc && r.nt - removed > target; i++) {
+                if ((i & 0xffff) == 0xffff && (s = strata_check_stop(ctx, "mesh:reduce"))) goto done;
+                const uint32_t c = r.order[i];
+                const float cost = r.cand_cost[c];
+                if (!(cost <= pass_limit) || !isfinite(cost)) break;
+                if (r.cand_err[c] > limit2) { stopped_by_error = 1; continue; }
+                const uint32_t v = r.cand_v[c], w = r.cand_w[c];
+                if (r.locked[v] || r.locked[w]) continue;
+                int k;
+                if (!collapse_ok(&r, v, w, &k)) continue;
+                if (r.tri_uv) apply_uv(&r, v, w);
+                r.remap[v] = w;
+                for (int q = 0; q < 10; q++) r.Q[w].q[q] += r.Q[v].q[q];
+                r.Q[w].area += r.Q[v].area;
+                r.locked[v] = r.locked[w] = 1;
+                removed += (size_t)k;
+                done_collapses++;
+                if (r.cand_err[c] > max_err2) max_err2 = r.cand_err[c];
+            }
         }
         passes++;
         if (done_collapses == 0) break;
@@ -563,6 +708,7 @@ strata_status strata_mesh_reduce(strata_context *ctx, const strata_geo *mesh_in,
             uint32_t a = r.remap[r.tri[3 * t]], b = r.remap[r.tri[3 * t + 1]], c = r.remap[r.tri[3 * t + 2]];
             if (a == b || b == c || a == c) continue;
             r.tri[3 * kt] = a; r.tri[3 * kt + 1] = b; r.tri[3 * kt + 2] = c;
+            if (r.tri_uv) memmove(r.tri_uv + 6 * kt, r.tri_uv + 6 * t, 6 * sizeof *r.tri_uv);
             r.tri_face[kt++] = r.tri_face[t];
         }
         r.nt = kt;
@@ -592,7 +738,19 @@ strata_status strata_mesh_reduce(strata_context *ctx, const strata_geo *mesh_in,
     int dropped_vertex_attrs = 0;
     for (size_t i = 0; i < mesh->nattrs; i++) {
         const strata_attr *a = &mesh->attrs[i];
-        if (a->cls == STRATA_VERTEX) { dropped_vertex_attrs++; continue; }
+        if (a->cls == STRATA_VERTEX) {
+            if (r.tri_uv && strcmp(a->name, "uv") == 0) {
+                /* the uv each surviving corner carries after the collapses:
+                 * every corner's value is one the input had at that point,
+                 * on the same side of any seam */
+                float *d = strata_geo_add(ctx, g, STRATA_VERTEX, "uv", STRATA_FLOAT, 2);
+                if (!d) { s = strata_last_status(ctx); goto done; }
+                memcpy(d, r.tri_uv, 6 * r.nt * sizeof *d);
+                continue;
+            }
+            dropped_vertex_attrs++;
+            continue;
+        }
         if (a->cls == STRATA_DETAIL) {
             if ((s = strata_geo_set_buffer(ctx, g, STRATA_DETAIL, a->name, a->type, a->components, a->data)))
                 goto done;
@@ -621,6 +779,8 @@ done:
     strata_free(r.tri);
     strata_free(r.tri_face);
     strata_free(r.face_class);
+    strata_free(r.seam);
+    strata_free(r.tri_uv);
     strata_free(r.adj_start);
     strata_free(r.adj);
     strata_free(r.kind);

@@ -27,6 +27,9 @@ typedef struct strata_reduce_opts {
     int keep_groups;         /* 1: points on a border between faces of different
                                 "source" / "group:*" values only slide along it */
     double max_error;        /* metres (the square root of the quadric error); 0: no limit */
+    double regularize;       /* adds this times the squared edge length to each cost (before the
+                                weight): 0 is pure quadric error; a little evens out triangle
+                                sizes and lets the weight act on flat ground too */
 } strata_reduce_opts;
 
 typedef struct strata_reduce_report {

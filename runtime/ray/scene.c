@@ -271,6 +271,8 @@ typedef struct closest_query {
     double best_d2;
     double best[3];
     int found;
+    int ties;              /* 1: an exact tie goes to the lowest (geometry, primitive) */
+    unsigned geom, prim;
 } closest_query;
 
 static bool closest_callback(struct RTCPointQueryFunctionArguments *args) {
@@ -286,14 +288,24 @@ static bool closest_callback(struct RTCPointQueryFunctionArguments *args) {
     double d[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
     double d2 = dot3(d, d);
     /* Strictly smaller only: an exact tie keeps the earlier candidate, but the
-     * distance (all callers use) is the same either way. */
-    if (q->found && !(d2 < q->best_d2)) return false;
+     * distance (all callers use) is the same either way. With ties asked for,
+     * the lowest (geometry, primitive) wins a tie, and the radius shrinks to
+     * a little more than the best distance so every tied triangle is still
+     * visited: the winner is then the same whatever Embree's traversal order. */
+    if (q->found) {
+        if (d2 > q->best_d2) return false;
+        if (d2 == q->best_d2 &&
+            (!q->ties || args->geomID > q->geom || (args->geomID == q->geom && args->primID >= q->prim)))
+            return false;
+    }
     float radius = (float)sqrt(d2);
     if (radius > args->query->radius) return false;
     q->found = 1;
     q->best_d2 = d2;
+    q->geom = args->geomID;
+    q->prim = args->primID;
     memcpy(q->best, r, sizeof q->best);
-    args->query->radius = radius;
+    args->query->radius = q->ties ? radius * 1.0001f + 1e-6f : radius;
     return true;
 }
 
@@ -314,6 +326,28 @@ int strata_ray_scene_closest(const strata_ray_scene *s, const float p[3], float 
     if (distance) *distance = (float)sqrt(q.best_d2);
     if (closest)
         for (int k = 0; k < 3; k++) closest[k] = (float)q.best[k];
+    return 1;
+}
+
+int strata_ray_scene_closest_prim(const strata_ray_scene *s, const float p[3], float radius,
+                                  strata_closest_hit *hit) {
+    if (!s || !s->ntriangles || !(radius >= 0.0f)) return 0;
+    struct RTCPointQuery query;
+    query.x = p[0]; query.y = p[1]; query.z = p[2];
+    query.time = 0.0f;
+    query.radius = radius;
+    struct RTCPointQueryContext context;
+    rtcInitPointQueryContext(&context);
+    closest_query q;
+    memset(&q, 0, sizeof q);
+    q.scene = s;
+    q.ties = 1;
+    rtcPointQuery(s->scene, &query, &context, closest_callback, &q);
+    if (!q.found) return 0;
+    hit->distance = (float)sqrt(q.best_d2);
+    for (int k = 0; k < 3; k++) hit->point[k] = (float)q.best[k];
+    hit->geom = q.geom;
+    hit->prim = q.prim;
     return 1;
 }
 

@@ -57,6 +57,20 @@ int strata_ray_scene_occluded(const strata_ray_scene *s, const float org[3], con
 int strata_ray_scene_closest(const strata_ray_scene *s, const float p[3], float radius, float *distance,
                              float closest[3]);
 
+/* The closest point as above, with the triangle it lies on: geom is the
+ * mesh's index in the scene, prim the triangle's index in that mesh's
+ * triangulation (its face index when the mesh is all triangles). An exact tie
+ * in distance (a point on an edge or a vertex shared by several triangles)
+ * goes to the lowest (geom, prim), so the answer is the same for any thread
+ * count or BVH. Thread-safe. */
+typedef struct strata_closest_hit {
+    float distance;
+    float point[3];
+    unsigned geom, prim;
+} strata_closest_hit;
+int strata_ray_scene_closest_prim(const strata_ray_scene *s, const float p[3], float radius,
+                                  strata_closest_hit *hit);
+
 /* Surface crossings of the vertical line through a point, nearest first on
  * each side. A crossing within STRATA_RAY_SURFACE_EPS_M of the point counts on
  * both sides (the rays start that far behind the point), so a point lying on a
