@@ -39,7 +39,7 @@ local P = S.params {
   },
   budget = 50000,       -- triangles of the game mesh (terrain.glb)
   near_track = 8,       -- the reduction's importance weight within 10 m of the track (1 farther away)
-  near_shells = 4,      -- the reduction's importance weight on the tunnel and the arch
+  near_shells = 10,     -- the reduction's importance weight on the tunnel and the arch
   regularize = 0.01,    -- the reductions' edge length term: even triangles, and the weight acts on flat ground
   uv = {
     scale = 0.25,       -- uv units per metre (a texture repeats every 4 m)
@@ -133,7 +133,7 @@ end)
 -- mouths and the level's border stay put (keep_groups, keep_boundary)
 local even = S.stage("retopo", { surface }, function(g)
   if P.retopo <= 0 then return g end
-  local m, r = g:reduce { target = P.retopo, measure = false, regularize = P.regularize }
+  local m, r = g:reduce { target = P.retopo, measure = false, regularize = P.regularize, keep_boundary = false }
   S.log("retopo: %d -> %d triangles (largest error %.3f m)", r.faces_before, r.faces_after, r.max_error)
   return m
 end)
@@ -209,7 +209,9 @@ local game = S.stage("game", { detailed }, function(dense)
   local weight = (1 - uv:attr "near_track") * (P.near_track - 1) + 1
   local shells = (uv:group_mask "tunnel" + uv:group_mask "arch"):clamp(0, 1)
   weight = weight + shells * (P.near_shells - 1)
-  local lo, r = uv:reduce { target = P.budget, weight = weight, regularize = P.regularize }
+  -- the level's border slides along itself (it is straight; its corners stay)
+  -- rather than keeping every one of the dense mesh's 10 k border points
+  local lo, r = uv:reduce { target = P.budget, weight = weight, regularize = P.regularize, keep_boundary = false }
   local out, t = lo:transfer_uvs(uv)
   local q
   out, q = out:uv_quality()

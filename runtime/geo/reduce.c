@@ -151,6 +151,9 @@ static int neighbours(const reducer *r, uint32_t v, uint32_t *nb) {
 
 typedef struct range_job { reducer *r; } range_job;
 
+/* cos 45 degrees: a border turning more than this at a point is a corner */
+#define CORNER_COS 0.7071067811865476
+
 /* Step 2: kinds, candidate counts per point (neighbours above it). */
 static strata_status classify_range(void *user, size_t begin, size_t end) {
     reducer *r = ((range_job *)user)->r;
@@ -161,7 +164,8 @@ static strata_status classify_range(void *user, size_t begin, size_t end) {
         if (r->adj_start[v] == r->adj_start[v + 1]) { r->kind[v] = KIND_LOCKED; continue; }
         int n = neighbours(r, v, nb);
         if (n > MAX_NEIGHBOURS) { r->kind[v] = KIND_LOCKED; continue; } /* a huge fan: leave it be */
-        int nboundary = 0, nborder = 0, above = 0, nonmanifold = 0;
+        int nboundary = 0, nborder = 0, above = 0, nonmanifold = 0, nends = 0;
+        uint32_t ends[2] = {0, 0};
         for (int i = 0; i < n; i++) {
             int count, differs;
             edge_faces(r, v, nb[i], &count, &differs);
@@ -171,6 +175,7 @@ static strata_status classify_range(void *user, size_t begin, size_t end) {
             }
             if (count == 1) nboundary++;
             else if (differs) nborder++;
+            if ((count == 1 || differs) && nends < 2) ends[nends++] = nb[i];
             above += nb[i] > v;
         }
         r->cand_start[v] = (uint32_t)above;
@@ -179,7 +184,16 @@ static strata_status classify_range(void *user, size_t begin, size_t end) {
         else if (nboundary && r->o->keep_boundary) k = KIND_LOCKED;
         else if (nboundary == 2 && nborder == 0) k = KIND_BOUNDARY;
         else if (nborder == 2 && nboundary == 0) k = KIND_BORDER;
-        else k = KIND_LOCKED; /* a corner of the border, or where three groups meet */
+        else k = KIND_LOCKED; /* where a border meets the boundary, or three groups meet */
+        if ((k == KIND_BOUNDARY || k == KIND_BORDER) && nends == 2) {
+            /* a border that turns by more than 45 degrees here (a level's
+             * corner, a tunnel mouth's) keeps its corner */
+            double a[3], b[3];
+            sub3(r->P + 3 * (size_t)v, r->P + 3 * (size_t)ends[0], a);
+            sub3(r->P + 3 * (size_t)ends[1], r->P + 3 * (size_t)v, b);
+            double la = dot3(a, a), lb = dot3(b, b), ab = dot3(a, b);
+            if (!(la > 0 && lb > 0) || ab < CORNER_COS * sqrt(la * lb)) k = KIND_LOCKED;
+        }
         r->kind[v] = nonmanifold ? KIND_NONMANIFOLD : k;
     }
     return STRATA_OK;

@@ -58,14 +58,14 @@ static const strata_attr *find_uv(const strata_geo *m) {
 /* Per face: the 0-based source it belongs to, or -1. */
 static strata_status face_sources(strata_context *ctx, const strata_geo *mesh, const char *const *names, size_t n,
                                   const char *who, int allow_all, int *out) {
-    const int32_t *g[STRATA_UV_MAX_SOURCES];
+    const strata_attr *g[STRATA_UV_MAX_SOURCES];
     int any = 0;
     for (size_t i = 0; i < n; i++) {
         char attr[STRATA_ATTR_NAME_MAX];
         snprintf(attr, sizeof attr, "group:%s", names[i]);
         const strata_attr *a = strata_geo_find(mesh, STRATA_FACE, attr);
-        if (a && (a->type != STRATA_INT || a->components != 1)) a = NULL;
-        g[i] = a ? a->data->data : NULL;
+        if (a && a->components != 1) a = NULL;
+        g[i] = a;
         any |= a != NULL;
     }
     if (!any && !(allow_all && n == 1)) {
@@ -76,8 +76,13 @@ static strata_status face_sources(strata_context *ctx, const strata_geo *mesh, c
     for (size_t f = 0; f < mesh->nfaces; f++) {
         out[f] = -1;
         if (!any) { out[f] = 0; continue; }
-        for (size_t i = 0; i < n; i++)
-            if (g[i] && g[i][f]) { out[f] = (int)i; break; }
+        for (size_t i = 0; i < n; i++) {
+            if (!g[i]) continue;
+            /* an int group (keep_sourced's) or a float one (m:set): nonzero is in */
+            int in = g[i]->type == STRATA_INT ? ((const int32_t *)g[i]->data->data)[f] != 0
+                                              : ((const float *)g[i]->data->data)[f] != 0.0f;
+            if (in) { out[f] = (int)i; break; }
+        }
     }
     return STRATA_OK;
 }
@@ -476,6 +481,7 @@ strata_status strata_project_uvs(strata_context *ctx, const strata_geo *mesh, co
     g = strata_geo_clone(mesh);
     float *uv = g ? strata_geo_add(ctx, g, STRATA_VERTEX, "uv", STRATA_FLOAT, 2) : NULL;
     if (!uv) { s = g ? strata_last_status(ctx) : strata_fail(ctx, STRATA_ERR_NOMEM, "mesh:project_uvs: out of memory"); goto done; }
+    strata_geo_remove(g, STRATA_POINT, "uv"); /* the corners' uv replace a point uv */
     size_t wrapped = 0, unassigned = 0, far = 0;
     for (size_t f = 0; f < nf; f++) {
         int e = fsrc[f];
@@ -922,8 +928,8 @@ strata_status strata_transfer_uvs(strata_context *ctx, const strata_geo *lo, con
         for (size_t f = 0; f < nf; f++) lsrc[f] = 0;
         for (size_t f = 0; f < tri_hi->nfaces; f++) hsrc[f] = 0;
     } else {
-        if ((s = face_sources(ctx, lo, names, n, "mesh:transfer_uvs (reduced mesh)", 0, lsrc))) goto done;
-        if ((s = face_sources(ctx, tri_hi, names, n, "mesh:transfer_uvs (dense mesh)", 0, hsrc))) goto done;
+        if ((s = face_sources(ctx, lo, names, n, "mesh:transfer_uvs (reduced mesh)", 1, lsrc))) goto done;
+        if ((s = face_sources(ctx, tri_hi, names, n, "mesh:transfer_uvs (dense mesh)", 1, hsrc))) goto done;
     }
     for (size_t e = 0; e < n; e++) {
         size_t cnt = 0;
@@ -960,7 +966,7 @@ strata_status strata_transfer_uvs(strata_context *ctx, const strata_geo *lo, con
             goto done;
         }
         if (one) for (size_t f = 0; f < hnf; f++) hfsrc[f] = 0;
-        else if ((s = face_sources(ctx, hi, names, n, "mesh:transfer_uvs (dense mesh)", 0, hfsrc))) { strata_free(at); goto done; }
+        else if ((s = face_sources(ctx, hi, names, n, "mesh:transfer_uvs (dense mesh)", 1, hfsrc))) { strata_free(at); goto done; }
         const uint32_t *hfs = strata_geo_face_start(hi), *hcp = strata_geo_corners(hi);
         const float *HP = strata_geo_P(hi);
         for (size_t f = 0; f < hnf; f++) {

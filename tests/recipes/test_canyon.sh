@@ -15,6 +15,9 @@ check "no staging folder left" bash -c "! ls -a '$tmp/default' | grep -q staging
 check "glb surface, no NaN" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.glb" -p min_triangles=10000 -p closed=false
 check "obj surface, no NaN" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.obj" -p min_triangles=10000 -p closed=false
 check "walls and bottom removed" "$bin" run tests/recipes/check_canyon.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.glb"
+# the game mesh (issue 11): the budget, UVs, manifold, open edges only on the border
+check "game mesh: budget, uv, manifold" "$bin" run tests/recipes/check_game.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.glb"
+check "obj keeps the uv (vt)" grep -q "^vt " "$tmp/default/terrain.obj"
 # the layout's solids are closed, ready for the volume stage; the paths exist
 for f in tunnel arch; do
   check "$f solid closed" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/inputs/$f.obj" -p min_triangles=100
