@@ -44,7 +44,9 @@ local P = S.params {
   uv = {
     scale = 0.25,       -- uv units per metre (a texture repeats every 4 m)
     conformal = true,   -- least-squares conformal uv per chart on the even (retopologised) surface
-    dense_steps = 100,  -- conjugate gradient steps of the conformal map on the dense, displaced surface
+    even_steps = 500,   -- conjugate gradient steps (at most) of the conformal map on the even surface
+    dense_steps = 60,   -- conjugate gradient steps of the conformal map on the dense, displaced surface
+    smooth_subdivision = true, -- subdivide uv smoothly (false: linearly)
   },
 }
 
@@ -150,14 +152,15 @@ local detailed = S.stage("detail", { layout, stamped, even }, function(l, ground
   local sources = { { "terrain", ground, mode = "top" }, { "tunnel", l.subtract, mode = "shell" },
                     { "arch", l.add, mode = "shell" } }
   local relax
-  g, relax = g:project_uvs(sources, { scale = P.uv.scale }):smooth_uvs { conformal = P.uv.conformal, iterations = 0 }
+  g, relax = g:project_uvs(sources, { scale = P.uv.scale })
+    :smooth_uvs { conformal = P.uv.conformal, conformal_iterations = P.uv.even_steps, iterations = 0 }
   S.log("uv: %d charts, conformal map in %d steps", relax.charts, relax.cg_iterations)
   -- 0 on a path, easing to 1 over P.detail.clear metres from it (3D distance,
   -- so the tunnel under the embankment is rock, not path)
   local m = g:distance_to(l.targets[1], { blend = P.detail.clear, mode = "3d", name = "track_mask" })
              :distance_to(l.targets[2], { blend = P.detail.clear, mode = "3d", name = "plateau_mask" })
              :distance_to(l.targets[1], { blend = 10, mode = "3d", name = "near_track" })
-  local dense = P.detail.levels > 0 and m:subdivide { levels = P.detail.levels, scheme = "loop", smooth_uv = true } or m
+  local dense = P.detail.levels > 0 and m:subdivide { levels = P.detail.levels, scheme = "loop", smooth_uv = P.uv.smooth_subdivision } or m
   -- more rock where the ground is steep: 0.3 of it on flat ground, all of it
   -- on walls, ceilings and the arch's underside
   local steep = (1 - dense:attr("N"):component(2):abs()):remap(0.15, 0.6, 0.3, 1)

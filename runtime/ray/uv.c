@@ -734,6 +734,8 @@ typedef struct transfer_job {
     const float *hnormal;         /* hi face unit normals, 3 per face */
     const float *huv;             /* hi corner uv (vertex class), or NULL */
     const float *lo_uv;           /* lo's own vertex uv, or NULL */
+    int fallback;                 /* 0: exact matches only (others marked in need); 1: the marked ones */
+    unsigned char *need;          /* per lo corner: 1 when it needs the closest-point lookup */
 } transfer_job;
 
 /* Whether the uv a lo corner carries is one of the dense corners' at that
@@ -840,6 +842,7 @@ static strata_status transfer_range(void *user, size_t begin, size_t end) {
     const float *P = strata_geo_P(j->lo);
     const uint32_t *fs = strata_geo_face_start(j->lo), *cp = strata_geo_corners(j->lo);
     for (size_t c = begin; c < end; c++) {
+        if (j->fallback && !j->need[c]) continue;
         const uint32_t f = j->cface[c];
         const int e = j->lsrc[f];
         const float *p = P + 3 * (size_t)cp[c];
@@ -856,7 +859,7 @@ static strata_status transfer_range(void *user, size_t begin, size_t end) {
             centre[q] /= (float)(fs[f + 1] - fs[f]);
             inside[q] = p[q] + TRANSFER_INSIDE * (centre[q] - p[q]);
         }
-        if (j->huv) {
+        if (j->huv && !j->fallback) {
             uint32_t hp = find_point(j, p);
             if (hp != UINT32_MAX && j->lo_uv && carries_dense_uv(j, hp, e, j->lo_uv + 2 * c)) {
                 j->uv[2 * c] = j->lo_uv[2 * c];
@@ -871,6 +874,7 @@ static strata_status transfer_range(void *user, size_t begin, size_t end) {
                 continue;
             }
         }
+        if (!j->fallback) { j->need[c] = 1; continue; }
         if (!transfer_lookup(&j->ts[e], p, inside, j->uv + 2 * c, j->dist + c)) {
             j->uv[2 * c] = j->uv[2 * c + 1] = 0;
             j->dist[c] = INFINITY;
@@ -916,6 +920,7 @@ strata_status strata_transfer_uvs(strata_context *ctx, const strata_geo *lo, con
     uint32_t *sorted = NULL, *hpc_start = NULL, *hpc = NULL, *hcface = NULL;
     int *hfsrc = NULL;
     float *hcentre = NULL, *hnormal = NULL;
+    unsigned char *need = NULL;
     if (!lsrc || !cface || !cuv || !cdist) {
         s = strata_fail(ctx, STRATA_ERR_NOMEM, "mesh:transfer_uvs: out of memory for %zu corners", nc);
         goto done;
@@ -931,20 +936,10 @@ strata_status strata_transfer_uvs(strata_context *ctx, const strata_geo *lo, con
         if ((s = face_sources(ctx, lo, names, n, "mesh:transfer_uvs (reduced mesh)", 1, lsrc))) goto done;
         if ((s = face_sources(ctx, tri_hi, names, n, "mesh:transfer_uvs (dense mesh)", 1, hsrc))) goto done;
     }
-    for (size_t e = 0; e < n; e++) {
-        size_t cnt = 0;
-        for (size_t f = 0; f < tri_hi->nfaces; f++) cnt += (keep[f] = hsrc[f] == (int)e);
-        if (cnt == 0) continue;
-        if ((s = strata_mesh_keep_faces(ctx, tri_hi, keep, "mesh:transfer_uvs", &ts[e].sub))) goto done;
-        ts[e].uv = find_uv(ts[e].sub);
-        if (!ts[e].uv) { s = strata_fail(ctx, STRATA_ERR_INTERNAL, "mesh:transfer_uvs: uv lost"); goto done; }
-        if ((s = strata_ray_scene_new(ctx, (const strata_geo *const *)&ts[e].sub, 1, "mesh:transfer_uvs", &ts[e].scene)))
-            goto done;
-    }
     const uint32_t *fs = strata_geo_face_start(lo);
     for (size_t f = 0; f < nf; f++)
         for (uint32_t c = fs[f]; c < fs[f + 1]; c++) cface[c] = (uint32_t)f;
-    transfer_job job = {lo, ts, lsrc, cface, cuv, cdist, hi, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL};
+    transfer_job job = {lo, ts, lsrc, cface, cuv, cdist, hi, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0, NULL};
     const strata_attr *lv = strata_geo_find(lo, STRATA_VERTEX, "uv");
     if (lv && lv->type == STRATA_FLOAT && lv->components == 2) job.lo_uv = lv->data->data;
     /* exact matches on hi's points (a reduced mesh keeps its points): hi's
@@ -1003,9 +998,36 @@ strata_status strata_transfer_uvs(strata_context *ctx, const strata_geo *lo, con
         job.hnormal = hnormal;
         job.huv = hv->data->data;
     }
+    need = strata_calloc(nc, 1);
+    if (!need) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "mesh:transfer_uvs: out of memory"); goto done; }
+    job.need = need;
+    /* first the corners on dense points; the closest-point scenes are built
+     * only for the sources some other corner needs */
     if ((s = strata_parallel_for(ctx, nc, 4096, transfer_range, &job))) {
         if (s == STRATA_ERR_INTERRUPTED) s = strata_check_stop(ctx, "mesh:transfer_uvs");
         goto done;
+    }
+    {
+        int wanted[STRATA_UV_MAX_SOURCES] = {0}, any = 0;
+        for (size_t c = 0; c < nc; c++)
+            if (job.need[c]) { wanted[lsrc[cface[c]]] = 1; any = 1; }
+        for (size_t e = 0; e < n; e++) {
+            if (!wanted[e]) continue;
+            size_t cnt = 0;
+            for (size_t f = 0; f < tri_hi->nfaces; f++) cnt += (keep[f] = hsrc[f] == (int)e);
+            if (cnt == 0) continue;
+            if ((s = strata_mesh_keep_faces(ctx, tri_hi, keep, "mesh:transfer_uvs", &ts[e].sub))) goto done;
+            ts[e].uv = find_uv(ts[e].sub);
+            if (!ts[e].uv) { s = strata_fail(ctx, STRATA_ERR_INTERNAL, "mesh:transfer_uvs: uv lost"); goto done; }
+            if ((s = strata_ray_scene_new(ctx, (const strata_geo *const *)&ts[e].sub, 1, "mesh:transfer_uvs",
+                                          &ts[e].scene)))
+                goto done;
+        }
+        job.fallback = 1;
+        if (any && (s = strata_parallel_for(ctx, nc, 4096, transfer_range, &job))) {
+            if (s == STRATA_ERR_INTERRUPTED) s = strata_check_stop(ctx, "mesh:transfer_uvs");
+            goto done;
+        }
     }
     g = strata_geo_clone(lo);
     float *uv = g ? strata_geo_add(ctx, g, STRATA_VERTEX, "uv", STRATA_FLOAT, 2) : NULL;
@@ -1050,6 +1072,7 @@ done:
     strata_free(hfsrc);
     strata_free(hcentre);
     strata_free(hnormal);
+    strata_free(need);
     if (s) { strata_geo_release(g); return s; }
     *out = g;
     return STRATA_OK;
@@ -1361,33 +1384,60 @@ strata_status strata_relax_uvs(strata_context *ctx, const strata_geo *mesh, int 
         if ((s = lscm_apply(ctx, &op, xp, none, b))) goto done;
         for (size_t i = 0; i < 2 * nv; i++) b[i] = pinned[i / 2] ? 0 : -b[i];
         if ((s = lscm_apply(ctx, &op, x, pinned, Ap))) goto done;
-        double rr = 0, bb = 0;
+        /* Jacobi preconditioner: the diagonal of J^T J (the same for a chart
+         * vertex's u and v rows), so small and large triangles converge alike */
+        double *dinv = xp; /* xp is done with */
+        memset(dinv, 0, 2 * nv * sizeof *dinv);
+        for (size_t i = 0; i < nt; i++)
+            for (int j = 0; j < 3; j++) dinv[2 * (size_t)tri[i].v[j]] += tri[i].a[j] * tri[i].a[j] + tri[i].b[j] * tri[i].b[j];
+        for (size_t i = 0; i < nv; i++) {
+            double d = dinv[2 * i];
+            dinv[2 * i] = dinv[2 * i + 1] = d > 0 ? 1.0 / d : 0;
+        }
+        double *z = sign == NULL ? NULL : strata_malloc(2 * nv * sizeof *z);
+        double *Aq = strata_malloc(2 * nv * sizeof *Aq);
+        if (!z || !Aq) {
+            strata_free(z);
+            strata_free(Aq);
+            s = strata_fail(ctx, STRATA_ERR_NOMEM, "mesh:smooth_uvs: out of memory");
+            goto done;
+        }
+        if ((s = lscm_apply(ctx, &op, x, pinned, Aq))) { strata_free(z); strata_free(Aq); goto done; }
+        double rz = 0, rr = 0, bb = 0;
         for (size_t i = 0; i < 2 * nv; i++) {
-            r[i] = pinned[i / 2] ? 0 : b[i] - Ap[i];
-            p[i] = r[i];
+            r[i] = pinned[i / 2] ? 0 : b[i] - Aq[i];
+            z[i] = dinv[i] * r[i];
+            p[i] = z[i];
+            rz += r[i] * z[i];
             rr += r[i] * r[i];
             bb += b[i] * b[i];
         }
         const double ref = bb > 0 ? bb : rr;
         int it = 0;
         while (it < max_iterations && rr > tolerance * tolerance * ref && rr > 0) {
-            if ((it & 15) == 15 && (s = strata_check_stop(ctx, "mesh:smooth_uvs"))) goto done;
-            if ((s = lscm_apply(ctx, &op, p, pinned, Ap))) goto done;
+            if ((it & 15) == 15 && (s = strata_check_stop(ctx, "mesh:smooth_uvs"))) break;
+            if ((s = lscm_apply(ctx, &op, p, pinned, Aq))) break;
             double pAp = 0;
-            for (size_t i = 0; i < 2 * nv; i++) pAp += p[i] * Ap[i];
+            for (size_t i = 0; i < 2 * nv; i++) pAp += p[i] * Aq[i];
             if (!(pAp > 0)) break;
-            double alpha = rr / pAp, rr_new = 0;
+            double alpha = rz / pAp, rz_new = 0, rr_new = 0;
             for (size_t i = 0; i < 2 * nv; i++) {
                 if (pinned[i / 2]) continue;
                 x[i] += alpha * p[i];
-                r[i] -= alpha * Ap[i];
+                r[i] -= alpha * Aq[i];
+                z[i] = dinv[i] * r[i];
+                rz_new += r[i] * z[i];
                 rr_new += r[i] * r[i];
             }
-            double beta = rr_new / rr;
-            for (size_t i = 0; i < 2 * nv; i++) p[i] = pinned[i / 2] ? 0 : r[i] + beta * p[i];
+            double beta = rz_new / rz;
+            for (size_t i = 0; i < 2 * nv; i++) p[i] = pinned[i / 2] ? 0 : z[i] + beta * p[i];
+            rz = rz_new;
             rr = rr_new;
             it++;
         }
+        strata_free(z);
+        strata_free(Aq);
+        if (s) goto done;
         if (report) {
             report->charts = ncharts;
             report->iterations = it;
