@@ -38,15 +38,16 @@ local P = S.params {
     rock = 1.8,         -- metres of rock displacement
   },
   budget = 50000,       -- triangles of the game mesh (terrain.glb)
-  near_track = 8,       -- the reduction's importance weight within 10 m of the track (1 farther away)
-  near_shells = 10,     -- the reduction's importance weight on the tunnel and the arch
+  near_track = 12,      -- the reduction's importance weight within 10 m of the track (1 farther away)
+  near_shells = 12,     -- the reduction's importance weight on the tunnel and the arch
   regularize = 0.01,    -- the reductions' edge length term: even triangles, and the weight acts on flat ground
   uv = {
     scale = 0.25,       -- uv units per metre (a texture repeats every 4 m)
     conformal = true,   -- least-squares conformal uv per chart on the even (retopologised) surface
     even_steps = 500,   -- conjugate gradient steps (at most) of the conformal map on the even surface
-    dense_steps = 60,   -- conjugate gradient steps of the conformal map on the dense, displaced surface
+    dense_steps = 40,   -- conjugate gradient steps of the conformal map on the dense, displaced surface
     smooth_subdivision = true, -- subdivide uv smoothly (false: linearly)
+    dense_smooth = 0,   -- mean-value smoothing steps on the dense surface after the conformal map
   },
 }
 
@@ -205,8 +206,8 @@ end
 -- track (and keeps each corner's uv, so no reduced triangle straddles a seam),
 -- and the dense UVs carried to it source by source (the report's double projection)
 local game = S.stage("game", { detailed }, function(dense)
-  local uv, relax = dense:smooth_uvs { iterations = 0, conformal = P.uv.conformal,
-                                       conformal_iterations = P.uv.dense_steps }
+  local uv, relax = dense:smooth_uvs { iterations = P.uv.dense_smooth, conformal = P.uv.dense_steps > 0,
+                                       conformal_iterations = math.max(1, P.uv.dense_steps) }
   -- more triangles near the track, and on the tunnel and the arch (small,
   -- curved, and seen up close)
   local weight = (1 - uv:attr "near_track") * (P.near_track - 1) + 1

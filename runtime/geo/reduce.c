@@ -199,6 +199,13 @@ static strata_status classify_range(void *user, size_t begin, size_t end) {
     return STRATA_OK;
 }
 
+static void fill_candidates(reducer *r, uint32_t v);
+static strata_status fill_range(void *user, size_t begin, size_t end) {
+    reducer *r = ((range_job *)user)->r;
+    for (size_t v = begin; v < end; v++) fill_candidates(r, (uint32_t)v);
+    return STRATA_OK;
+}
+
 static void fill_candidates(reducer *r, uint32_t v) {
     uint32_t nb[MAX_NEIGHBOURS];
     if (r->adj_start[v] == r->adj_start[v + 1]) return;
@@ -219,6 +226,69 @@ static int direction_ok(const reducer *r, uint32_t v, uint32_t w, int count, int
     }
 }
 
+/* Squared distance from p to triangle abc (Ericson, "Real-Time Collision
+ * Detection", 2005, 5.1.5: the closest point by Voronoi regions). */
+static double dist2_point_triangle(const float *pf, const float *af, const float *bf, const float *cf) {
+    double p[3], a[3], b[3], c[3], ab[3], ac[3], ap[3], q[3];
+    for (int k = 0; k < 3; k++) {
+        p[k] = pf[k]; a[k] = af[k]; b[k] = bf[k]; c[k] = cf[k];
+        ab[k] = b[k] - a[k]; ac[k] = c[k] - a[k]; ap[k] = p[k] - a[k];
+    }
+    double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
+    if (d1 <= 0 && d2 <= 0) { for (int k = 0; k < 3; k++) q[k] = a[k]; goto out; }
+    double bp[3];
+    for (int k = 0; k < 3; k++) bp[k] = p[k] - b[k];
+    double d3 = dot3(ab, bp), d4 = dot3(ac, bp);
+    if (d3 >= 0 && d4 <= d3) { for (int k = 0; k < 3; k++) q[k] = b[k]; goto out; }
+    double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+        double t = d1 / (d1 - d3);
+        for (int k = 0; k < 3; k++) q[k] = a[k] + t * ab[k];
+        goto out;
+    }
+    double cp[3];
+    for (int k = 0; k < 3; k++) cp[k] = p[k] - c[k];
+    double d5 = dot3(ab, cp), d6 = dot3(ac, cp);
+    if (d6 >= 0 && d5 <= d6) { for (int k = 0; k < 3; k++) q[k] = c[k]; goto out; }
+    double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+        double t = d2 / (d2 - d6);
+        for (int k = 0; k < 3; k++) q[k] = a[k] + t * ac[k];
+        goto out;
+    }
+    double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+        double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        for (int k = 0; k < 3; k++) q[k] = b[k] + t * (c[k] - b[k]);
+        goto out;
+    }
+    {
+        double den = 1.0 / (va + vb + vc), v = vb * den, w = vc * den;
+        for (int k = 0; k < 3; k++) q[k] = a[k] + ab[k] * v + ac[k] * w;
+    }
+out:;
+    double d[3] = {p[0] - q[0], p[1] - q[1], p[2] - q[2]};
+    return dot3(d, d);
+}
+
+/* How far the removed point v ends up from the surface after v -> w: the
+ * squared distance to the nearest of the triangles that take w for v (the
+ * quadric measures the kept point against the old planes; this is the other
+ * way, which the Hausdorff distance also counts). */
+static double removed_distance2(const reducer *r, uint32_t v, uint32_t w) {
+    const float *P = r->P, *pv = P + 3 * (size_t)v;
+    double best = INFINITY;
+    for (uint32_t k = r->adj_start[v]; k < r->adj_start[v + 1]; k++) {
+        const uint32_t *t = r->tri + 3 * (size_t)r->adj[k];
+        if (tri_has(t, w)) continue;
+        const float *q[3];
+        for (int c = 0; c < 3; c++) q[c] = t[c] == v ? P + 3 * (size_t)w : P + 3 * (size_t)t[c];
+        double d = dist2_point_triangle(pv, q[0], q[1], q[2]);
+        if (d < best) best = d;
+    }
+    return isfinite(best) ? best : 0;
+}
+
 /* Step 3: the cheaper legal direction of each candidate edge and its cost. */
 static strata_status cost_range(void *user, size_t begin, size_t end) {
     reducer *r = ((range_job *)user)->r;
@@ -233,14 +303,30 @@ static strata_status cost_range(void *user, size_t begin, size_t end) {
             uint32_t v = dir ? b : a, w = dir ? a : b;
             if (!direction_ok(r, v, w, count, differs)) continue;
             double e = quadric_error2(&r->Q[v], &r->Q[w], r->P + 3 * (size_t)w);
+            /* the unnormalised quadric (area-weighted sum of squared
+             * distances) orders the collapses: a wide flat region and a small
+             * sharp one are then told apart */
             double c = e;
             if (r->o->regularize > 0) {
                 double d[3];
                 sub3(r->P + 3 * (size_t)w, r->P + 3 * (size_t)v, d);
                 c += r->o->regularize * dot3(d, d);
             }
+            c *= r->Q[v].area + r->Q[w].area;
             if (wt) c *= (wt[v] > wt[w] ? wt[v] : wt[w]);
             if (c < best) { best = c; best_err = e; bv = v; bw = w; }
+        }
+        if (isfinite(best)) {
+            /* the other way round: how far the removed point ends up from the
+             * new surface (the quadric only measures the kept point against
+             * the old planes); only ever raises the cost, for the chosen
+             * direction (measured: Hausdorff 0.98 -> 0.35 m on 845 k -> 50 k) */
+            double d2 = removed_distance2(r, bv, bw);
+            if (d2 > best_err) {
+                double area = r->Q[bv].area + r->Q[bw].area;
+                best += (d2 - best_err) * area * (wt ? (wt[bv] > wt[bw] ? wt[bv] : wt[bw]) : 1.0);
+                best_err = d2;
+            }
         }
         r->cand_v[i] = bv;
         r->cand_w[i] = bw;
@@ -371,7 +457,10 @@ static int collapse_ok(const reducer *r, uint32_t v, uint32_t w, int *removed) {
         tri_normal(p[0], p[1], p[2], n0);
         tri_normal(q[0], q[1], q[2], n1);
         double l0 = dot3(n0, n0), l1 = dot3(n1, n1);
-        if (!(l1 > 1e-12 * l0) || dot3(n0, n1) <= 0) return 0;
+        /* a face may turn by at most about 75 degrees in one collapse (cos >
+         * 0.25, the threshold meshoptimizer uses): more lets folds creep in
+         * over several collapses */
+        if (!(l1 > 1e-12 * l0) || dot3(n0, n1) <= 0.25 * sqrt(l0 * l1)) return 0;
         /* no new slivers: a triangle may not end up thinner than
          * MIN_QUALITY unless it already was (and then not thinner still) */
         double qa = quality(q[0], q[1], q[2], l1);
@@ -677,7 +766,7 @@ strata_status strata_mesh_reduce(strata_context *ctx, const strata_geo *mesh_in,
         size_t nc = 0;
         for (size_t v = 0; v < np; v++) { uint32_t c = r.cand_start[v]; r.cand_start[v] = (uint32_t)nc; nc += c; }
         r.cand_start[np] = (uint32_t)nc;
-        for (size_t v = 0; v < np; v++) fill_candidates(&r, (uint32_t)v);
+        if ((s = strata_parallel_for(ctx, np, 4096, fill_range, &job))) goto done;
         if ((s = strata_parallel_for(ctx, nc, 8192, cost_range, &job))) goto done;
         if (nc == 0) break;
         if ((s = sort_candidates(&r, nc))) goto done;

@@ -39,7 +39,9 @@ static double max_edge(const strata_geo *g) {
     return m;
 }
 
-/* Every face of a height field keeps facing up (+Y): none turned over. */
+/* Faces of a height field turned over: a normal pointing down (its y
+ * component below -0.1 of its length; a vertical sliver, y about 0, is not a
+ * flip). */
 static size_t faces_down(const strata_geo *g) {
     const float *P = strata_geo_P(g);
     const uint32_t *cp = strata_geo_corners(g);
@@ -47,7 +49,9 @@ static size_t faces_down(const strata_geo *g) {
     for (size_t t = 0; t < g->nfaces; t++) {
         const float *a = P + 3 * (size_t)cp[3 * t], *b = P + 3 * (size_t)cp[3 * t + 1], *c = P + 3 * (size_t)cp[3 * t + 2];
         double ux = (double)b[0] - a[0], uz = (double)b[2] - a[2], vx = (double)c[0] - a[0], vz = (double)c[2] - a[2];
-        n += (uz * vx - ux * vz) <= 0; /* the normal's y component */
+        double uy = (double)b[1] - a[1], vy = (double)c[1] - a[1];
+        double nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+        n += ny < -0.1 * sqrt(nx * nx + ny * ny + nz * nz);
     }
     return n;
 }

@@ -7,7 +7,7 @@ bin=$1; tmp=$2
 rm -rf "$tmp"; mkdir -p "$tmp"
 
 # the default recipe at its default size, as a user runs it
-check "default run" "$bin" run recipes/canyon.lua --out "$tmp/default" --preview --quiet
+check "default run" bash -c "'$bin' run recipes/canyon.lua --out '$tmp/default' --preview > '$tmp/default.log' 2>&1"
 for f in terrain.glb terrain.obj preview.png closeup_arch.png closeup_canyon.png; do check "default writes $f" test -s "$tmp/default/$f"; done
 check "no staging folder left" bash -c "! ls -a '$tmp/default' | grep -q staging"
 # the level is one surface: the extrusion's walls and bottom are gone (open edges
@@ -18,6 +18,12 @@ check "walls and bottom removed" "$bin" run tests/recipes/check_canyon.lua --qui
 # the game mesh (issue 11): the budget, UVs, manifold, open edges only on the border
 check "game mesh: budget, uv, manifold" "$bin" run tests/recipes/check_game.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.glb"
 check "obj keeps the uv (vt)" grep -q "^vt " "$tmp/default/terrain.obj"
+# UV quality on every source (the recipe logs it): stretch p95 <= 2, no flipped triangles
+for src in terrain tunnel arch; do
+  check "uv quality: $src" awk -v s="$src" '$2 == "uv" && $3 == s { found = 1; p95 = $8; sub(",", "", p95); if (p95 + 0 > 2 || $9 + 0 != 0) bad = 1 }
+    END { exit !(found && !bad) }' "$tmp/default.log"
+done
+check "game mesh: 1.5 x the triangles per m^2 near the track" awk '/triangles per m\^2 within 10 m/ { found = 1; if ($4 + 0 <= 1.5 * $14) bad = 1 } END { exit !(found && !bad) }' "$tmp/default.log"
 # the layout's solids are closed, ready for the volume stage; the paths exist
 for f in tunnel arch; do
   check "$f solid closed" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/inputs/$f.obj" -p min_triangles=100
