@@ -9,23 +9,28 @@ R.op {
   kind = "Mesh", name = "reduce",
   summary = "Reduces a mesh to a triangle budget by quadric error edge collapses, weighted by a per-point importance.",
   doc = [[Give `target` (triangles) or `ratio` (the fraction to keep). Each step
-removes a point onto a neighbour (a half-edge collapse), cheapest first: the
+removes a point onto a neighbour (a half-edge collapse), cheapest first. The
 cost is the quadric error (Garland & Heckbert 1997: the mean squared distance
-to the planes of the faces merged so far, in square metres) times the larger
-`weight` of the two points, so a weight of 10 near a path keeps about
-sqrt(10) times more detail there. Surviving points keep their positions and
-every point attribute bit for bit; surviving faces keep their face attributes
-(`source`, `group:*`); vertex (corner) attributes are dropped with a warning
-(carry UVs with `lo:transfer_uvs(hi)`).
+of the kept point to the planes of the faces merged so far), or the removed
+point's squared distance to the new faces when that is larger, plus
+`regularize` times the squared edge length, times the area the two points
+stand for, times the larger `weight` of the two: a weight of 10 near a path
+keeps several times more triangles there. Surviving points keep their
+positions and every point attribute bit for bit; surviving faces keep their
+face attributes (`source`, `group:*`); a vertex `uv` is kept per corner
+(each corner keeps a uv its point had, on its own side of any seam); other
+vertex (corner) attributes are dropped with a warning.
 
-No collapse flips a face (turns it by more than 90 degrees), leaves a face
-with no area, or breaks the link condition (so the result stays manifold with
-the input's topology: no holes closed or opened). `keep_boundary` keeps every
-point on an open edge where it is (a level's border, a tile's seam: tiles then
-still meet). `keep_groups` lets a point on a border between faces of different
-`source` or `group:*` values move only along that border, onto a border
-point, so sources, tunnel mouths and group outlines stay put; corners where
-three groups meet never move. `max_error` stops before any collapse whose
+No collapse turns a face by more than about 75 degrees, leaves a face with no
+area, makes a new sliver, folds a uv triangle, or breaks the link condition
+(so the result stays manifold with the input's topology: no holes closed or
+opened). `keep_boundary` keeps every
+point on an open edge where it is (a tile's seam: tiles then still meet);
+without it boundary points slide along the boundary, and its corners (turns
+of more than 45 degrees) stay. `keep_groups` lets a point on a border between
+faces of different `source` or `group:*` values, or on a uv seam, move only
+along that border, onto a border point, so sources, tunnel mouths, group
+outlines and uv charts stay put; corners where three groups meet never move. `max_error` stops before any collapse whose
 error passes it (the target may then not be met: the report says so).
 
 A non-manifold input (an edge shared by more than two faces) is refused with
