@@ -435,3 +435,50 @@ strata_status strata_geo_hash(strata_context *ctx, const strata_geo *g, uint64_t
     *out = strata_hash_final(&h);
     return STRATA_OK;
 }
+
+/* Closest point on a triangle (see geo.h). */
+static double geo_dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+void strata_closest_on_triangle_d(const double p[3], const double a[3], const double b[3], const double c[3],
+                                  double out[3]) {
+    double ab[3], ac[3], ap[3], bp[3], cp[3];
+    for (int k = 0; k < 3; k++) {
+        ab[k] = b[k] - a[k]; ac[k] = c[k] - a[k]; ap[k] = p[k] - a[k];
+        bp[k] = p[k] - b[k]; cp[k] = p[k] - c[k];
+    }
+    /* vertex region A */
+    double d1 = geo_dot3(ab, ap), d2 = geo_dot3(ac, ap);
+    if (d1 <= 0.0 && d2 <= 0.0) { memcpy(out, a, 3 * sizeof *out); return; }
+    /* vertex region B */
+    double d3 = geo_dot3(ab, bp), d4 = geo_dot3(ac, bp);
+    if (d3 >= 0.0 && d4 <= d3) { memcpy(out, b, 3 * sizeof *out); return; }
+    /* edge region AB */
+    double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
+        double v = d1 / (d1 - d3);
+        for (int k = 0; k < 3; k++) out[k] = a[k] + v * ab[k];
+        return;
+    }
+    /* vertex region C */
+    double d5 = geo_dot3(ab, cp), d6 = geo_dot3(ac, cp);
+    if (d6 >= 0.0 && d5 <= d6) { memcpy(out, c, 3 * sizeof *out); return; }
+    /* edge region AC */
+    double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
+        double w = d2 / (d2 - d6);
+        for (int k = 0; k < 3; k++) out[k] = a[k] + w * ac[k];
+        return;
+    }
+    /* edge region BC */
+    double va = d3 * d6 - d5 * d4;
+    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
+        double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        for (int k = 0; k < 3; k++) out[k] = b[k] + w * (c[k] - b[k]);
+        return;
+    }
+    /* inside the face: barycentric (u, v, w) from the three region terms */
+    double denom = va + vb + vc;
+    if (!(denom > 0.0)) { memcpy(out, a, 3 * sizeof *out); return; } /* degenerate: every region test failed */
+    double v = vb / denom, w = vc / denom;
+    for (int k = 0; k < 3; k++) out[k] = a[k] + ab[k] * v + ac[k] * w;
+}

@@ -135,6 +135,11 @@ typedef struct strata_edge_report {
     uint32_t first_open[2];  /* point indices of one open edge, for messages */
 } strata_edge_report;
 strata_status strata_geo_edge_report(strata_context *ctx, const strata_geo *g, strata_edge_report *out);
+/* The closest point on triangle abc to p, in double (Ericson, "Real-Time
+ * Collision Detection", 2005, section 5.1.5: by Voronoi regions). A
+ * degenerate triangle gives a. */
+void strata_closest_on_triangle_d(const double p[3], const double a[3], const double b[3], const double c[3],
+                                  double out[3]);
 /* Signed volume of a closed triangle/polygon mesh (divergence theorem). */
 double strata_geo_signed_volume(const strata_geo *g);
 /* Content hash (XXH64): kind, counts, topology, and every attribute (sorted by

@@ -226,47 +226,11 @@ static int direction_ok(const reducer *r, uint32_t v, uint32_t w, int count, int
     }
 }
 
-/* Squared distance from p to triangle abc (Ericson, "Real-Time Collision
- * Detection", 2005, 5.1.5: the closest point by Voronoi regions). */
+/* Squared distance from p to triangle abc. */
 static double dist2_point_triangle(const float *pf, const float *af, const float *bf, const float *cf) {
-    double p[3], a[3], b[3], c[3], ab[3], ac[3], ap[3], q[3];
-    for (int k = 0; k < 3; k++) {
-        p[k] = pf[k]; a[k] = af[k]; b[k] = bf[k]; c[k] = cf[k];
-        ab[k] = b[k] - a[k]; ac[k] = c[k] - a[k]; ap[k] = p[k] - a[k];
-    }
-    double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
-    if (d1 <= 0 && d2 <= 0) { for (int k = 0; k < 3; k++) q[k] = a[k]; goto out; }
-    double bp[3];
-    for (int k = 0; k < 3; k++) bp[k] = p[k] - b[k];
-    double d3 = dot3(ab, bp), d4 = dot3(ac, bp);
-    if (d3 >= 0 && d4 <= d3) { for (int k = 0; k < 3; k++) q[k] = b[k]; goto out; }
-    double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-        double t = d1 / (d1 - d3);
-        for (int k = 0; k < 3; k++) q[k] = a[k] + t * ab[k];
-        goto out;
-    }
-    double cp[3];
-    for (int k = 0; k < 3; k++) cp[k] = p[k] - c[k];
-    double d5 = dot3(ab, cp), d6 = dot3(ac, cp);
-    if (d6 >= 0 && d5 <= d6) { for (int k = 0; k < 3; k++) q[k] = c[k]; goto out; }
-    double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-        double t = d2 / (d2 - d6);
-        for (int k = 0; k < 3; k++) q[k] = a[k] + t * ac[k];
-        goto out;
-    }
-    double va = d3 * d6 - d5 * d4;
-    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-        double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        for (int k = 0; k < 3; k++) q[k] = b[k] + t * (c[k] - b[k]);
-        goto out;
-    }
-    {
-        double den = 1.0 / (va + vb + vc), v = vb * den, w = vc * den;
-        for (int k = 0; k < 3; k++) q[k] = a[k] + ab[k] * v + ac[k] * w;
-    }
-out:;
+    double p[3], a[3], b[3], c[3], q[3];
+    for (int k = 0; k < 3; k++) { p[k] = pf[k]; a[k] = af[k]; b[k] = bf[k]; c[k] = cf[k]; }
+    strata_closest_on_triangle_d(p, a, b, c, q);
     double d[3] = {p[0] - q[0], p[1] - q[1], p[2] - q[2]};
     return dot3(d, d);
 }

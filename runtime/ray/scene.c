@@ -214,55 +214,12 @@ static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + 
 
 /* Ericson 5.1.5, in double precision so that long thin triangles (path
  * strips, kilometres from the origin) keep their accuracy. */
-static void closest_on_triangle(const double p[3], const double a[3], const double b[3], const double c[3],
-                                double out[3]) {
-    double ab[3], ac[3], ap[3], bp[3], cp[3];
-    for (int k = 0; k < 3; k++) {
-        ab[k] = b[k] - a[k]; ac[k] = c[k] - a[k]; ap[k] = p[k] - a[k];
-        bp[k] = p[k] - b[k]; cp[k] = p[k] - c[k];
-    }
-    /* vertex region A */
-    double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
-    if (d1 <= 0.0 && d2 <= 0.0) { memcpy(out, a, 3 * sizeof *out); return; }
-    /* vertex region B */
-    double d3 = dot3(ab, bp), d4 = dot3(ac, bp);
-    if (d3 >= 0.0 && d4 <= d3) { memcpy(out, b, 3 * sizeof *out); return; }
-    /* edge region AB */
-    double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
-        double v = d1 / (d1 - d3);
-        for (int k = 0; k < 3; k++) out[k] = a[k] + v * ab[k];
-        return;
-    }
-    /* vertex region C */
-    double d5 = dot3(ab, cp), d6 = dot3(ac, cp);
-    if (d6 >= 0.0 && d5 <= d6) { memcpy(out, c, 3 * sizeof *out); return; }
-    /* edge region AC */
-    double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
-        double w = d2 / (d2 - d6);
-        for (int k = 0; k < 3; k++) out[k] = a[k] + w * ac[k];
-        return;
-    }
-    /* edge region BC */
-    double va = d3 * d6 - d5 * d4;
-    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
-        double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        for (int k = 0; k < 3; k++) out[k] = b[k] + w * (c[k] - b[k]);
-        return;
-    }
-    /* inside the face: barycentric (u, v, w) from the three region terms */
-    double denom = va + vb + vc;
-    if (!(denom > 0.0)) { memcpy(out, a, 3 * sizeof *out); return; } /* degenerate: every region test failed */
-    double v = vb / denom, w = vc / denom;
-    for (int k = 0; k < 3; k++) out[k] = a[k] + ab[k] * v + ac[k] * w;
-}
 
 void strata_closest_point_on_triangle(const float p[3], const float a[3], const float b[3], const float c[3],
                                       float out[3]) {
     double pd[3], ad[3], bd[3], cd[3], r[3];
     for (int k = 0; k < 3; k++) { pd[k] = p[k]; ad[k] = a[k]; bd[k] = b[k]; cd[k] = c[k]; }
-    closest_on_triangle(pd, ad, bd, cd, r);
+    strata_closest_on_triangle_d(pd, ad, bd, cd, r);
     for (int k = 0; k < 3; k++) out[k] = (float)r[k];
 }
 
@@ -284,7 +241,7 @@ static bool closest_callback(struct RTCPointQueryFunctionArguments *args) {
     double p[3] = {args->query->x, args->query->y, args->query->z}, v[3][3], r[3];
     for (int i = 0; i < 3; i++)
         for (int k = 0; k < 3; k++) v[i][k] = m->vertices[3 * (size_t)t[i] + (size_t)k];
-    closest_on_triangle(p, v[0], v[1], v[2], r);
+    strata_closest_on_triangle_d(p, v[0], v[1], v[2], r);
     double d[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
     double d2 = dot3(d, d);
     /* Strictly smaller only: an exact tie keeps the earlier candidate, but the
@@ -309,8 +266,8 @@ static bool closest_callback(struct RTCPointQueryFunctionArguments *args) {
     return true;
 }
 
-int strata_ray_scene_closest(const strata_ray_scene *s, const float p[3], float radius, float *distance,
-                             float closest[3]) {
+/* One closest-point query (ties: see closest_callback). */
+static int closest_run(const strata_ray_scene *s, const float p[3], float radius, int ties, closest_query *q) {
     if (!s || !s->ntriangles || !(radius >= 0.0f)) return 0;
     struct RTCPointQuery query;
     query.x = p[0]; query.y = p[1]; query.z = p[2];
@@ -318,11 +275,17 @@ int strata_ray_scene_closest(const strata_ray_scene *s, const float p[3], float 
     query.radius = radius;
     struct RTCPointQueryContext context;
     rtcInitPointQueryContext(&context);
+    memset(q, 0, sizeof *q);
+    q->scene = s;
+    q->ties = ties;
+    rtcPointQuery(s->scene, &query, &context, closest_callback, q);
+    return q->found;
+}
+
+int strata_ray_scene_closest(const strata_ray_scene *s, const float p[3], float radius, float *distance,
+                             float closest[3]) {
     closest_query q;
-    memset(&q, 0, sizeof q);
-    q.scene = s;
-    rtcPointQuery(s->scene, &query, &context, closest_callback, &q);
-    if (!q.found) return 0;
+    if (!closest_run(s, p, radius, 0, &q)) return 0;
     if (distance) *distance = (float)sqrt(q.best_d2);
     if (closest)
         for (int k = 0; k < 3; k++) closest[k] = (float)q.best[k];
@@ -331,19 +294,8 @@ int strata_ray_scene_closest(const strata_ray_scene *s, const float p[3], float 
 
 int strata_ray_scene_closest_prim(const strata_ray_scene *s, const float p[3], float radius,
                                   strata_closest_hit *hit) {
-    if (!s || !s->ntriangles || !(radius >= 0.0f)) return 0;
-    struct RTCPointQuery query;
-    query.x = p[0]; query.y = p[1]; query.z = p[2];
-    query.time = 0.0f;
-    query.radius = radius;
-    struct RTCPointQueryContext context;
-    rtcInitPointQueryContext(&context);
     closest_query q;
-    memset(&q, 0, sizeof q);
-    q.scene = s;
-    q.ties = 1;
-    rtcPointQuery(s->scene, &query, &context, closest_callback, &q);
-    if (!q.found) return 0;
+    if (!closest_run(s, p, radius, 1, &q)) return 0;
     hit->distance = (float)sqrt(q.best_d2);
     for (int k = 0; k < 3; k++) hit->point[k] = (float)q.best[k];
     hit->geom = q.geom;
