@@ -6,21 +6,26 @@ local core = require "strata.core"
 
 R.op {
   kind = "Mesh", name = "fuse",
-  summary = "Merges every pair of points at most `distance` metres apart, transitively; returns a new mesh and a report.",
-  doc = [[A chain of close points becomes one point. The new point is the mean of
-the merged positions; float point attributes are averaged, int ones come from
-the lowest-numbered point. Repeated consecutive corners are dropped and faces
-left with fewer than 3 distinct points are removed; vertex and face attributes
-(so `source` and `group:*`) follow the faces that survive. Unused points are
-kept. The input is unchanged, and the result does not depend on the thread
-count.
+  summary = "Merges points at most `distance` metres apart along short edges and across open seams, never across a gap; returns a new mesh and a report.",
+  doc = [[Two points merge when they are at most `distance` apart and either share an
+edge (a sliver the mesher left) or both lie on open edges (a split seam, a
+triangle soup to weld). Two points inside a surface that share no edge never
+merge, however close: across a thin gap that would join surfaces that must stay
+apart. A merge that would leave an edge used by more than two faces is undone,
+so fusing never adds non-manifold edges. Merges are transitive: a chain of
+close points becomes one point. The new point is the mean of the merged
+positions; float point attributes are averaged, int ones come from the
+lowest-numbered point. Repeated consecutive corners are dropped and faces left
+with fewer than 3 distinct points are removed; vertex and face attributes (so
+`source` and `group:*`) follow the faces that survive. Unused points are kept.
+The input is unchanged, and the result does not depend on the thread count.
 
 Without `distance` the mesh's half median edge length is used. The report
 fuses at half the meshing voxel size, which the mesh does not know, so pass
 `distance = voxel / 2` after `volume:to_mesh`.]],
   options = {
     { "distance", "number", gt = 0, unit = "m",
-      doc = "points at most this far apart merge (default: half the median edge length)" },
+      doc = "points at most this far apart may merge, along an edge or across open seams (default: half the median edge length)" },
   },
   returns = {
     { "Mesh", "the fused mesh" },
