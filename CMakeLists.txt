@@ -98,6 +98,15 @@ if(meshoptimizer_FOUND)
 else()
   message(STATUS "meshoptimizer not found: bench_reduce is not built")
 endif()
+# OpenMesh's DecimaterT on the same inputs (bench/README-reduce.md), for the
+# study of its speed: not built by default (its templates take a while to
+# compile); cmake --build build --target openmesh_decimate
+add_executable(openmesh_decimate EXCLUDE_FROM_ALL bench/openmesh_decimate.cpp)
+target_link_libraries(openmesh_decimate PRIVATE strata_runtime OpenMeshCore OpenMeshTools)
+# OpenMesh's PropertyT::push_back copies a default (uninitialised) VectorT
+# -g: perf report / annotate by source line (debug info leaves the code as it is)
+target_compile_options(openmesh_decimate PRIVATE -g -Wno-maybe-uninitialized)
+set_target_properties(openmesh_decimate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 
 # ---- tests ----
 enable_testing()
