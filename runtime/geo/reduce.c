@@ -239,8 +239,13 @@ static double dist2_point_triangle(const float *pf, const float *af, const float
  * squared distance to the nearest of the triangles that take w for v (the
  * quadric measures the kept point against the old planes; this is the other
  * way, which the Hausdorff distance also counts). */
-static double removed_distance2(const reducer *r, uint32_t v, uint32_t w) {
+static double removed_distance2(const reducer *r, uint32_t v, uint32_t w, double floor2) {
     const float *P = r->P, *pv = P + 3 * (size_t)v;
+    /* w is a corner of every new triangle, so |v - w|^2 bounds the answer:
+     * nothing to do when the quadric error is already that large */
+    double vw[3];
+    sub3(P + 3 * (size_t)w, pv, vw);
+    if (dot3(vw, vw) <= floor2) return 0;
     double best = INFINITY;
     for (uint32_t k = r->adj_start[v]; k < r->adj_start[v + 1]; k++) {
         const uint32_t *t = r->tri + 3 * (size_t)r->adj[k];
@@ -249,6 +254,7 @@ static double removed_distance2(const reducer *r, uint32_t v, uint32_t w) {
         for (int c = 0; c < 3; c++) q[c] = t[c] == v ? P + 3 * (size_t)w : P + 3 * (size_t)t[c];
         double d = dist2_point_triangle(pv, q[0], q[1], q[2]);
         if (d < best) best = d;
+        if (best <= floor2) return best; /* the minimum can only fall: it will not raise the cost */
     }
     return isfinite(best) ? best : 0;
 }
@@ -285,7 +291,7 @@ static strata_status cost_range(void *user, size_t begin, size_t end) {
              * new surface (the quadric only measures the kept point against
              * the old planes); only ever raises the cost, for the chosen
              * direction (measured: Hausdorff 0.98 -> 0.35 m on 845 k -> 50 k) */
-            double d2 = removed_distance2(r, bv, bw);
+            double d2 = removed_distance2(r, bv, bw, best_err);
             if (d2 > best_err) {
                 double area = r->Q[bv].area + r->Q[bw].area;
                 best += (d2 - best_err) * area * (wt ? (wt[bv] > wt[bw] ? wt[bv] : wt[bw]) : 1.0);
