@@ -504,15 +504,21 @@ static void apply_uv(reducer *r, uint32_t v, uint32_t w) {
     }
 }
 
+/* The unit normal of triangle c into n; returns twice its area (0: degenerate, n unset). */
+static double unit_normal(const float *P, const uint32_t *c, double n[3]) {
+    tri_normal(P + 3 * (size_t)c[0], P + 3 * (size_t)c[1], P + 3 * (size_t)c[2], n);
+    double len = sqrt(dot3(n, n));
+    if (!(len > 0)) return 0;
+    for (int k = 0; k < 3; k++) n[k] /= len;
+    return len;
+}
+
 static void quadric_init(reducer *r) {
     const float *P = r->P;
     for (size_t t = 0; t < r->nt; t++) {
         const uint32_t *c = r->tri + 3 * t;
-        double n[3];
-        tri_normal(P + 3 * (size_t)c[0], P + 3 * (size_t)c[1], P + 3 * (size_t)c[2], n);
-        double len = sqrt(dot3(n, n));
+        double n[3], len = unit_normal(P, c, n);
         if (!(len > 0)) continue;
-        for (int k = 0; k < 3; k++) n[k] /= len;
         const float *a = P + 3 * (size_t)c[0];
         double d = -(n[0] * a[0] + n[1] * a[1] + n[2] * a[2]), area = 0.5 * len;
         for (int k = 0; k < 3; k++) {
@@ -530,10 +536,7 @@ static void quadric_borders(reducer *r) {
     for (size_t t = 0; t < r->nt; t++) {
         const uint32_t *c = r->tri + 3 * t;
         double n[3];
-        tri_normal(P + 3 * (size_t)c[0], P + 3 * (size_t)c[1], P + 3 * (size_t)c[2], n);
-        double len = sqrt(dot3(n, n));
-        if (!(len > 0)) continue;
-        for (int k = 0; k < 3; k++) n[k] /= len;
+        if (!(unit_normal(P, c, n) > 0)) continue;
         for (int e = 0; e < 3; e++) {
             uint32_t a = c[e], b = c[(e + 1) % 3];
             int count, differs;
