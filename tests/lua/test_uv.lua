@@ -105,6 +105,17 @@ local eq = 0
 for i = 1, #a do if a[i] == b[i] then eq = eq + 1 end end
 T.check(eq == #a and rt.far == 0, ("without its own uv the reduced mesh reads the same uv from the dense one (%d of %d)"):format(eq, #a))
 
+-- the report's two passes: an unweighted prepass to half, then the weighted
+-- pass to the target; an Array weight rides along, and the report counts
+-- from the input
+local n0 = relaxed:face_count()
+local w = relaxed:attr("P"):component(1):map(function(_, x) return x < 0 and 10 or 1 end)
+local two_pass, tr = relaxed:reduce { ratio = 0.1, prepass = 0.5, weight = w }
+T.check(math.abs(two_pass:face_count() - 0.1 * n0) <= 0.01 * 0.1 * n0,
+  ("prepass: %d faces for a target of %d"):format(two_pass:face_count(), math.floor(0.1 * n0)))
+T.check(tr.faces_before == n0 and tr.hausdorff ~= nil and tr.hausdorff > 0 and not two_pass:has "__reduce_weight",
+  "prepass: the report measures against the input; the temporary weight is gone")
+
 -- quality as detail attributes (1 vs 2 threads: tests/recipes/test_canyon.sh
 -- compares the canyon's game mesh byte for byte)
 local qm = relaxed:uv_quality()
