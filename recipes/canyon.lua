@@ -24,7 +24,10 @@ local P = S.params {
     embankment = 5,     -- metres above the terrain on the raised stretch
     bank = 3,           -- height of the banks beside the floor
   },
-  plateau = { height = 4, width = 24 },  -- metres above the terrain's mean, path width
+  plateau = {
+    height = 4,         -- metres above the terrain's mean
+    width = 24,         -- metres, the path's width
+  },
   blend = 8,            -- metres over which the terrain eases onto the paths
   depth = 20,           -- metres of solid below the lowest terrain point
   voxel = 0.5,          -- metres per voxel of the signed distance volume
@@ -50,6 +53,14 @@ local P = S.params {
     dense_smooth = 0,   -- mean-value smoothing steps on the dense surface after the conformal map
   },
 }
+
+-- whole numbers the reductions need, checked before any stage runs
+for _, k in ipairs { "budget", "retopo" } do
+  local v = P[k]
+  if math.type(v) ~= "integer" and not (v == math.floor(v)) or v < (k == "budget" and 1 or 0) then
+    S.error(("parameter %s must be a whole number%s, got %s"):format(k, k == "budget" and " >= 1" or " >= 0", tostring(v)))
+  end
+end
 
 local layout = S.stage("layout", function()
   -- the terrain reaches a few metres past the level on every side and is
@@ -237,7 +248,7 @@ S.stage("export", { layout, game }, function(l, gm)
   -- face sources and groups drive the later stages; the interchange formats
   -- here do not hold them
   local out = g:remove("source"):remove("group:terrain"):remove("group:tunnel"):remove("group:arch")
-               :remove("track_mask"):remove("plateau_mask"):remove("near_track"):remove("uv_flipped")
+               :remove("track_mask"):remove("plateau_mask"):remove("near_track"):remove("uv_folded")
   for _, a in ipairs(out:attributes()) do
     if a.class == "detail" then out = out:remove(a.name) end -- uv records and quality numbers
   end

@@ -14,8 +14,10 @@ cost is the quadric error (Garland & Heckbert 1997: the mean squared distance
 of the kept point to the planes of the faces merged so far), or the removed
 point's squared distance to the new faces when that is larger, plus
 `regularize` times the squared edge length, times the area the two points
-stand for, times the larger `weight` of the two: a weight of 10 near a path
-keeps several times more triangles there. Surviving points keep their
+stand for, times the larger `weight` of the two. The density grows roughly
+with the fourth root of the weight: 10 near a path gives about twice the
+triangles per square metre there, 100 about four times (with `regularize`
+the weight also acts on flat ground). Surviving points keep their
 positions and every point attribute bit for bit; surviving faces keep their
 face attributes (`source`, `group:*`); a vertex `uv` is kept per corner
 (each corner keeps a uv its point had, on its own side of any seam); other
@@ -41,7 +43,7 @@ the thread count.
 `prepass`, the report's two PolyReduce passes: first an unweighted reduction
 to that fraction of the faces, then the weighted one to the target.]],
   options = {
-    { "target", "integer", min = 1, doc = "triangles to keep (or give ratio)" },
+    { "target", "integer", min = 1, doc = "triangles to keep (or give ratio); the result has that many or one less (a collapse removes two), more only when no legal collapse is left (the report's target_met is false, with a warning)" },
     { "ratio", "number", gt = 0, max = 1, doc = "fraction of the triangles to keep (when target is not given)" },
     { "weight", "point_mask", doc = "per-point importance >= 0 (a strata.Array or a float point attribute name); the cost is scaled by it (default 1)" },
     { "keep_boundary", "boolean", true, doc = "points on open edges never move or go" },
@@ -57,7 +59,7 @@ to that fraction of the faces, then the weighted one to the target.]],
   end,
   returns = {
     { "Mesh", "the reduced mesh" },
-    { "table", "report {faces_before, faces_after, points_before, points_after, max_error, passes, stopped_by_error, hausdorff, hausdorff_in_to_out, hausdorff_out_to_in, mean_distance, hausdorff_relative}: metres; hausdorff_relative is a fraction of the input's bounding-box diagonal" },
+    { "table", "report {faces_before, faces_after, points_before, points_after, max_error, passes, stopped_by_error, target_met, hausdorff, hausdorff_in_to_out, hausdorff_out_to_in, mean_distance, hausdorff_relative}: metres; hausdorff_relative is a fraction of the input's bounding-box diagonal" },
   },
   example = 'local lo, r = dense:reduce { target = 50000, weight = near_path * 9 + 1 }',
   lua = function(m, o)
@@ -109,7 +111,9 @@ on the source's surfaces once:
 - `"shell"`: the source's `uv` there (a sweep's: u 0..1 around the profile,
   v metres along the path), with u turned into metres across the profile, times
   `scale`, so the texture has the same density on every source;
-- `"source"`: the source's `uv` there, as it is.
+- `"source"`: the source's `uv` there, as it is. Only for sources whose uv
+  are continuous (a terrain's own grid uv): a point takes one closest point,
+  so a source's own uv seams (a box's or a sphere's atlas) fold.
 
 The result has a vertex (corner) `uv`: where two sources meet the corners are
 split (a seam, never a band of stretched triangles), and a face of a closed
@@ -131,7 +135,11 @@ source records its u period (0 when it does not wrap) for
   example = 'local m = dense:project_uvs { { "terrain", ground, mode = "top" }, { "tunnel", l.subtract, mode = "shell" } }',
   lua = function(m, sources, o)
     local names, counts, meshes, extras = surface.parse_sources(sources, "mesh:project_uvs")
-    local modes, scales = {}, {}
+    local modes, scales, seen = {}, {}, {}
+    for i, name in ipairs(names) do
+      if seen[name] then core.error(string.format("mesh:project_uvs: source name '%s' is given twice", name)) end
+      seen[name] = true
+    end
     for i, x in ipairs(extras) do
       for k in pairs(x) do
         if k ~= "mode" and k ~= "scale" then
@@ -141,11 +149,12 @@ source records its u period (0 when it does not wrap) for
       local mode = x.mode or "top"
       if MODES[mode] == nil then
         core.error(string.format('mesh:project_uvs: source \'%s\': mode must be "top", "shell" or "source", got %s',
-          names[i], tostring(mode)))
+          names[i], type(mode) == "string" and string.format("%q", mode) or tostring(mode)))
       end
       local sc = x.scale or o.scale
       if type(sc) ~= "number" or not (sc > 0) or sc == math.huge then
-        core.error(string.format("mesh:project_uvs: source '%s': scale must be a number > 0", names[i]))
+        core.error(string.format("mesh:project_uvs: source '%s': scale must be a number > 0, got %s", names[i],
+          type(sc) == "string" and string.format("%q", sc) or tostring(sc)))
       end
       modes[i], scales[i] = MODES[mode], sc
     end
@@ -159,7 +168,8 @@ source records its u period (0 when it does not wrap) for
 R.op {
   kind = "Mesh", name = "smooth_uvs",
   summary = "Relaxes the UVs inside each chart (seams stay split), removing the stretch a projection leaves on slopes, shells and rock.",
-  doc = [[Two steps, both per chart (the faces of one source; a seam splits corners):
+  doc = [[Two steps, both per chart (the faces of one source; a seam splits corners).
+A point `uv` (a grid's, a loaded file's) is taken as every corner's:
 
 - `conformal = true` first solves a least-squares conformal map (Levy et al.,
   "Least Squares Conformal Maps", 2002) for every connected chart: as
@@ -177,8 +187,10 @@ R.op {
   different uv (a seam), when it is on an open edge, or when faces of
   different sources meet there.
 
-Needs vertex `uv` (from `mesh:project_uvs`); the conformal step needs
-triangles. The result does not depend on the thread count.]],
+Needs a `uv` (vertex, from `mesh:project_uvs`, or point); the conformal step
+needs triangles (`mesh:triangulate()`). The report's `residual` says how far
+the conformal solve got (the relative residual; it stops at 1e-7 or after
+`conformal_iterations`). The result does not depend on the thread count.]],
   options = {
     { "iterations", "integer", 10, min = 0, max = 100000, doc = "Jacobi smoothing steps" },
     { "strength", "number", 0.5, min = 0, max = 1, doc = "how far each step moves a point towards its neighbours' average" },
@@ -222,7 +234,8 @@ counts triangles wound against their source's area-weighted majority, and
 triangles with zero uv area. Per source (each `uv_source:<name>`, or every
 face when there is none). The result carries detail floats
 `uv_stretch_median`, `uv_stretch_p95`, `uv_stretch_max` and int `uv_flipped`
-(the worst over the sources) for tools downstream.]],
+(the worst over the sources) for tools downstream, and a face int
+`uv_folded`, 1 on the faces counted as flipped (to find or colour them).]],
   returns = {
     { "Mesh", "the mesh with the quality detail attributes" },
     { "table", "report {stretch_median, stretch_p95, stretch_max, flipped, faces, sources = {name = {...}}}" },

@@ -850,7 +850,11 @@ strata_status strata_mesh_reduce(strata_context *ctx, const strata_geo *mesh_in,
         report->max_error = sqrt(max_err2);
         report->passes = passes;
         report->stopped_by_error = r.nt > target && stopped_by_error;
+        report->target_met = r.nt <= target;
     }
+    if (r.nt > target && !(stopped_by_error))
+        strata_warn(ctx, "mesh:reduce: stopped at %zu triangles, above the target %zu: no legal collapse is left "
+                    "(kept borders, corners and groups; try keep_boundary = false)", r.nt, target);
 done:
     strata_free(r.tri);
     strata_free(r.tri_face);

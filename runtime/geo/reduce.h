@@ -38,6 +38,7 @@ typedef struct strata_reduce_report {
     double max_error;        /* metres: the largest collapse cost taken (sqrt of the quadric error) */
     int passes;              /* collapse passes run */
     int stopped_by_error;    /* 1: max_error, not the target, ended the reduction */
+    int target_met;          /* 1: the target (or one less) was reached */
 } strata_reduce_report;
 
 /* Reduces a triangle mesh (polygons are refused: triangulate first). Refuses

@@ -41,6 +41,7 @@ static int l_reduce(lua_State *L) {
     lua_pushnumber(L, r.max_error); lua_setfield(L, -2, "max_error");
     lua_pushinteger(L, r.passes); lua_setfield(L, -2, "passes");
     lua_pushboolean(L, r.stopped_by_error); lua_setfield(L, -2, "stopped_by_error");
+    lua_pushboolean(L, r.target_met); lua_setfield(L, -2, "target_met");
     return 2;
 }
 
@@ -134,9 +135,35 @@ static int l_project_uvs(lua_State *L) {
 
 /* Mesh.smooth_uvs(mesh, {iterations, strength, conformal, conformal_iterations})
  * -> mesh, {charts, cg_iterations, residual} */
+/* A point uv (a grid's, a loaded file's) as every corner's: a copy with a
+ * vertex uv in its place, held in a userdata pushed on the stack; or g
+ * itself when it has a vertex uv already (or no float x2 point uv). */
+static strata_geo *corner_uv_copy(lua_State *L, strata_geo *g) {
+    const strata_attr *pv = strata_geo_find(g, STRATA_POINT, "uv");
+    if (strata_geo_find(g, STRATA_VERTEX, "uv") || !pv || pv->type != STRATA_FLOAT || pv->components != 2) return g;
+    strata_context *ctx = strata_lua_ctx(L);
+    strata_geo **slot = strata_lua_new_geo(L);
+    *slot = strata_geo_clone(g);
+    if (!*slot) { strata_lua_error(L, "mesh:smooth_uvs: out of memory"); return NULL; }
+    pv = strata_geo_find(*slot, STRATA_POINT, "uv");
+    const float *src = pv->data->data;
+    float *d = strata_geo_add(ctx, *slot, STRATA_VERTEX, "uv", STRATA_FLOAT, 2);
+    if (!d) { strata_lua_raise(L); return NULL; }
+    pv = strata_geo_find(*slot, STRATA_POINT, "uv"); /* adding may move the attribute table */
+    src = pv->data->data;
+    const uint32_t *cp = strata_geo_corners(*slot);
+    for (size_t c = 0; c < (*slot)->ncorners; c++) {
+        d[2 * c] = src[2 * (size_t)cp[c]];
+        d[2 * c + 1] = src[2 * (size_t)cp[c] + 1];
+    }
+    strata_geo_remove(*slot, STRATA_POINT, "uv");
+    return *slot;
+}
+
 static int l_smooth_uvs(lua_State *L) {
     strata_geo *g = strata_lua_check_mesh(L, 1);
     strata_context *ctx = strata_lua_ctx(L);
+    g = corner_uv_copy(L, g);
     int it = (int)strata_lua_get_integer(L, 2, "iterations");
     float strength = (float)strata_lua_get_number(L, 2, "strength");
     int conformal = strata_lua_get_bool(L, 2, "conformal");
@@ -169,6 +196,9 @@ static int l_transfer_uvs(lua_State *L) {
     int slot = lua_gettop(L);
     if (strata_transfer_uvs(strata_lua_ctx(L), lo, hi, out, &r)) return strata_lua_raise(L);
     strata_lua_geo_ready(L, slot);
+    if (r.far_points)
+        strata_warn(strata_lua_ctx(L), "mesh:transfer_uvs: %zu corners lie farther than 1 m from the dense faces they read "
+                    "(up to %.3g m): is the dense mesh the one this mesh came from?", r.far_points, r.max_distance);
     lua_createtable(L, 0, 3);
     lua_pushinteger(L, (lua_Integer)r.faces); lua_setfield(L, -2, "faces");
     lua_pushinteger(L, (lua_Integer)r.far_points); lua_setfield(L, -2, "far");
@@ -201,7 +231,7 @@ static int l_uv_quality(lua_State *L) {
     int slot = lua_gettop(L);
     *out = strata_geo_clone(g);
     if (!*out) return strata_lua_error(L, "mesh:uv_quality: out of memory");
-    int32_t *bad = strata_geo_add(ctx, *out, STRATA_FACE, "uv_flipped", STRATA_INT, 1);
+    int32_t *bad = strata_geo_add(ctx, *out, STRATA_FACE, "uv_folded", STRATA_INT, 1);
     if (!bad) return strata_lua_raise(L);
     lua_createtable(L, 0, (int)n); /* sources */
     int sources = lua_gettop(L);

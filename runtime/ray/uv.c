@@ -56,8 +56,8 @@ static const strata_attr *find_uv(const strata_geo *m) {
 }
 
 /* Per face: the 0-based source it belongs to, or -1. */
-static strata_status face_sources(strata_context *ctx, const strata_geo *mesh, const char *const *names, size_t n,
-                                  const char *who, int allow_all, int *out) {
+static strata_status face_sources_w(strata_context *ctx, const strata_geo *mesh, const char *const *names, size_t n,
+                                    const char *who, int allow_all, int warn_missing, int *out) {
     const strata_attr *g[STRATA_UV_MAX_SOURCES];
     int any = 0;
     for (size_t i = 0; i < n; i++) {
@@ -73,6 +73,16 @@ static strata_status face_sources(strata_context *ctx, const strata_geo *mesh, c
                            "%s: the mesh has no face group 'group:%s'%s (mesh:keep_sourced makes one per source)",
                            who, names[0], n > 1 ? " or any other source's" : "");
     }
+    if (warn_missing) {
+        /* a misspelt source name would otherwise pass in silence */
+        /* (a mesh keep_sourced tagged has "source": then a lone source whose
+         * group is missing is most likely a misspelling) */
+        int other_groups = strata_geo_find(mesh, STRATA_FACE, "source") != NULL;
+        for (size_t i = 0; i < n; i++)
+            if (!g[i] && (any || other_groups))
+                strata_warn(ctx, "%s: the mesh has no face group 'group:%s'%s", who, names[i],
+                            any ? ": that source gets no faces" : "; every face is taken as that source's");
+    }
     for (size_t f = 0; f < mesh->nfaces; f++) {
         out[f] = -1;
         if (!any) { out[f] = 0; continue; }
@@ -85,6 +95,11 @@ static strata_status face_sources(strata_context *ctx, const strata_geo *mesh, c
         }
     }
     return STRATA_OK;
+}
+
+static strata_status face_sources(strata_context *ctx, const strata_geo *mesh, const char *const *names, size_t n,
+                                  const char *who, int allow_all, int *out) {
+    return face_sources_w(ctx, mesh, names, n, who, allow_all, 0, out);
 }
 
 /* Unwraps a face's corner u values across a period: each corner is moved by
@@ -442,7 +457,7 @@ strata_status strata_project_uvs(strata_context *ctx, const strata_geo *mesh, co
         s = strata_fail(ctx, STRATA_ERR_NOMEM, "mesh:project_uvs: out of memory for %zu points", np);
         goto done;
     }
-    if ((s = face_sources(ctx, mesh, names, nsources, "mesh:project_uvs", 1, fsrc))) goto done;
+    if ((s = face_sources_w(ctx, mesh, names, nsources, "mesh:project_uvs", 1, 1, fsrc))) goto done;
     for (size_t e = 0; e < nsources; e++) {
         prepared = e + 1;
         if ((s = prepare_source(ctx, &sources[e], &sd[e]))) goto done;
@@ -1275,7 +1290,8 @@ strata_status strata_relax_uvs(strata_context *ctx, const strata_geo *mesh, int 
     *out = NULL;
     if (report) memset(report, 0, sizeof *report);
     if (mesh->kind != STRATA_MESH || mesh->nfaces == 0 || !strata_geo_all_triangles(mesh))
-        return strata_fail(ctx, STRATA_ERR_INVALID, "mesh:smooth_uvs: the conformal relaxation needs a triangle mesh");
+        return strata_fail(ctx, STRATA_ERR_INVALID,
+                           "mesh:smooth_uvs: the conformal relaxation needs a triangle mesh (mesh:triangulate() first)");
     const strata_attr *uva = strata_geo_find(mesh, STRATA_VERTEX, "uv");
     if (!uva || uva->type != STRATA_FLOAT || uva->components != 2)
         return strata_fail(ctx, STRATA_ERR_INVALID,

@@ -124,5 +124,9 @@ T.check(qm:has("uv_stretch_p95") and qm:has("uv_flipped"), "quality stored as de
 -- errors name the operation and the problem
 T.raises(function() ground:project_uvs({ { "nowhere", ground }, { "east", ground } }) end, "group:nowhere", "a missing face group")
 T.raises(function() g2:project_uvs({ { "west", ground, mode = "sideways" } }) end, "mode must be", "a bad mode")
-T.raises(function() ground:smooth_uvs {} end, "uv", "smoothing without uv")
+T.raises(function() ground:remove("uv"):smooth_uvs {} end, "uv", "smoothing without uv")
+T.raises(function() ground:project_uvs({ { "terrain", ground }, { "terrain", ground } }) end, "given twice", "a source twice")
+-- a point uv (a grid's) is taken as every corner's
+local pg = ground:smooth_uvs { iterations = 1 }
+T.check(pg:attr("uv"):components() == 2 and #pg:attr("uv") == 3 * pg:face_count(), "a point uv is smoothed as corner uv")
 T.done()
