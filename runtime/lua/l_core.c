@@ -348,6 +348,7 @@ int luaopen_strata_core(lua_State *L) {
     strata_lua_open_detail(L);
     strata_lua_open_edit(L);
     strata_lua_open_game(L);
+    strata_lua_open_color(L);
     lua_pushliteral(L, STRATA_VERSION);
     lua_setfield(L, -2, "version");
     /* C limits the registry's declarations quote (lua/strata/ops_*.lua) */

@@ -106,6 +106,7 @@ void strata_lua_open_noise(lua_State *L);   /* l_noise.c: the noise library, dis
 void strata_lua_open_detail(lua_State *L);  /* l_detail.c: primitives, subdivision */
 void strata_lua_open_edit(lua_State *L);    /* l_edit.c: transform, slice, select, delete, group masks */
 void strata_lua_open_game(lua_State *L);    /* l_game.c: reduction and UVs (the game mesh) */
+void strata_lua_open_color(lua_State *L);   /* l_color.c: ambient occlusion, sun light */
 
 /* ---- what a recipe may load and touch (l_sandbox.c) ---- */
 typedef struct strata_sandbox {
