@@ -8,6 +8,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "ray/ao.h"
 #include "io/io.h"
+#include "bench_util.h"
 #include <embree3/rtcore.h>
 #include <math.h>
 #include <stdio.h>
@@ -15,16 +16,6 @@
 #include <string.h>
 #include <time.h>
 
-static double wall_now(void) {
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-static double cpu_now(void) {
-    struct timespec t;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 /* the same frame and directions as runtime/ray/ao.c */
 static void basis(const float n[3], float t[3], float b[3]) {
@@ -50,10 +41,10 @@ int main(int argc, char **argv) {
     uint64_t cast = 0;
     for (int th = 1; th <= 2; th++) {
         strata_context_set_threads(ctx, th);
-        double w0 = wall_now(), c0 = cpu_now();
+        double w0 = bench_wall_now(), c0 = bench_cpu_now();
         if (strata_ambient_occlusion(ctx, tri, NULL, 0, &o, ao, &cast)) { fprintf(stderr, "%s\n", strata_last_error(ctx)); return 1; }
-        strata_wall[th - 1] = wall_now() - w0;
-        strata_cpu[th - 1] = cpu_now() - c0;
+        strata_wall[th - 1] = bench_wall_now() - w0;
+        strata_cpu[th - 1] = bench_cpu_now() - c0;
     }
     double mean = 0;
     for (size_t i = 0; i < np; i++) mean += ao[i];
@@ -74,7 +65,7 @@ int main(int argc, char **argv) {
     const float *P = strata_geo_P(tri), *N = strata_geo_find(tri, STRATA_POINT, "N")->data->data;
     uint64_t stream = strata_rng_stream("ambient_occlusion");
     size_t open = 0;
-    double w0 = wall_now(), c0 = cpu_now();
+    double w0 = bench_wall_now(), c0 = bench_cpu_now();
     for (size_t p = 0; p < np; p++) {
         const float *n = N + 3 * p, *x = P + 3 * p;
         float len = sqrtf(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
@@ -98,7 +89,7 @@ int main(int argc, char **argv) {
             open += ray.tfar >= 0;
         }
     }
-    double bare_wall = wall_now() - w0, bare_cpu = cpu_now() - c0;
+    double bare_wall = bench_wall_now() - w0, bare_cpu = bench_cpu_now() - c0;
     double nr = (double)np * rays;
     printf("{\"bench\": \"ao\", \"mesh\": \"%s\", \"points\": %zu, \"triangles\": %zu, \"rays_per_point\": %d, \"mean_ao\": %.4f}\n",
            path, np, tri->nfaces, rays, mean);

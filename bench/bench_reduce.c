@@ -41,17 +41,6 @@
 typedef enum method { M_STRATA, M_MESHOPT, M_MESHOPT_FREE, M_SLOPPY, M_COUNT } method;
 static const char *method_name[M_COUNT] = {"strata_reduce", "meshopt", "meshopt_free", "meshopt_sloppy"};
 
-static double cpu_now(void) {
-    struct timespec t;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static double wall_now(void) {
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 /* A triangle mesh of the points an index buffer uses (in first-use order). */
 static strata_status mesh_from_indices(strata_context *ctx, const float *P, size_t npoints, const unsigned *idx,
@@ -90,7 +79,7 @@ static strata_status run_method(strata_context *ctx, const input *in, method m, 
                                 strata_geo **out, double *wall, double *cpu, float *result_error) {
     *out = NULL;
     *result_error = 0;
-    double w0 = wall_now(), c0 = cpu_now();
+    double w0 = bench_wall_now(), c0 = bench_cpu_now();
     size_t n = 0;
     if (m == M_STRATA) {
         strata_reduce_opts o;
@@ -99,8 +88,8 @@ static strata_status run_method(strata_context *ctx, const input *in, method m, 
         o.keep_boundary = 1;
         strata_reduce_report rep;
         strata_status st = strata_mesh_reduce(ctx, in->mesh, &o, out, &rep);
-        *wall = wall_now() - w0;
-        *cpu = cpu_now() - c0;
+        *wall = bench_wall_now() - w0;
+        *cpu = bench_cpu_now() - c0;
         if (!st) *result_error = (float)rep.max_error;
         return st;
     }
@@ -110,8 +99,8 @@ static strata_status run_method(strata_context *ctx, const input *in, method m, 
     else
         n = meshopt_simplify(scratch, in->indices, in->nidx, in->P, in->mesh->npoints, 3 * sizeof(float), 3 * target,
                              1.0f, m == M_MESHOPT ? meshopt_SimplifyLockBorder : 0, result_error);
-    *wall = wall_now() - w0;
-    *cpu = cpu_now() - c0;
+    *wall = bench_wall_now() - w0;
+    *cpu = bench_cpu_now() - c0;
     return mesh_from_indices(ctx, in->P, in->mesh->npoints, scratch, n, out);
 }
 
@@ -120,12 +109,12 @@ static int bench_input(strata_context *ctx, const char *path, size_t target, int
     input in;
     memset(&in, 0, sizeof in);
     in.path = path;
-    double t0 = wall_now();
+    double t0 = bench_wall_now();
     if (strata_load(ctx, path, &in.mesh)) {
         fprintf(stderr, "bench_reduce: %s\n", strata_last_error(ctx));
         return 1;
     }
-    double load_s = wall_now() - t0;
+    double load_s = bench_wall_now() - t0;
     if (!strata_geo_all_triangles(in.mesh)) {
         fprintf(stderr, "bench_reduce: %s: not a triangle mesh\n", path);
         strata_geo_release(in.mesh);
@@ -164,7 +153,7 @@ static int bench_input(strata_context *ctx, const char *path, size_t target, int
             last = out;
         }
         if (rc) { strata_geo_release(last); break; }
-        double hw0 = wall_now();
+        double hw0 = bench_wall_now();
         strata_hausdorff_report hr;
         if (strata_mesh_hausdorff(ctx, in.mesh, last, samples, &hr)) {
             fprintf(stderr, "bench_reduce: %s: %s: %s\n", base, method_name[m], strata_last_error(ctx));
@@ -172,7 +161,7 @@ static int bench_input(strata_context *ctx, const char *path, size_t target, int
             rc = 1;
             break;
         }
-        double hausdorff_s = wall_now() - hw0;
+        double hausdorff_s = bench_wall_now() - hw0;
         strata_edge_report er;
         memset(&er, 0, sizeof er);
         strata_geo_edge_report(ctx, last, &er);

@@ -2,6 +2,22 @@
 #ifndef STRATA_BENCH_UTIL_H
 #define STRATA_BENCH_UTIL_H
 #include <stdlib.h>
+#include <time.h>
+
+/* Seconds of wall-clock time and of CPU time (every thread of the process),
+ * for benches that define _POSIX_C_SOURCE 200809L before any header. */
+#if defined(_POSIX_C_SOURCE) && _POSIX_C_SOURCE >= 199309L
+static inline double bench_wall_now(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+static inline double bench_cpu_now(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+#endif
 
 static int bench_cmp_double(const void *a, const void *b) {
     double x = *(const double *)a, y = *(const double *)b;
