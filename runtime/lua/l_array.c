@@ -155,6 +155,56 @@ static int l_remap(lua_State *L) {
     return 1;
 }
 
+/* _ramp_apply(a, xs, ys, components, mode) -> Array: a range map. xs: the
+ * keys' positions, increasing; ys: components values per key, flat; mode 0
+ * constant (the value of the last key at or below x), 1 linear, 2 smooth
+ * (smoothstep between neighbouring keys). Outside the keys: the end values.
+ * Validated in lua/strata/ops_color.lua. */
+static int l_ramp_apply(lua_State *L) {
+    const larray *a = strata_lua_check_array(L, 1);
+    luaL_checktype(L, 2, LUA_TTABLE);
+    luaL_checktype(L, 3, LUA_TTABLE);
+    int comps = (int)luaL_checkinteger(L, 4), mode = (int)luaL_checkinteger(L, 5);
+    size_t nk = lua_rawlen(L, 2);
+    if (a->comps != 1) strata_lua_error(L, "ramp: needs a scalar array (one component), got %d components", a->comps);
+    if (nk < 1 || nk > 4096 || comps < 1 || comps > 4 || lua_rawlen(L, 3) != nk * (size_t)comps)
+        strata_lua_error(L, "internal: ramp keys");
+    double xs[4096], *ys = lua_newuserdatauv(L, nk * (size_t)comps * sizeof *ys, 0);
+    for (size_t k = 0; k < nk; k++) {
+        lua_rawgeti(L, 2, (lua_Integer)k + 1);
+        xs[k] = lua_tonumber(L, -1);
+        lua_pop(L, 1);
+    }
+    for (size_t k = 0; k < nk * (size_t)comps; k++) {
+        lua_rawgeti(L, 3, (lua_Integer)k + 1);
+        ys[k] = lua_tonumber(L, -1);
+        lua_pop(L, 1);
+    }
+    larray *r = new_float(L, a->n, comps);
+    float *d = r->buf->data;
+    for (size_t i = 0; i < a->n; i++) {
+        double x = get(a, i);
+        size_t lo = 0, hi = nk; /* the first key above x */
+        while (lo < hi) {
+            size_t mid = (lo + hi) / 2;
+            if (xs[mid] <= x) lo = mid + 1; else hi = mid;
+        }
+        const double *y0, *y1;
+        double t = 0;
+        if (lo == 0) y0 = y1 = ys;                                     /* below the first key */
+        else if (lo == nk) y0 = y1 = ys + (nk - 1) * (size_t)comps;    /* at or above the last */
+        else {
+            y0 = ys + (lo - 1) * (size_t)comps;
+            y1 = ys + lo * (size_t)comps;
+            t = (x - xs[lo - 1]) / (xs[lo] - xs[lo - 1]);
+            if (mode == 0) t = 0;
+            else if (mode == 2) t = t * t * (3 - 2 * t);
+        }
+        for (int c = 0; c < comps; c++) d[i * (size_t)comps + (size_t)c] = (float)(y0[c] + t * (y1[c] - y0[c]));
+    }
+    return 1;
+}
+
 static int l_abs(lua_State *L) {
     const larray *a = strata_lua_check_array(L, 1);
     size_t m = a->n * (size_t)a->comps;
@@ -353,7 +403,7 @@ void strata_lua_open_array(lua_State *L) {
      * metatable's "methods" (l_index reads it) */
     static const luaL_Reg methods[] = {
         {"Array.pow", l_pow}, {"Array.clamp", l_clamp}, {"Array.min", l_min}, {"Array.max", l_max},
-        {"Array.remap", l_remap}, {"Array.abs", l_abs}, {"Array.component", l_component}, {"Array.length", l_length},
+        {"_ramp_apply", l_ramp_apply}, {"Array.remap", l_remap}, {"Array.abs", l_abs}, {"Array.component", l_component}, {"Array.length", l_length},
         {"Array.sum", l_sum}, {"Array.range", l_range}, {"Array.map", l_map}, {"Array.totable", l_totable},
         {"Array.components", l_components}, {"Array.type", l_type}, {"Array.add", l_add}, {"Array.sub", l_sub},
         {"Array.mul", l_mul}, {"Array.div", l_div}, {NULL, NULL}};
