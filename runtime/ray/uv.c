@@ -116,6 +116,17 @@ static int unwrap(float *uv, const uint32_t *corners_of_face, unsigned n, double
     return moved;
 }
 
+/* Point -> corner table: start (np + 1, any contents) and list (ncorners),
+ * with at (np) as scratch; each point's corners in corner order. */
+static void point_corner_table(const strata_geo *g, uint32_t *start, uint32_t *list, uint32_t *at) {
+    const uint32_t *cp = strata_geo_corners(g);
+    memset(start, 0, (g->npoints + 1) * sizeof *start);
+    for (size_t c = 0; c < g->ncorners; c++) start[cp[c] + 1]++;
+    for (size_t q = 0; q < g->npoints; q++) start[q + 1] += start[q];
+    memcpy(at, start, g->npoints * sizeof *at);
+    for (size_t c = 0; c < g->ncorners; c++) list[at[cp[c]]++] = (uint32_t)c;
+}
+
 /* ---- charts ---- */
 
 static uint32_t chart_find(uint32_t *parent, uint32_t i) {
@@ -133,7 +144,7 @@ static strata_status chart_build(strata_context *ctx, const strata_geo *mesh, co
     *cvert_out = *root_out = NULL;
     *nv_out = 0;
     const size_t np = mesh->npoints, nc = mesh->ncorners, nf = mesh->nfaces;
-    const uint32_t *fs = strata_geo_face_start(mesh), *cp = strata_geo_corners(mesh);
+    const uint32_t *fs = strata_geo_face_start(mesh);
     uint32_t *pc_start = strata_calloc(np + 1, sizeof *pc_start), *pc = strata_malloc((nc ? nc : 1) * sizeof *pc);
     uint32_t *cface = strata_malloc((nc ? nc : 1) * sizeof *cface), *cvert = strata_malloc((nc ? nc : 1) * sizeof *cvert);
     uint32_t *at = strata_malloc((np ? np : 1) * sizeof *at), *parent = NULL;
@@ -145,10 +156,7 @@ static strata_status chart_build(strata_context *ctx, const strata_geo *mesh, co
     }
     for (size_t f = 0; f < nf; f++)
         for (uint32_t c = fs[f]; c < fs[f + 1]; c++) cface[c] = (uint32_t)f;
-    for (size_t c = 0; c < nc; c++) pc_start[cp[c] + 1]++;
-    for (size_t q = 0; q < np; q++) pc_start[q + 1] += pc_start[q];
-    memcpy(at, pc_start, np * sizeof *at);
-    for (size_t c = 0; c < nc; c++) pc[at[cp[c]]++] = (uint32_t)c;
+    point_corner_table(mesh, pc_start, pc, at);
     for (size_t q = 0; q < np; q++)
         for (uint32_t k = pc_start[q]; k < pc_start[q + 1]; k++) {
             uint32_t c = pc[k];
@@ -223,8 +231,7 @@ typedef struct project_job {
     const strata_uv_source *sources;
     src_data *sd;
     const signed char *slot_src;  /* SLOTS per point: 2 * source + part, or -1 */
-    float *slot_uv;               /* SLOTS * 2 per point */
-    unsigned char *slot_far;      /* 1: the lookup missed (no surface) */
+    float *slot_uv;               /* SLOTS * 2 per point; (0, 0) where a source has no surface */
 } project_job;
 
 /* The uv of a source's part at the closest point to p; 0 when it is empty. */
@@ -274,7 +281,8 @@ static strata_status project_range(void *user, size_t begin, size_t end) {
         size_t p = i / SLOTS;
         int e = j->slot_src[i];
         if (e < 0) continue;
-        j->slot_far[i] = !lookup(&j->sources[e / 2], &j->sd[e / 2], e % 2, P + 3 * p, j->slot_uv + 2 * i);
+        float *uv = j->slot_uv + 2 * i;
+        if (!lookup(&j->sources[e / 2], &j->sd[e / 2], e % 2, P + 3 * p, uv)) uv[0] = uv[1] = 0;
     }
     return STRATA_OK;
 }
@@ -450,10 +458,9 @@ strata_status strata_project_uvs(strata_context *ctx, const strata_geo *mesh, co
     unsigned char *fpart = strata_calloc(nf, 1);
     signed char *slot_src = strata_malloc(np * SLOTS);
     float *slot_uv = strata_malloc(np * SLOTS * 2 * sizeof *slot_uv);
-    unsigned char *slot_far = strata_calloc(np * SLOTS, 1);
     strata_geo *g = NULL;
     size_t prepared = 0;
-    if (!fsrc || !fpart || !slot_src || !slot_uv || !slot_far) {
+    if (!fsrc || !fpart || !slot_src || !slot_uv) {
         s = strata_fail(ctx, STRATA_ERR_NOMEM, "mesh:project_uvs: out of memory for %zu points", np);
         goto done;
     }
@@ -488,7 +495,7 @@ strata_status strata_project_uvs(strata_context *ctx, const strata_geo *mesh, co
             else sl[k] = (signed char)e;
         }
     }
-    project_job job = {mesh, sources, sd, slot_src, slot_uv, slot_far};
+    project_job job = {mesh, sources, sd, slot_src, slot_uv};
     if ((s = strata_parallel_for(ctx, np * SLOTS, 4096, project_range, &job))) {
         if (s == STRATA_ERR_INTERRUPTED) s = strata_check_stop(ctx, "mesh:project_uvs");
         goto done;
@@ -497,7 +504,7 @@ strata_status strata_project_uvs(strata_context *ctx, const strata_geo *mesh, co
     float *uv = g ? strata_geo_add(ctx, g, STRATA_VERTEX, "uv", STRATA_FLOAT, 2) : NULL;
     if (!uv) { s = g ? strata_last_status(ctx) : strata_fail(ctx, STRATA_ERR_NOMEM, "mesh:project_uvs: out of memory"); goto done; }
     strata_geo_remove(g, STRATA_POINT, "uv"); /* the corners' uv replace a point uv */
-    size_t wrapped = 0, unassigned = 0, far = 0;
+    size_t wrapped = 0, unassigned = 0;
     for (size_t f = 0; f < nf; f++) {
         int e = fsrc[f];
         if (e < 0) {
@@ -519,10 +526,9 @@ strata_status strata_project_uvs(strata_context *ctx, const strata_geo *mesh, co
             if (k < SLOTS) {
                 uv[2 * c] = slot_uv[2 * (p * SLOTS + (size_t)k)];
                 uv[2 * c + 1] = slot_uv[2 * (p * SLOTS + (size_t)k) + 1];
-                far += slot_far[p * SLOTS + (size_t)k];
             } else {
                 float t[2] = {0, 0};
-                far += !lookup(&sources[e], &sd[e], fpart[f], P + 3 * p, t);
+                lookup(&sources[e], &sd[e], fpart[f], P + 3 * p, t); /* a miss leaves (0, 0) */
                 uv[2 * c] = t[0];
                 uv[2 * c + 1] = t[1];
             }
@@ -534,7 +540,6 @@ strata_status strata_project_uvs(strata_context *ctx, const strata_geo *mesh, co
             wrapped += (size_t)unwrap(uv, idx, n, sd[e].period);
         }
     }
-    (void)far;
     for (size_t e = 0; e < nsources; e++) {
         char attr[STRATA_ATTR_NAME_MAX];
         snprintf(attr, sizeof attr, "uv_source:%s", sources[e].name);
@@ -553,7 +558,6 @@ done:
     strata_free(fpart);
     strata_free(slot_src);
     strata_free(slot_uv);
-    strata_free(slot_far);
     if (s) { strata_geo_release(g); return s; }
     *out = g;
     return STRATA_OK;
@@ -621,22 +625,11 @@ strata_status strata_smooth_uvs(strata_context *ctx, const strata_geo *mesh, int
         goto done;
     }
     /* faces' sources, from the projection's "uv_source:*" details (none: all one) */
-    {
-        const char *names[STRATA_UV_MAX_SOURCES];
-        size_t n = 0;
-        for (size_t i = 0; i < mesh->nattrs && n < STRATA_UV_MAX_SOURCES; i++)
-            if (mesh->attrs[i].cls == STRATA_DETAIL && strncmp(mesh->attrs[i].name, "uv_source:", 10) == 0)
-                names[n++] = mesh->attrs[i].name + 10;
-        if (n == 0) for (size_t f = 0; f < nf; f++) fsrc[f] = 0;
-        else if ((s = face_sources(ctx, mesh, names, n, "mesh:smooth_uvs", 1, fsrc))) goto done;
-    }
-    for (size_t c = 0; c < nc; c++) pc_start[cp[c] + 1]++;
-    for (size_t p = 0; p < np; p++) pc_start[p + 1] += pc_start[p];
+    if ((s = uv_face_sources(ctx, mesh, "mesh:smooth_uvs", fsrc))) goto done;
     {
         uint32_t *at = strata_malloc((np ? np : 1) * sizeof *at);
         if (!at) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "mesh:smooth_uvs: out of memory"); goto done; }
-        memcpy(at, pc_start, np * sizeof *at);
-        for (size_t c = 0; c < nc; c++) pc[at[cp[c]]++] = (uint32_t)c;
+        point_corner_table(mesh, pc_start, pc, at);
         strata_free(at);
     }
     /* corner neighbours and Floater's mean value weights: tan(alpha / 2) / |p - q|
@@ -666,11 +659,8 @@ strata_status strata_smooth_uvs(strata_context *ctx, const strata_geo *mesh, int
     for (size_t p = 0; p < np; p++) {
         movable[p] = pc_start[p + 1] > pc_start[p];
         uint32_t c0 = movable[p] ? pc[pc_start[p]] : 0;
-        int src0 = movable[p] ? fsrc[0] : 0;
         for (uint32_t k = pc_start[p]; k < pc_start[p + 1] && movable[p]; k++) {
             uint32_t c = pc[k];
-            size_t f = 0;
-            (void)f;
             if (uv0[2 * c] != uv0[2 * c0] || uv0[2 * c + 1] != uv0[2 * c0 + 1]) movable[p] = 0;
             /* edge (p, next): closed when some corner of p has it as prev */
             uint32_t qn = cp[next[c]];
@@ -678,7 +668,6 @@ strata_status strata_smooth_uvs(strata_context *ctx, const strata_geo *mesh, int
             for (uint32_t m = pc_start[p]; m < pc_start[p + 1] && !closed; m++) closed = cp[prev[pc[m]]] == qn;
             if (!closed) movable[p] = 0;
         }
-        (void)src0;
     }
     /* faces of different sources around a point: a source border stays */
     {
@@ -990,10 +979,7 @@ strata_status strata_transfer_uvs(strata_context *ctx, const strata_geo *lo, con
             face_normal(hi, f, nn);
             for (int q = 0; q < 3; q++) hnormal[3 * f + (size_t)q] = (float)nn[q];
         }
-        for (size_t c = 0; c < hnc; c++) hpc_start[hcp[c] + 1]++;
-        for (size_t q = 0; q < hnp; q++) hpc_start[q + 1] += hpc_start[q];
-        memcpy(at, hpc_start, hnp * sizeof *at);
-        for (size_t c = 0; c < hnc; c++) hpc[at[hcp[c]]++] = (uint32_t)c;
+        point_corner_table(hi, hpc_start, hpc, at);
         strata_free(at);
         point_key *keys = strata_malloc((hnp ? hnp : 1) * sizeof *keys);
         if (!keys) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "mesh:transfer_uvs: out of memory"); goto done; }

@@ -9,7 +9,8 @@
  * metres times the source's scale, so a texture tiles at the same density on
  * every source. Each projected source leaves a detail float
  * "uv_source:<name>": its u period in uv units (a closed swept shell's
- * circumference) or 0, which transfer and smoothing read back.
+ * circumference) or 0; smoothing, transfer and quality read the names back
+ * to know the sources.
  */
 #ifndef STRATA_RAY_UV_H
 #define STRATA_RAY_UV_H
