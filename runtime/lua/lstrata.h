@@ -107,6 +107,9 @@ void strata_lua_open_detail(lua_State *L);  /* l_detail.c: primitives, subdivisi
 void strata_lua_open_edit(lua_State *L);    /* l_edit.c: transform, slice, select, delete, group masks */
 void strata_lua_open_game(lua_State *L);    /* l_game.c: reduction and UVs (the game mesh) */
 void strata_lua_open_color(lua_State *L);   /* l_color.c: ambient occlusion, sun light */
+void strata_lua_open_attr(lua_State *L);    /* l_attr.c: attribute maths over the mesh (smoothing, curvature, slope) */
+void strata_lua_open_image(lua_State *L);   /* l_image.c: painted masks (an image read through the UVs), mask packing */
+void strata_lua_open_scatter(lua_State *L); /* l_scatter.c: rule-based scattering, curve placement, proxies */
 
 /* ---- what a recipe may load and touch (l_sandbox.c) ---- */
 typedef struct strata_sandbox {
