@@ -92,6 +92,12 @@ strata_status strata_obj_read(strata_context *ctx, const char *path, strata_geo 
 strata_status strata_obj_write(strata_context *ctx, const strata_geo *g, const char *path);
 strata_status strata_ply_read(strata_context *ctx, const char *path, strata_geo **out);
 strata_status strata_ply_write(strata_context *ctx, const strata_geo *g, const char *path, int ascii);
+/* 1 when strata_ply_write writes attribute a of g: P and the standard N / uv /
+ * Cd / Alpha, every other point attribute whose name is a PLY header word
+ * (printable ASCII, no spaces) and clashes with no other property, and int
+ * detail attributes whose name holds a ':' (name tables, written as header
+ * comments). For strata_save's one-line list of what a format drops. */
+int strata_ply_writes(const strata_geo *g, const strata_attr *a);
 strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo **out);
 /* GLB: POSITION, NORMAL (computed when absent), TEXCOORD_0 (point or vertex "uv";
  * vertex uvs split points where they differ), COLOR_0 (from "Cd"), uint32 indices.

@@ -9,7 +9,17 @@
  * (integer types are scaled by their maximum: uchar /255, ushort /65535, other
  * integers /255; floats kept) -> point "Cd", alpha -> point "Alpha" (float x1).
  * Element "face": a list property vertex_indices (or vertex_index) with an
- * integer count and index type. Every other element and property is skipped.
+ * integer count and index type. Every other scalar vertex property becomes a
+ * point attribute (docs/formats.md, "PLY"): a run of properties <b>_x <b>_y
+ * [<b>_z [<b>_w]] of one type becomes attribute <b> with 2-4 components,
+ * any other property an attribute of its own name; float and double become
+ * float attributes, the integer types int attributes (a uint value above
+ * 2^31 - 1, or a NaN / Inf float, drops that attribute with a warning, so a
+ * file that loaded before still loads). Header lines
+ * `comment strata <name> <integer>` whose name holds a ':' become int detail
+ * attributes: the name tables ("asset:Trees.Pine" = 0) and mask channel names
+ * ("mask:sand" = 0) strata writes. Other elements and list properties are
+ * skipped.
  * Before anything is allocated, the element counts of the header are checked
  * against the bytes that follow it: each binary item needs at least its fixed
  * size, each ASCII value at least one character and a separator.
@@ -18,7 +28,14 @@
  * (point "N"), float s t (point "uv"), uchar red green blue (point "Cd",
  * clamped to [0,1]) and uchar alpha (point "Alpha"); faces as
  * `property list uchar int vertex_indices` (int count when a face has more than
- * 255 corners). PLY has no per-corner data: vertex-class "uv" / "N" are not
+ * 255 corners); a point cloud (strata.Points, or a curve) has no face element.
+ * Every other point attribute follows the vertex properties above: float as
+ * `property float`, int as `property int`, one property named as the
+ * attribute for 1 component, <name>_x <name>_y [<name>_z [<name>_w]] for 2-4
+ * (strata_ply_writes says which: names of printable ASCII without spaces
+ * whose properties clash with no other). Int detail attributes whose name
+ * holds a ':' (name tables) are written as `comment strata <name> <value>`
+ * header lines. PLY has no per-corner data: vertex-class "uv" / "N" are not
  * written (strata_save warns about them, once, with everything else the
  * format drops).
  */
@@ -51,7 +68,31 @@ typedef struct prop {
     ptype count_type;  /* lists only */
     int is_list;
     int role;
+    int gen;           /* vertex: 1 + index of the generic attribute it fills, 0 for none */
+    int comp;          /* its component there */
 } prop;
+
+/* A point attribute from properties that have no role (header comment). */
+typedef struct generic {
+    char name[64];
+    strata_attr_type type;
+    int comps;
+    void *data;         /* the attribute's storage in the geometry */
+    const char *bad;    /* why it is dropped (a NaN, a uint too big), or NULL */
+    uint64_t bad_item;
+} generic;
+
+/* A `comment strata <name> <value>` header line: an int detail attribute. */
+typedef struct table_entry {
+    char name[64];
+    int32_t value;
+} table_entry;
+
+/* Caps on what one header may ask for: more generic attributes or table
+ * entries than this are skipped with a warning (each costs a lookup in the
+ * geometry's attribute list, which is linear). */
+#define PLY_MAX_GENERIC 1024
+#define PLY_MAX_TABLE 4096
 
 typedef struct element {
     char name[64];
@@ -71,6 +112,8 @@ typedef struct ply_reader {
     element *elems;
     int nelems, cap;
     uint64_t work;  /* values read, for the stop poll */
+    table_entry *table;
+    int ntable, cap_table, table_skipped;
 } ply_reader;
 
 /* Errors: "path:LINE: ..." in the header and ASCII data, "path: offset N: ..." in binary data. */
@@ -127,6 +170,37 @@ static int parse_count(const char *s, uint64_t *out) {
     return 0;
 }
 
+/* "comment strata <name> <integer>" with a ':' in the name: one entry of a
+ * name table (docs/formats.md). Any other comment is ignored, as is a value
+ * that is not a decimal int32 (other tools' comments stay comments). */
+static strata_status table_comment(ply_reader *r, char **tok, int nt) {
+    if (nt != 4 || strcmp(tok[1], "strata") != 0 || !strchr(tok[2], ':') || strlen(tok[2]) >= 64) return STRATA_OK;
+    const char *v = tok[3];
+    int neg = *v == '-';
+    if (neg) v++;
+    if (!*v) return STRATA_OK;
+    int64_t x = 0;
+    for (; *v; v++) {
+        if (*v < '0' || *v > '9') return STRATA_OK;
+        x = x * 10 + (*v - '0');
+        if (x > (int64_t)INT32_MAX + 1) return STRATA_OK;
+    }
+    if (neg) x = -x;
+    if (x > INT32_MAX || x < INT32_MIN) return STRATA_OK;
+    if (r->ntable == PLY_MAX_TABLE) { r->table_skipped++; return STRATA_OK; }
+    if (r->ntable == r->cap_table) {
+        int cap = r->cap_table ? r->cap_table * 2 : 16;
+        table_entry *t = strata_realloc(r->table, (size_t)cap * sizeof *t);
+        if (!t) return strata_fail(r->ctx, STRATA_ERR_NOMEM, "%s: out of memory", r->path);
+        r->table = t;
+        r->cap_table = cap;
+    }
+    table_entry *e = &r->table[r->ntable++];
+    snprintf(e->name, sizeof e->name, "%s", tok[2]);
+    e->value = (int32_t)x;
+    return STRATA_OK;
+}
+
 static strata_status parse_header(ply_reader *r) {
     const unsigned char *b = r->buf;
     size_t n = r->len;
@@ -153,7 +227,12 @@ static strata_status parse_header(ply_reader *r) {
         int nt = tokens(line, tok, 8);
         if (r->line == 1) continue; /* "ply" */
         if (nt == 0) continue;
-        if (strcmp(tok[0], "comment") == 0 || strcmp(tok[0], "obj_info") == 0) continue;
+        if (strcmp(tok[0], "comment") == 0) {
+            strata_status ts = table_comment(r, tok, nt);
+            if (ts) return ts;
+            continue;
+        }
+        if (strcmp(tok[0], "obj_info") == 0) continue;
         if (nt > 8) return perr(r, "too many words in header line");
         if (strcmp(tok[0], "end_header") == 0) {
             if (!have_format) return perr(r, "missing 'format' line");
@@ -342,6 +421,98 @@ static strata_status check_sizes(ply_reader *r) {
 
 static int finite_float(double v) { return isfinite(v) && fabs(v) <= FLT_MAX; }
 
+/* The attribute names the vertex roles fill; a generic property may not take them. */
+static int standard_name(const char *n) {
+    return !strcmp(n, "P") || !strcmp(n, "N") || !strcmp(n, "uv") || !strcmp(n, "Cd") || !strcmp(n, "Alpha");
+}
+
+/* 0..3 when n ends in "_x", "_y", "_z" or "_w" after at least one character
+ * (the base's length in *base_len), otherwise -1. */
+static int axis_suffix(const char *n, size_t *base_len) {
+    size_t l = strlen(n);
+    if (l < 3 || n[l - 2] != '_') return -1;
+    static const char axes[] = "xyzw";
+    for (int k = 0; k < 4; k++)
+        if (n[l - 1] == axes[k]) { *base_len = l - 2; return k; }
+    return -1;
+}
+
+static strata_attr_type attr_type_of(ptype t) { return t == T_F32 || t == T_F64 ? STRATA_FLOAT : STRATA_INT; }
+
+/* Plans the point attributes of the vertex properties without a role: a run
+ * <b>_x <b>_y [<b>_z [<b>_w]] of one type is one attribute <b>, any other
+ * property one attribute of its own name. A name taken twice (or by a
+ * standard attribute) and attributes past PLY_MAX_GENERIC are skipped, with
+ * one warning. Sets each property's gen / comp; the plan goes to *out. */
+static strata_status plan_generics(ply_reader *r, element *ve, generic **out, int *nout) {
+    generic *gen = NULL;
+    int n = 0, cap = 0, skipped = 0;
+    char first_skipped[64] = "";
+    for (int j = 0; j < ve->nprops;) {
+        const prop *p = &ve->props[j];
+        if (p->is_list || p->role || vertex_role(p->name) != R_NONE) { j++; continue; }
+        int run = 1;
+        size_t base_len = 0;
+        if (axis_suffix(p->name, &base_len) == 0) {
+            while (run < 4 && j + run < ve->nprops) {
+                const prop *q = &ve->props[j + run];
+                size_t ql = 0;
+                if (q->is_list || q->role || q->type != p->type || axis_suffix(q->name, &ql) != run || ql != base_len ||
+                    strncmp(q->name, p->name, base_len) != 0)
+                    break;
+                run++;
+            }
+        }
+        char name[64];
+        if (run > 1) { memcpy(name, p->name, base_len); name[base_len] = 0; }
+        else snprintf(name, sizeof name, "%s", p->name);
+        int taken = standard_name(name) || n == PLY_MAX_GENERIC;
+        for (int k = 0; k < n && !taken; k++) taken = strcmp(gen[k].name, name) == 0;
+        if (taken) {
+            if (!skipped++) snprintf(first_skipped, sizeof first_skipped, "%s", p->name);
+            j += run;
+            continue;
+        }
+        if (n == cap) {
+            cap = cap ? cap * 2 : 8;
+            generic *g2 = strata_realloc(gen, (size_t)cap * sizeof *g2);
+            if (!g2) { strata_free(gen); return strata_fail(r->ctx, STRATA_ERR_NOMEM, "%s: out of memory", r->path); }
+            gen = g2;
+        }
+        generic *a = &gen[n];
+        memset(a, 0, sizeof *a);
+        snprintf(a->name, sizeof a->name, "%s", name);
+        a->type = attr_type_of(p->type);
+        a->comps = run;
+        for (int k = 0; k < run; k++) {
+            ve->props[j + k].gen = n + 1;
+            ve->props[j + k].comp = k;
+        }
+        n++;
+        j += run;
+    }
+    if (skipped)
+        strata_warn(r->ctx, "%s: %d vertex propert%s skipped (the first, '%s': its attribute name is taken, or more than %d attributes)",
+                    r->path, skipped, skipped == 1 ? "y" : "ies", first_skipped, PLY_MAX_GENERIC);
+    *out = gen;
+    *nout = n;
+    return STRATA_OK;
+}
+
+/* Stores value v of a generic attribute's component; a value the attribute
+ * cannot hold marks it dropped (the first offending vertex is reported). */
+static void store_generic(generic *a, const prop *p, uint64_t item, double v) {
+    if (a->bad) return;
+    size_t at = (size_t)item * (size_t)a->comps + (size_t)p->comp;
+    if (a->type == STRATA_FLOAT) {
+        if (!finite_float(v)) { a->bad = "is not a finite float"; a->bad_item = item; return; }
+        ((float *)a->data)[at] = (float)v;
+    } else {
+        if (v > (double)INT32_MAX) { a->bad = "is above 2^31 - 1 (an int attribute's limit)"; a->bad_item = item; return; }
+        ((int32_t *)a->data)[at] = (int32_t)v;
+    }
+}
+
 static double colour_scale(ptype t) {
     switch (t) {
     case T_U16: return 1.0 / 65535.0;
@@ -365,6 +536,8 @@ strata_status strata_ply_read(strata_context *ctx, const char *path, strata_geo 
     strata_geo *g = NULL;
     uint32_t *face_start = NULL, *corners = NULL;
     float *attr[R_COUNT] = {0};
+    generic *gen = NULL;
+    int ngen = 0;
     size_t ncorners = 0, cap_corners = 0, nfaces = 0;
     s = parse_header(&r);
     if (s) goto done;
@@ -408,6 +581,21 @@ strata_status strata_ply_read(strata_context *ctx, const char *path, strata_geo 
             attr[k] = strata_malloc((np ? np : 1) * sizeof(float));
             if (!attr[k]) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path); goto done; }
         }
+    /* generic point attributes: planned from the header, their storage is
+     * the geometry's own (checked against the memory cap first; the size
+     * check above already bounds it by the file: at least a byte per value) */
+    if ((s = plan_generics(&r, ve, &gen, &ngen))) goto done;
+    if (ngen) {
+        double bytes = 0;
+        for (int k = 0; k < ngen; k++) bytes += (double)np * 4.0 * gen[k].comps;
+        char what[300];
+        snprintf(what, sizeof what, "%s: %d point attributes", path, ngen);
+        if ((s = strata_check_memory(ctx, what, bytes, NULL))) goto done;
+        for (int k = 0; k < ngen; k++) {
+            gen[k].data = strata_geo_add(ctx, g, STRATA_POINT, gen[k].name, gen[k].type, gen[k].comps);
+            if (!gen[k].data) { s = strata_last_status(ctx); goto done; }
+        }
+    }
     if (has_faces) {
         face_start = strata_malloc(((size_t)fe->count + 1) * 4);
         if (!face_start) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path); goto done; }
@@ -422,6 +610,7 @@ strata_status strata_ply_read(strata_context *ctx, const char *path, strata_geo 
                 double v;
                 if (!p->is_list) {
                     if ((s = read_value(&r, p->type, &v))) goto done;
+                    if (e == ve && p->gen) store_generic(&gen[p->gen - 1], p, item, v);
                     if (e == ve && p->role) {
                         if (!finite_float(v)) {
                             s = perr(&r, "vertex %llu: property '%s' is not a finite float", (unsigned long long)item, p->name);
@@ -499,7 +688,25 @@ strata_status strata_ply_read(strata_context *ctx, const char *path, strata_geo 
             if (src) for (size_t i = 0; i < np; i++) d[(size_t)outs[o].n * i + k] = src[i];
         }
     }
+    for (int k = 0; k < ngen; k++)
+        if (gen[k].bad) {
+            strata_warn(ctx, "%s: vertex %llu: a value of attribute '%s' %s; the attribute is not read", path,
+                        (unsigned long long)gen[k].bad_item, gen[k].name, gen[k].bad);
+            strata_geo_remove(g, STRATA_POINT, gen[k].name);
+        }
+    /* the name tables of the header comments */
+    for (int k = 0; k < r.ntable; k++) {
+        if (k % 256 == 0 && (s = strata_check_stop(ctx, path))) goto done;
+        int32_t *d = strata_geo_add(ctx, g, STRATA_DETAIL, r.table[k].name, STRATA_INT, 1);
+        if (!d) { s = strata_last_status(ctx); goto done; }
+        d[0] = r.table[k].value;
+    }
+    if (r.table_skipped)
+        strata_warn(ctx, "%s: %d 'comment strata' name table entries past the first %d skipped", path, r.table_skipped,
+                    PLY_MAX_TABLE);
 done:
+    strata_free(gen);
+    strata_free(r.table);
     for (int k = 0; k < R_COUNT; k++) strata_free(attr[k]);
     strata_free(face_start);
     strata_free(corners);
@@ -539,6 +746,112 @@ static const strata_attr *point_float(const strata_geo *g, const char *name, int
     return a;
 }
 
+/* ---- generic point attributes and name tables (docs/formats.md, "PLY") ---- */
+
+/* Printable ASCII without spaces: a PLY header word (the header is split on
+ * whitespace, so a name with a space would read back as two words). */
+static int header_word(const char *n) {
+    if (!*n) return 0;
+    for (; *n; n++)
+        if ((unsigned char)*n <= 0x20 || (unsigned char)*n >= 0x7F) return 0;
+    return 1;
+}
+
+/* Callers check that a vector attribute's name leaves room for the suffix. */
+static void generic_prop_name(const strata_attr *a, int k, char out[64]) {
+    size_t n = strlen(a->name); /* < STRATA_ATTR_NAME_MAX (64) */
+    memcpy(out, a->name, n);
+    if (a->components > 1 && n + 2 < 64) {
+        out[n++] = '_';
+        out[n++] = "xyzw"[k];
+    }
+    out[n] = 0;
+}
+
+/* The index of an attribute of plan that the reader's grouping would take
+ * into the previous attribute's run (a vector "q" written as q_x q_y q_z
+ * followed by a scalar "q_w", or scalars "b_x" and "b_y" of one type), or -1
+ * when the reader gets back exactly the planned attributes. */
+static int misread(const strata_attr *const *plan, int n) {
+    for (int i = 0; i + 1 < n; i++) {
+        const strata_attr *a = plan[i], *b = plan[i + 1];
+        size_t base_len = strlen(a->name);
+        int len = a->components;
+        if (len == 1 && axis_suffix(a->name, &base_len) != 0) continue;
+        if (len == 4 || b->type != a->type) continue;
+        char first[64];
+        generic_prop_name(b, 0, first);
+        size_t bl = 0;
+        if (axis_suffix(first, &bl) == len && bl == base_len && strncmp(first, a->name, base_len) == 0) return i + 1;
+    }
+    return -1;
+}
+
+/* The generic point attributes the writer writes, in the order it writes
+ * them, into plan (PLY_MAX_GENERIC entries); returns their count. Not
+ * written: the standard names, names that are not header words, names whose
+ * properties would clash with a standard property or another attribute's,
+ * and an attribute the reader would merge with its neighbour even after it
+ * was moved to the end of the list. */
+static int plan_writes(const strata_geo *g, const strata_attr **plan) {
+    int n = 0;
+    for (size_t i = 0; i < g->nattrs; i++) {
+        const strata_attr *a = &g->attrs[i];
+        if (a->cls != STRATA_POINT || standard_name(a->name) || !header_word(a->name)) continue;
+        if (a->components > 1 && strlen(a->name) + 2 >= 64) continue;
+        int ok = n < PLY_MAX_GENERIC;
+        for (int k = 0; k < a->components && ok; k++) {
+            char pn[64], other[64];
+            generic_prop_name(a, k, pn);
+            if (vertex_role(pn) != R_NONE) ok = 0;
+            for (int j = 0; j < n && ok; j++)
+                for (int kk = 0; kk < plan[j]->components && ok; kk++) {
+                    generic_prop_name(plan[j], kk, other);
+                    ok = strcmp(pn, other) != 0;
+                }
+        }
+        if (ok) plan[n++] = a;
+    }
+    const strata_attr *moved[PLY_MAX_GENERIC];
+    int nmoved = 0;
+    for (int bad; (bad = misread(plan, n)) >= 0;) {
+        const strata_attr *a = plan[bad];
+        int was_moved = 0;
+        for (int j = 0; j < nmoved; j++) was_moved |= moved[j] == a;
+        memmove(plan + bad, plan + bad + 1, (size_t)(n - bad - 1) * sizeof *plan);
+        if (was_moved) n--;
+        else { plan[n - 1] = a; moved[nmoved++] = a; }
+    }
+    return n;
+}
+
+/* An int detail attribute written as a `comment strata <name> <value>` line. */
+static int table_attr(const strata_attr *a) {
+    return a->cls == STRATA_DETAIL && a->type == STRATA_INT && a->components == 1 && strchr(a->name, ':') &&
+           header_word(a->name);
+}
+
+int strata_ply_writes(const strata_geo *g, const strata_attr *a) {
+    if (a->cls == STRATA_POINT) {
+        if (!strcmp(a->name, "P")) return 1;
+        if (!strcmp(a->name, "N")) return point_float(g, "N", 3) == a;
+        if (!strcmp(a->name, "uv")) return point_float(g, "uv", 2) == a;
+        if (!strcmp(a->name, "Cd")) return point_float(g, "Cd", 3) == a;
+        if (!strcmp(a->name, "Alpha")) return point_float(g, "Alpha", 1) == a;
+        const strata_attr *plan[PLY_MAX_GENERIC];
+        int n = plan_writes(g, plan);
+        for (int i = 0; i < n; i++)
+            if (plan[i] == a) return 1;
+        return 0;
+    }
+    if (table_attr(a)) {
+        size_t k = 0;
+        for (size_t i = 0; i < g->nattrs && &g->attrs[i] != a; i++) k += table_attr(&g->attrs[i]);
+        return k < PLY_MAX_TABLE;
+    }
+    return 0;
+}
+
 /* Before element i of a writing loop: every STRATA_IO_POLL elements a stop
  * ends the write (*s set); a failed write ends it too (the commit reports its
  * errno). Returns 1 when the loop must end. */
@@ -560,15 +873,36 @@ strata_status strata_ply_write(strata_context *ctx, const strata_geo *g, const c
     for (size_t f = 0; faces && f < g->nfaces; f++) big_faces |= fs[f + 1] - fs[f] > 255;
     strata_status s = strata_check_stop(ctx, path);
     if (s) return s;
+    const strata_attr **plan = strata_malloc(PLY_MAX_GENERIC * sizeof *plan);
+    if (!plan) return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path);
+    int ngen = plan_writes(g, plan);
+    size_t gen_values = 0;
+    for (int i = 0; i < ngen; i++) gen_values += (size_t)plan[i]->components;
+    /* one vertex record: 8 floats of the standard properties, 4 colour bytes,
+     * then the generic values (4 bytes binary, at most 34 characters ASCII) */
+    size_t rec_cap = 8 * 34 + 4 * 5 + 2 + gen_values * 34;
+    char *rec = strata_malloc(rec_cap);
+    if (!rec) { strata_free(plan); return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path); }
     strata_outfile out;
-    if ((s = strata_outfile_open(ctx, &out, path))) return s;
-    strata_outfile_printf(&out, "ply\nformat %s 1.0\ncomment strata %s\nelement vertex %zu\n",
-                          ascii ? "ascii" : "binary_little_endian", STRATA_VERSION, g->npoints);
+    if ((s = strata_outfile_open(ctx, &out, path))) { strata_free(plan); strata_free(rec); return s; }
+    strata_outfile_printf(&out, "ply\nformat %s 1.0\ncomment strata %s\n", ascii ? "ascii" : "binary_little_endian",
+                          STRATA_VERSION);
+    for (size_t i = 0, k = 0; i < g->nattrs; i++)
+        if (table_attr(&g->attrs[i]) && k++ < PLY_MAX_TABLE)
+            strata_outfile_printf(&out, "comment strata %s %d\n", g->attrs[i].name,
+                                  (int)((const int32_t *)g->attrs[i].data->data)[0]);
+    strata_outfile_printf(&out, "element vertex %zu\n", g->npoints);
     strata_outfile_puts(&out, "property float x\nproperty float y\nproperty float z\n");
     if (N) strata_outfile_puts(&out, "property float nx\nproperty float ny\nproperty float nz\n");
     if (uv) strata_outfile_puts(&out, "property float s\nproperty float t\n");
     if (cd) strata_outfile_puts(&out, "property uchar red\nproperty uchar green\nproperty uchar blue\n");
     if (alpha) strata_outfile_puts(&out, "property uchar alpha\n");
+    for (int i = 0; i < ngen; i++)
+        for (int k = 0; k < plan[i]->components; k++) {
+            char pn[64];
+            generic_prop_name(plan[i], k, pn);
+            strata_outfile_printf(&out, "property %s %s\n", plan[i]->type == STRATA_FLOAT ? "float" : "int", pn);
+        }
     if (faces)
         strata_outfile_printf(&out, "element face %zu\nproperty list %s int vertex_indices\n", g->nfaces,
                               big_faces ? "int" : "uchar");
@@ -586,20 +920,35 @@ strata_status strata_ply_write(strata_context *ctx, const strata_geo *g, const c
         if (cd) for (int j = 0; j < 3; j++) c[nc++] = to_u8(((const float *)cd->data->data)[(size_t)cd->components * i + j]);
         if (alpha) c[nc++] = to_u8(((const float *)alpha->data->data)[(size_t)alpha->components * i]);
         if (ascii) {
-            char line[8 * 34 + 4 * 5 + 2];
+            char *line = rec;
             size_t k = 0;
             for (int j = 0; j < nf; j++) {
                 if (j) line[k++] = ' ';
                 k += (size_t)strata_format_float(line + k, fv[j]);
             }
-            for (int j = 0; j < nc; j++) k += (size_t)snprintf(line + k, sizeof line - k, " %u", c[j]);
+            for (int j = 0; j < nc; j++) k += (size_t)snprintf(line + k, rec_cap - k, " %u", c[j]);
+            for (int a = 0; a < ngen; a++)
+                for (int j = 0; j < plan[a]->components; j++) {
+                    size_t at = (size_t)plan[a]->components * i + (size_t)j;
+                    line[k++] = ' ';
+                    if (plan[a]->type == STRATA_FLOAT) k += (size_t)strata_format_float(line + k, ((const float *)plan[a]->data->data)[at]);
+                    else k += (size_t)snprintf(line + k, rec_cap - k, "%d", (int)((const int32_t *)plan[a]->data->data)[at]);
+                }
             line[k++] = '\n';
             strata_outfile_write(&out, line, k);
         } else {
-            unsigned char rec[8 * 4 + 4];
-            for (int j = 0; j < nf; j++) put_f32(rec + 4 * j, fv[j]);
-            memcpy(rec + 4 * nf, c, (size_t)nc);
-            strata_outfile_write(&out, rec, (size_t)(4 * nf + nc));
+            unsigned char *b = (unsigned char *)rec;
+            for (int j = 0; j < nf; j++) put_f32(b + 4 * j, fv[j]);
+            memcpy(b + 4 * nf, c, (size_t)nc);
+            size_t k = (size_t)(4 * nf + nc);
+            for (int a = 0; a < ngen; a++)
+                for (int j = 0; j < plan[a]->components; j++, k += 4) {
+                    /* floats and int32 alike: the 4 bytes, little endian */
+                    uint32_t u;
+                    memcpy(&u, (const unsigned char *)plan[a]->data->data + 4 * ((size_t)plan[a]->components * i + (size_t)j), 4);
+                    put_u32(b + k, u);
+                }
+            strata_outfile_write(&out, b, k);
         }
     }
     for (size_t f = 0; faces && f < g->nfaces; f++) {
@@ -624,6 +973,8 @@ strata_status strata_ply_write(strata_context *ctx, const strata_geo *g, const c
         if (ascii) strata_outfile_write(&out, "\n", 1);
     }
 end:
+    strata_free(plan);
+    strata_free(rec);
     if (s) {
         strata_outfile_abort(&out);
         return s;

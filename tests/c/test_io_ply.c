@@ -316,6 +316,137 @@ static void test_one_warning(strata_context *ctx) {
     strata_geo_release(g);
 }
 
+
+/* An instance cloud as strata.Points holds it (issue 12): every attribute
+ * comes back with its type, components and bits, the name tables too. */
+static strata_geo *instances(strata_context *ctx) {
+    strata_geo *g = strata_geo_new(STRATA_POINTS, 3);
+    float *P = strata_geo_P_write(g);
+    float *N = strata_geo_add(ctx, g, STRATA_POINT, "N", STRATA_FLOAT, 3);
+    float *orient = strata_geo_add(ctx, g, STRATA_POINT, "orient", STRATA_FLOAT, 4);
+    float *scale = strata_geo_add(ctx, g, STRATA_POINT, "scale", STRATA_FLOAT, 1);
+    float *up = strata_geo_add(ctx, g, STRATA_POINT, "up", STRATA_FLOAT, 3);
+    float *roll = strata_geo_add(ctx, g, STRATA_POINT, "roll", STRATA_FLOAT, 1);
+    int32_t *asset = strata_geo_add(ctx, g, STRATA_POINT, "asset", STRATA_INT, 1);
+    int32_t *rule = strata_geo_add(ctx, g, STRATA_POINT, "rule", STRATA_INT, 1);
+    int32_t *id = strata_geo_add(ctx, g, STRATA_POINT, "id", STRATA_INT, 1);
+    for (int i = 0; i < 3; i++) {
+        P[3 * i] = 1.5f * i; P[3 * i + 1] = -0.1f * i; P[3 * i + 2] = 1e-7f * i;
+        N[3 * i] = 0; N[3 * i + 1] = 1; N[3 * i + 2] = 0;
+        orient[4 * i] = 0.1f * i; orient[4 * i + 1] = 0.2f; orient[4 * i + 2] = -0.3f; orient[4 * i + 3] = 0.9f;
+        scale[i] = 1.0f / 3.0f + i;
+        up[3 * i] = 0; up[3 * i + 1] = 1; up[3 * i + 2] = (float)i;
+        roll[i] = 3.14159274f * i;
+        asset[i] = i % 2; rule[i] = -i; id[i] = 2000000000 + i;
+    }
+    static const char *table[] = {"asset:Trees.Pine", "asset:Rocks.Big", "rule:trees", "mask:sand"};
+    for (int k = 0; k < 4; k++) {
+        int32_t *d = strata_geo_add(ctx, g, STRATA_DETAIL, table[k], STRATA_INT, 1);
+        d[0] = k == 3 ? 0 : k % 2 + (k == 2);
+    }
+    return g;
+}
+
+static void same_attr(const strata_geo *a, const strata_geo *b, strata_attr_class cls, const char *name) {
+    const strata_attr *x = strata_geo_find(a, cls, name), *y = strata_geo_find(b, cls, name);
+    int ok = x && y && x->type == y->type && x->components == y->components && x->data->bytes == y->data->bytes &&
+             memcmp(x->data->data, y->data->data, x->data->bytes) == 0;
+    if (!ok) fprintf(stderr, "attribute '%s' differs after the round trip\n", name);
+    CHECK(ok);
+}
+
+static void test_instances(strata_context *ctx) {
+    strata_geo *g = instances(ctx);
+    static const char *names[] = {"P", "N", "orient", "scale", "up", "roll", "asset", "rule", "id"};
+    for (int ascii = 0; ascii < 2; ascii++) {
+        const char *path = test_path(ascii ? "instances_a.ply" : "instances_b.ply");
+        CHECK_OK(ctx, strata_ply_write(ctx, g, path, ascii));
+        size_t n = 0;
+        unsigned char *t = test_slurp(path, &n);
+        CHECK(t && strstr((char *)t, "comment strata asset:Trees.Pine 0\n") && strstr((char *)t, "comment strata rule:trees 1\n"));
+        CHECK(t && strstr((char *)t, "property float orient_x\nproperty float orient_y\nproperty float orient_z\nproperty float orient_w\n"));
+        CHECK(t && strstr((char *)t, "property int asset\n") && strstr((char *)t, "property float scale\n"));
+        CHECK(t && !strstr((char *)t, "element face"));
+        free(t);
+        strata_geo *r = NULL;
+        CHECK_OK(ctx, strata_ply_read(ctx, path, &r));
+        if (!r) continue;
+        CHECK(r->kind == STRATA_POINTS && r->npoints == 3);
+        for (int k = 0; k < 9; k++) same_attr(g, r, STRATA_POINT, names[k]);
+        same_attr(g, r, STRATA_DETAIL, "asset:Trees.Pine");
+        same_attr(g, r, STRATA_DETAIL, "asset:Rocks.Big");
+        same_attr(g, r, STRATA_DETAIL, "rule:trees");
+        same_attr(g, r, STRATA_DETAIL, "mask:sand");
+        strata_geo_release(r);
+    }
+    /* names PLY cannot hold are not written, and strata_ply_writes says so */
+    float *bad = strata_geo_add(ctx, g, STRATA_POINT, "two words", STRATA_FLOAT, 1);
+    float *red = strata_geo_add(ctx, g, STRATA_POINT, "red", STRATA_FLOAT, 1);
+    int32_t *detail = strata_geo_add(ctx, g, STRATA_DETAIL, "plain", STRATA_INT, 1);
+    CHECK(bad && red && detail);
+    CHECK(!strata_ply_writes(g, strata_geo_find(g, STRATA_POINT, "two words")));
+    CHECK(!strata_ply_writes(g, strata_geo_find(g, STRATA_POINT, "red")));
+    CHECK(!strata_ply_writes(g, strata_geo_find(g, STRATA_DETAIL, "plain")));
+    CHECK(strata_ply_writes(g, strata_geo_find(g, STRATA_POINT, "orient")));
+    CHECK(strata_ply_writes(g, strata_geo_find(g, STRATA_DETAIL, "asset:Trees.Pine")));
+    const char *path = test_path("instances_bad.ply");
+    CHECK_OK(ctx, strata_ply_write(ctx, g, path, 1));
+    strata_geo *r = NULL;
+    CHECK_OK(ctx, strata_ply_read(ctx, path, &r));
+    CHECK(r && !strata_geo_find(r, STRATA_POINT, "two words") && !strata_geo_find(r, STRATA_POINT, "red") &&
+          strata_geo_find(r, STRATA_POINT, "orient"));
+    strata_geo_release(r);
+    strata_geo_release(g);
+
+    /* the reader's grouping must not merge neighbours: a vector "q" and a
+     * scalar "q_w", scalars "b_x" and "b_y" come back as they were */
+    g = strata_geo_new(STRATA_POINTS, 2);
+    float *q = strata_geo_add(ctx, g, STRATA_POINT, "q", STRATA_FLOAT, 3);
+    float *qw = strata_geo_add(ctx, g, STRATA_POINT, "q_w", STRATA_FLOAT, 1);
+    float *bx = strata_geo_add(ctx, g, STRATA_POINT, "b_x", STRATA_FLOAT, 1);
+    float *by = strata_geo_add(ctx, g, STRATA_POINT, "b_y", STRATA_FLOAT, 1);
+    for (int i = 0; i < 6; i++) q[i] = (float)i;
+    qw[0] = 7; bx[1] = 8; by[0] = 9;
+    path = test_path("grouping.ply");
+    CHECK_OK(ctx, strata_ply_write(ctx, g, path, 0));
+    CHECK_OK(ctx, strata_ply_read(ctx, path, &r));
+    if (r) {
+        static const char *gn[] = {"q", "q_w", "b_x", "b_y"};
+        for (int k = 0; k < 4; k++) same_attr(g, r, STRATA_POINT, gn[k]);
+        strata_geo_release(r);
+    }
+    strata_geo_release(g);
+}
+
+/* Other tools' extra vertex properties: read with their types; a value an
+ * attribute cannot hold drops that attribute, with a warning, and the file
+ * still loads (as it did before generic properties were read). */
+static void test_foreign_properties(strata_context *ctx) {
+    const char *a = "ply\nformat ascii 1.0\ncomment strata asset:A 5\ncomment strata not_a_table 3\ncomment strata x:y 1.5\n"
+                    "element vertex 2\nproperty float x\nproperty float y\nproperty float z\n"
+                    "property double quality\nproperty uchar flag\nproperty short dir_x\nproperty short dir_y\n"
+                    "property float big_x\nproperty uint huge\nproperty float nanny\nproperty list uchar int extra\n"
+                    "end_header\n0 0 0 0.5 7 -3 4 1 4000000000 nan 2 1 2\n1 1 1 0.25 255 1 2 2 5 1 0\n";
+    warnings w = {0, ""};
+    strata_context_set_warn(ctx, count_warning, &w);
+    strata_geo *g = NULL;
+    CHECK_OK(ctx, strata_ply_read(ctx, test_write("foreign.ply", a, strlen(a)), &g));
+    strata_context_set_warn(ctx, NULL, NULL);
+    CHECK(w.n == 2);
+    if (!g) return;
+    const strata_attr *qa = strata_geo_find(g, STRATA_POINT, "quality"), *fl = strata_geo_find(g, STRATA_POINT, "flag"),
+                      *dir = strata_geo_find(g, STRATA_POINT, "dir"), *big = strata_geo_find(g, STRATA_POINT, "big_x");
+    CHECK(qa && qa->type == STRATA_FLOAT && ((const float *)qa->data->data)[1] == 0.25f);
+    CHECK(fl && fl->type == STRATA_INT && ((const int32_t *)fl->data->data)[1] == 255);
+    CHECK(dir && dir->type == STRATA_INT && dir->components == 2 && ((const int32_t *)dir->data->data)[0] == -3);
+    CHECK(big && big->components == 1);
+    CHECK(!strata_geo_find(g, STRATA_POINT, "huge") && !strata_geo_find(g, STRATA_POINT, "nanny"));
+    const strata_attr *t = strata_geo_find(g, STRATA_DETAIL, "asset:A");
+    CHECK(t && t->type == STRATA_INT && ((const int32_t *)t->data->data)[0] == 5);
+    CHECK(!strata_geo_find(g, STRATA_DETAIL, "not_a_table") && !strata_geo_find(g, STRATA_DETAIL, "x:y"));
+    strata_geo_release(g);
+}
+
 int main(void) {
     strata_context *ctx = strata_context_new();
     strata_context_set_warn(ctx, NULL, NULL);
@@ -325,6 +456,8 @@ int main(void) {
     test_oom(ctx);
     test_propertyless(ctx);
     test_one_warning(ctx);
+    test_instances(ctx);
+    test_foreign_properties(ctx);
     strata_context_release(ctx);
     return test_finish();
 }
