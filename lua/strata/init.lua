@@ -248,10 +248,12 @@ local preview_op = R.op {
   kind = "S", name = "preview", raw = true,
   summary = "Chooses the meshes --preview renders into preview.png (without it, every mesh the recipe saved).",
   doc = [[Call it once with the meshes and, last, an optional table of options.
-The camera frames the union of the meshes' bounds automatically. Without
-`--preview` the call only checks its arguments.]],
+The camera frames the union of the meshes' bounds automatically. Instances
+(a `strata.Points` from `S.scatter` or `curve:place`) are drawn as their
+default proxies (`p:proxies{}`); pass `p:proxies{styles = ...}` for shapes
+and sizes per asset. Without `--preview` the call only checks its arguments.]],
   signature = "S.preview(mesh, ... [, {width = 1280, height = 720, azimuth = 35, elevation = 35, colour = true}])",
-  stub = { { "...", "strata.Mesh|strata.Mesh[]|strata.preview.opts", "meshes (or lists of them), then the options" } },
+  stub = { { "...", "strata.Mesh|strata.Points|strata.Mesh[]|strata.preview.opts", "meshes or instances (or lists of them), then the options" } },
   options = {
     { "width", "integer", 1280, min = 1, max = 8192, unit = "pixels", doc = "image width" },
     { "height", "integer", 720, min = 1, max = 8192, unit = "pixels", doc = "image height" },
@@ -271,26 +273,27 @@ local function preview_args(op, first, ...)
     if type(v) == "table" and core.typeof(v) == nil and core.typeof(v[1]) == nil then
       if i ~= n then core.error(string.format("%s: the options table must come last (argument %d of %d)", first, i, n)) end
       opts = v
-    elseif core.typeof(v) == "Mesh" then
+    elseif core.typeof(v) == "Mesh" or core.typeof(v) == "Points" then -- instances are drawn as proxies
       meshes[#meshes + 1] = v
-    elseif type(v) == "table" and core.typeof(v[1]) == "Mesh" then -- a list of meshes
+    elseif type(v) == "table" and (core.typeof(v[1]) == "Mesh" or core.typeof(v[1]) == "Points") then -- a list
       for j = 1, #v do
-        if core.typeof(v[j]) ~= "Mesh" then
-          core.error(string.format("%s: argument %d[%d] must be a strata.Mesh, got %s", first, i, j, type(v[j])))
+        if core.typeof(v[j]) ~= "Mesh" and core.typeof(v[j]) ~= "Points" then
+          core.error(string.format("%s: argument %d[%d] must be a strata.Mesh or strata.Points, got %s", first, i, j, type(v[j])))
         end
         meshes[#meshes + 1] = v[j]
       end
     else
-      core.error(string.format("%s: argument %d must be a strata.Mesh (or the options table, last), got %s", first, i,
+      core.error(string.format("%s: argument %d must be a strata.Mesh or strata.Points (or the options table, last), got %s", first, i,
         core.typeof(v) and ("a strata." .. core.typeof(v)) or type(v)))
     end
   end
   return meshes, R.parse(op, opts)
 end
 
+-- instances (strata.Points from S.scatter) become their default proxies
 local function keep(meshes)
   local kept = {}
-  for i, m in ipairs(meshes) do kept[i] = core._retain(m) end
+  for i, m in ipairs(meshes) do kept[i] = core._retain(core.typeof(m) == "Points" and m:proxies {} or m) end
   return kept
 end
 
@@ -313,7 +316,7 @@ cropped mesh for a close-up. Options as for `S.preview`. Wrap work only a view
 needs in `if S.previewing then ... end`.]],
   signature = "S.view(name, mesh, ... [, opts])",
   stub = { { "name", "string", "the image's name" },
-           { "...", "strata.Mesh|strata.Mesh[]|strata.preview.opts", "meshes (or lists of them), then the options" } },
+           { "...", "strata.Mesh|strata.Points|strata.Mesh[]|strata.preview.opts", "meshes or instances (or lists of them), then the options" } },
   options = preview_op.options,
   returns = {},
   example = 'S.view("arch", level:crop { min = { -20, -20 }, max = { 20, 20 } }, { elevation = 10 })',

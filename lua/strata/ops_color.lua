@@ -62,7 +62,14 @@ local function colour(who, i, v)
     local hex = v:match "^#(%x+)$"
     if not hex or (#hex ~= 6 and #hex ~= 8) then ramp_error(who, 'key %d: colour %q is not "#rrggbb" or "#rrggbbaa"', i, v) end
     local c = {}
-    for k = 1, #hex, 2 do c[#c + 1] = tonumber(hex:sub(k, k + 1), 16) / 255 end
+    -- hex colours are sRGB, as every colour picker writes them; vertex colours
+    -- are linear (glTF 2.0, 3.7.2.1: COLOR_0 is linear), so the RGB digits go
+    -- through the sRGB decoding of IEC 61966-2-1:1999; alpha is linear already
+    for k = 1, #hex, 2 do
+      local x = tonumber(hex:sub(k, k + 1), 16) / 255
+      if k <= 5 then x = x <= 0.04045 and x / 12.92 or ((x + 0.055) / 1.055) ^ 2.4 end
+      c[#c + 1] = x
+    end
     return c
   end
   if type(v) == "table" and #v >= 3 and #v <= 4 then
@@ -156,7 +163,10 @@ R.op {
   kind = "S", name = "color_ramp", raw = true,
   summary = "A colour curve over keys {x, colour}: call it on a scalar Array for an RGB(A) Array (vertex colours).",
   doc = [[Like `S.ramp`, with colours for values: `"#3b2f2f"`, `"#3b2f2fff"` or
-`{r, g, b[, a]}` in 0..1. The result has 3 components, or 4 when a key gives
+`{r, g, b[, a]}` in 0..1. Hex colours are sRGB (as a colour picker shows them)
+and are converted to linear values; a table is taken as linear already, as
+vertex colours are (glTF's COLOR_0 is linear). Alpha is never converted. The
+ramp interpolates in linear light. The result has 3 components, or 4 when a key gives
 an alpha (keys without one take 1). `m:set("Cd", S.color_ramp{...}(mask))`
 makes vertex colours.]],
   args = { { "keys", "table", doc = 'the keys {{x, colour}, ...} and interp = "smooth" | "linear" | "constant"' } },

@@ -20,6 +20,8 @@ local cd = c(S.array { 0.5 }):totable()
 T.check(c(S.array { 0.5 }):components() == 3 and math.abs(cd[1] - 0.5) < 1e-6 and math.abs(cd[2] - 0.25) < 1e-6 and cd[3] == 0,
   "a colour ramp gives RGB")
 local ca = S.color_ramp { { 0, "#ff000080" }, { 1, "#00ff00" } }
+local srgb = S.color_ramp { { 0, "#808080" } }(S.array { 0 }):totable()
+T.check(math.abs(srgb[1] - 0.2158605) < 1e-5, ("a hex colour is sRGB: #80 is %.6f linear"):format(srgb[1]))
 T.check(ca(S.array { 0 }):components() == 4 and math.abs(ca(S.array { 1 }):totable()[4] - 1) < 1e-6, "an alpha key makes RGBA, missing alphas are 1")
 local g = S.grid { size = { 4, 4 }, cells = { 4, 4 } }
 local m = g:set("Cd", c(g:attr("P"):component(1):remap(-2, 2)))
