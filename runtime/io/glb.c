@@ -172,6 +172,122 @@ static void put_f32(unsigned char *d, float f) {
 
 static float clamp01(float v) { return v > 0 ? (v < 1 ? v : 1) : 0; }
 
+/* ---- COLOR_1 and application-specific attributes ----
+ * The point attribute "mask" (material masks, mesh:pack_masks) is COLOR_1:
+ * spec 3.7.2.1 allows COLOR_n as float VEC3 / VEC4 in [0, 1], so it is
+ * clamped, and 1-3 components are written as VEC3 (missing ones 0). Every
+ * other float point attribute of 1-4 components whose name starts with '_'
+ * is an application-specific attribute, whose semantic "MUST start with an
+ * underscore" (same section): the name in upper case ("_wet" -> "_WET"), the
+ * strata name kept in the primitive's extras when it differs. Channel names
+ * come from int detail attributes "<attribute>:<label>" = component. */
+#define GLB_MAX_EXTRA 64
+
+typedef struct extra_attr {
+    const strata_attr *a;
+    char semantic[STRATA_ATTR_NAME_MAX];
+    int comps;       /* written components */
+    int colour;      /* COLOR_1: clamped to [0, 1] */
+    size_t size;     /* bytes in the BIN chunk */
+    unsigned char *out;
+} extra_attr;
+
+static int app_specific(const strata_attr *a) {
+    return a->cls == STRATA_POINT && a->type == STRATA_FLOAT && a->name[0] == '_' && a->name[1];
+}
+
+/* The extra attributes of g in the order they are written; returns the count. */
+static size_t plan_extras(const strata_geo *g, extra_attr *x) {
+    size_t n = 0;
+    const strata_attr *mask = strata_geo_find(g, STRATA_POINT, "mask");
+    if (mask && mask->type == STRATA_FLOAT) {
+        memset(&x[n], 0, sizeof x[n]);
+        x[n].a = mask;
+        snprintf(x[n].semantic, sizeof x[n].semantic, "COLOR_1");
+        x[n].comps = mask->components == 4 ? 4 : 3;
+        x[n].colour = 1;
+        n++;
+    }
+    for (size_t i = 0; i < g->nattrs && n < GLB_MAX_EXTRA; i++) {
+        const strata_attr *a = &g->attrs[i];
+        if (!app_specific(a)) continue;
+        char sem[STRATA_ATTR_NAME_MAX];
+        size_t k = 0;
+        for (; a->name[k] && k + 1 < sizeof sem; k++)
+            sem[k] = a->name[k] >= 'a' && a->name[k] <= 'z' ? (char)(a->name[k] - 'a' + 'A') : a->name[k];
+        sem[k] = 0;
+        int taken = 0; /* "_wet" and "_WET" cannot both be "_WET": the first one is written */
+        for (size_t j = 0; j < n && !taken; j++) taken = strcmp(x[j].semantic, sem) == 0;
+        if (taken) continue;
+        memset(&x[n], 0, sizeof x[n]);
+        x[n].a = a;
+        memcpy(x[n].semantic, sem, k + 1);
+        x[n].comps = a->components;
+        n++;
+    }
+    return n;
+}
+
+int strata_glb_writes(const strata_geo *g, const strata_attr *a) {
+    if (a->cls != STRATA_POINT) return 0;
+    extra_attr x[GLB_MAX_EXTRA];
+    size_t n = plan_extras(g, x);
+    for (size_t i = 0; i < n; i++)
+        if (x[i].a == a) return 1;
+    return 0;
+}
+
+/* The channel labels of attribute `name` (comps of them, NULL when unnamed)
+ * from int detail attributes "<name>:<label>" = component; 1 when any. */
+static int channel_labels(const strata_geo *g, const char *name, int comps, const char **labels) {
+    size_t nl = strlen(name);
+    int any = 0;
+    for (int k = 0; k < comps; k++) labels[k] = NULL;
+    for (size_t i = 0; i < g->nattrs; i++) {
+        const strata_attr *d = &g->attrs[i];
+        if (d->cls != STRATA_DETAIL || d->type != STRATA_INT || d->components != 1) continue;
+        if (strncmp(d->name, name, nl) != 0 || d->name[nl] != ':' || !d->name[nl + 1]) continue;
+        int32_t v = ((const int32_t *)d->data->data)[0];
+        if (v < 0 || v >= comps || labels[v]) continue;
+        labels[v] = d->name + nl + 1;
+        any = 1;
+    }
+    return any;
+}
+
+/* The primitive's extras (spec 3.12: application-specific data, any JSON):
+ * "strata_masks" names the channels of COLOR_1 and of application-specific
+ * attributes, "strata_names" gives the strata name of an application-specific
+ * attribute whose semantic differs from it. Nothing when neither applies. */
+static void extras_json(strata_strbuf *js, const strata_geo *g, const extra_attr *x, size_t n) {
+    int open = 0;
+    for (size_t i = 0; i < n; i++) {
+        const char *labels[4];
+        if (!channel_labels(g, x[i].a->name, x[i].comps, labels)) continue;
+        strata_strbuf_puts(js, open ? "," : ",\"extras\":{\"strata_masks\":{");
+        open = 1;
+        strata_strbuf_json_string(js, x[i].semantic);
+        strata_strbuf_puts(js, ":[");
+        for (int k = 0; k < x[i].comps; k++) {
+            if (k) strata_strbuf_puts(js, ",");
+            strata_strbuf_json_string(js, labels[k] ? labels[k] : "");
+        }
+        strata_strbuf_puts(js, "]");
+    }
+    if (open) strata_strbuf_puts(js, "}");
+    int names = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (x[i].colour || strcmp(x[i].semantic, x[i].a->name) == 0) continue;
+        strata_strbuf_puts(js, names ? "," : open ? ",\"strata_names\":{" : ",\"extras\":{\"strata_names\":{");
+        names = open = 1;
+        strata_strbuf_json_string(js, x[i].semantic);
+        strata_strbuf_puts(js, ":");
+        strata_strbuf_json_string(js, x[i].a->name);
+    }
+    if (names) strata_strbuf_puts(js, "}");
+    if (open) strata_strbuf_puts(js, "}");
+}
+
 static void accessor_json(strata_strbuf *js, int first, int view, int ctype, size_t count, const char *type,
                           const float *mn, const float *mx) {
     strata_strbuf_printf(js, "%s{\"bufferView\":%d,\"componentType\":%d,\"count\":%zu,\"type\":\"%s\"", first ? "" : ",",
@@ -215,6 +331,8 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
     const float *P = strata_geo_P(t);
     uint32_t *corner_vertex = strata_malloc(nc * 4), *rep = NULL;
     unsigned char *bin = NULL;
+    extra_attr extra[GLB_MAX_EXTRA];
+    size_t nextra = plan_extras(t, extra);
     strata_strbuf js;
     strata_strbuf_init(&js);
     size_t nv = 0;
@@ -233,6 +351,10 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
     size_t sz_pos = nv * 12, sz_nrm = nv * 12, sz_uv = uv.a ? nv * 8 : 0, sz_cd = nv * 4 * (size_t)cd_comps,
            sz_idx = nc * 4;
     uint64_t total = (uint64_t)sz_pos + sz_nrm + sz_uv + sz_cd + sz_idx;
+    for (size_t i = 0; i < nextra; i++) {
+        extra[i].size = nv * 4 * (size_t)extra[i].comps;
+        total += extra[i].size;
+    }
     if (total > (uint64_t)UINT32_MAX - (1u << 20)) {
         s = strata_fail(ctx, STRATA_ERR_LIMIT, "%s: %llu bytes of mesh data exceed the 4 GiB GLB limit", path,
                         (unsigned long long)total);
@@ -241,6 +363,10 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
     bin = strata_malloc((size_t)total);
     if (!bin) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory for %llu bytes", path, (unsigned long long)total); goto done; }
     unsigned char *o_pos = bin, *o_nrm = o_pos + sz_pos, *o_uv = o_nrm + sz_nrm, *o_cd = o_uv + sz_uv, *o_idx = o_cd + sz_cd;
+    for (size_t i = 0; i < nextra; i++) {
+        extra[i].out = o_idx;
+        o_idx += extra[i].size;
+    }
     float mn[3] = {FLT_MAX, FLT_MAX, FLT_MAX}, mx[3] = {-FLT_MAX, -FLT_MAX, -FLT_MAX};
     for (size_t v = 0; v < nv; v++) {
         if (v % STRATA_IO_POLL == 0 && (s = strata_check_stop(ctx, path))) goto done;
@@ -268,6 +394,16 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
                 put_f32(o_cd + 4 * ((size_t)cd_comps * v + (size_t)j), clamp01(x));
             }
         }
+        /* point attributes only: a split vertex takes its point's value */
+        size_t pt = split ? cp[c] : v;
+        for (size_t i = 0; i < nextra; i++) {
+            const extra_attr *x = &extra[i];
+            const float *src = (const float *)x->a->data->data + (size_t)x->a->components * pt;
+            for (int j = 0; j < x->comps; j++) {
+                float val = j < x->a->components ? src[j] : 0.0f;
+                put_f32(x->out + 4 * ((size_t)x->comps * v + (size_t)j), x->colour ? clamp01(val) : val);
+            }
+        }
     }
     for (size_t c = 0; c < nc; c++) {
         if (c % STRATA_IO_POLL == 0 && (s = strata_check_stop(ctx, path))) goto done;
@@ -276,26 +412,46 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
 
     /* JSON (spec 3.1: asset.version is required; 3.5: scenes and nodes) */
     int acc = 0;
-    int a_pos = acc++, a_nrm = acc++, a_uv = uv.a ? acc++ : -1, a_cd = cd.a ? acc++ : -1, a_idx = acc++;
+    int a_pos = acc++, a_nrm = acc++, a_uv = uv.a ? acc++ : -1, a_cd = cd.a ? acc++ : -1;
+    int a_extra = acc;
+    acc += (int)nextra;
+    int a_idx = acc++;
     strata_strbuf_puts(&js, "{\"asset\":{\"generator\":\"strata\",\"version\":\"2.0\"},\"scene\":0,"
                             "\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
                             "\"meshes\":[{\"primitives\":[{\"attributes\":{");
     strata_strbuf_printf(&js, "\"POSITION\":%d,\"NORMAL\":%d", a_pos, a_nrm);
     if (a_uv >= 0) strata_strbuf_printf(&js, ",\"TEXCOORD_0\":%d", a_uv);
     if (a_cd >= 0) strata_strbuf_printf(&js, ",\"COLOR_0\":%d", a_cd);
-    strata_strbuf_printf(&js, "},\"indices\":%d,\"mode\":4}]}],\"accessors\":[", a_idx);
+    for (size_t i = 0; i < nextra; i++) {
+        strata_strbuf_puts(&js, ",");
+        strata_strbuf_json_string(&js, extra[i].semantic);
+        strata_strbuf_printf(&js, ":%d", a_extra + (int)i);
+    }
+    strata_strbuf_printf(&js, "},\"indices\":%d,\"mode\":4", a_idx);
+    extras_json(&js, t, extra, nextra);
+    strata_strbuf_puts(&js, "}]}],\"accessors\":[");
     accessor_json(&js, 1, a_pos, GL_FLOAT, nv, "VEC3", mn, mx);
     accessor_json(&js, 0, a_nrm, GL_FLOAT, nv, "VEC3", NULL, NULL);
     if (a_uv >= 0) accessor_json(&js, 0, a_uv, GL_FLOAT, nv, "VEC2", NULL, NULL);
     if (a_cd >= 0) accessor_json(&js, 0, a_cd, GL_FLOAT, nv, cd_comps == 4 ? "VEC4" : "VEC3", NULL, NULL);
+    static const char *const vec_type[] = {"", "SCALAR", "VEC2", "VEC3", "VEC4"};
+    for (size_t i = 0; i < nextra; i++)
+        accessor_json(&js, 0, a_extra + (int)i, GL_FLOAT, nv, vec_type[extra[i].comps], NULL, NULL);
     accessor_json(&js, 0, a_idx, GL_UNSIGNED_INT, nc, "SCALAR", NULL, NULL);
     strata_strbuf_puts(&js, "],\"bufferViews\":[");
-    size_t sizes[5] = {sz_pos, sz_nrm, sz_uv, sz_cd, sz_idx}, off = 0;
+    /* views in the order of the accessors (one each, the empty ones absent) */
+    size_t sizes[4 + GLB_MAX_EXTRA + 1], nsizes = 0, off = 0;
+    sizes[nsizes++] = sz_pos;
+    sizes[nsizes++] = sz_nrm;
+    sizes[nsizes++] = sz_uv;
+    sizes[nsizes++] = sz_cd;
+    for (size_t i = 0; i < nextra; i++) sizes[nsizes++] = extra[i].size;
+    sizes[nsizes++] = sz_idx;
     int first = 1;
-    for (int i = 0; i < 5; i++) {
+    for (size_t i = 0; i < nsizes; i++) {
         if (!sizes[i]) continue;
         strata_strbuf_printf(&js, "%s{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu,\"target\":%d}", first ? "" : ",",
-                             off, sizes[i], i == 4 ? GL_ELEMENT_ARRAY_BUFFER : GL_ARRAY_BUFFER);
+                             off, sizes[i], i == nsizes - 1 ? GL_ELEMENT_ARRAY_BUFFER : GL_ARRAY_BUFFER);
         off += sizes[i];
         first = 0;
     }
@@ -503,9 +659,64 @@ static strata_status check_format(glb_reader *r, const accessor *a, int allow_fl
 }
 
 typedef struct primitive {
-    accessor pos, nrm, uv, col, idx;
-    int has_nrm, has_uv, has_col, has_idx;
+    accessor pos, nrm, uv, col, idx, mask;
+    int has_nrm, has_uv, has_col, has_idx, has_mask;
+    const strata_json *extras;
 } primitive;
+
+/* An application-specific attribute ("_X") of the file, as a point attribute:
+ * named by the primitive's extras.strata_names or as in the file, with the
+ * most components any primitive gives it (missing ones and primitives 0). */
+typedef struct custom_attr {
+    char name[STRATA_ATTR_NAME_MAX];
+    int comps;
+    float *data;
+} custom_attr;
+
+/* One primitive's accessor of a custom attribute. */
+typedef struct prim_custom {
+    size_t prim;
+    int id;  /* into the custom_attr list */
+    accessor acc;
+} prim_custom;
+
+/* The accessor's "type" is SCALAR or VECn (a matrix is not an attribute strata keeps). */
+static int vector_type(glb_reader *r, const strata_json *idx) {
+    uint64_t ai;
+    if (!strata_json_uint(idx, UINT32_MAX, &ai)) return 0;
+    const char *t = strata_json_str(strata_json_get(strata_json_at(r->accessors, (size_t)ai), "type"));
+    return t && (!strcmp(t, "SCALAR") || !strncmp(t, "VEC", 3));
+}
+
+/* The strata name of application-specific attribute `semantic`: the
+ * primitive's extras.strata_names entry when it is a '_' name that fits, else
+ * the semantic itself; NULL when neither fits an attribute name. */
+static const char *custom_name(const strata_json *extras, const char *semantic) {
+    const strata_json *n = strata_json_get(strata_json_get(extras, "strata_names"), semantic);
+    const char *s = strata_json_str(n);
+    if (s && s[0] == '_' && s[1] && strlen(s) == n->length && n->length < STRATA_ATTR_NAME_MAX) return s;
+    return strlen(semantic) < STRATA_ATTR_NAME_MAX ? semantic : NULL;
+}
+
+/* extras.strata_masks[semantic] = [labels]: int detail attributes
+ * "<name>:<label>" = component (the first primitive that names one wins). */
+static strata_status read_labels(strata_context *ctx, strata_geo *g, const strata_json *extras, const char *semantic,
+                                 const char *name, int comps) {
+    const strata_json *list = strata_json_get(strata_json_get(extras, "strata_masks"), semantic);
+    if (!list || list->type != STRATA_JSON_ARRAY) return STRATA_OK;
+    for (size_t k = 0; k < list->length && k < (size_t)comps; k++) {
+        const strata_json *l = strata_json_at(list, k);
+        const char *label = strata_json_str(l);
+        if (!label || !*label || strlen(label) != l->length) continue;
+        char dname[STRATA_ATTR_NAME_MAX];
+        if ((size_t)snprintf(dname, sizeof dname, "%s:%s", name, label) >= sizeof dname) continue;
+        if (strata_geo_find(g, STRATA_DETAIL, dname)) continue;
+        int32_t *d = strata_geo_add(ctx, g, STRATA_DETAIL, dname, STRATA_INT, 1);
+        if (!d) return strata_last_status(ctx);
+        d[0] = (int32_t)k;
+    }
+    return STRATA_OK;
+}
 
 static strata_status parse_glb(glb_reader *r, strata_json **doc) {
     const unsigned char *b = r->file;
@@ -557,6 +768,10 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
     strata_geo *g = NULL;
     uint32_t *corners = NULL;
     size_t nprims = 0;
+    custom_attr custom[GLB_MAX_EXTRA];
+    int ncustom = 0, custom_skipped = 0;
+    prim_custom *pc = NULL;
+    size_t npc = 0, cap_pc = 0;
     if ((s = parse_glb(&r, &doc))) goto done;
     r.root = doc;
     if (doc->type != STRATA_JSON_OBJECT) { s = gerr(&r, doc->offset, "JSON root is not an object"); goto done; }
@@ -586,7 +801,7 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
     prims = strata_calloc(plist->length, sizeof *prims);
     if (!prims) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path); goto done; }
     uint64_t total_points = 0, total_corners = 0;
-    int all_nrm = 1, any_uv = 0, any_col = 0, any_alpha = 0;
+    int all_nrm = 1, any_uv = 0, any_col = 0, any_alpha = 0, mask_comps = 0;
     for (size_t i = 0; i < plist->length; i++) {
         /* each primitive costs a few dozen O(log n) key lookups */
         if (i % 4096 == 0 && (s = strata_check_stop(ctx, path))) goto done;
@@ -600,7 +815,63 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
         primitive *p = &prims[nprims];
         if ((s = get_accessor(&r, jp, "POSITION", &p->pos)) || (s = check_format(&r, &p->pos, 1, 0, 0, 3, 3))) goto done;
         const strata_json *jn = strata_json_get(attrs, "NORMAL"), *jt = strata_json_get(attrs, "TEXCOORD_0"),
-                          *jc = strata_json_get(attrs, "COLOR_0"), *ji = strata_json_get(pj, "indices");
+                          *jc = strata_json_get(attrs, "COLOR_0"), *ji = strata_json_get(pj, "indices"),
+                          *jm = strata_json_get(attrs, "COLOR_1");
+        p->extras = strata_json_get(pj, "extras");
+        if (jm) {
+            if ((s = get_accessor(&r, jm, "COLOR_1", &p->mask)) || (s = check_format(&r, &p->mask, 1, 1, 0, 3, 4))) goto done;
+            if (p->mask.count != p->pos.count) {
+                s = gerr(&r, p->mask.json_offset, "COLOR_1 has %zu elements but POSITION has %zu", p->mask.count, p->pos.count);
+                goto done;
+            }
+            p->has_mask = 1;
+            if ((int)p->mask.comps > mask_comps) mask_comps = (int)p->mask.comps;
+        }
+        /* application-specific attributes (spec 3.7.2.1: semantics starting with '_') */
+        for (size_t k = 0; attrs && attrs->type == STRATA_JSON_OBJECT && k < attrs->length; k++) {
+            const char *sem = attrs->keys[k];
+            if (sem[0] != '_' || strata_json_get(attrs, sem) != &attrs->items[k]) continue; /* a repeated key: the first counts */
+            const char *name = custom_name(p->extras, sem);
+            if (!name || !vector_type(&r, &attrs->items[k])) {
+                strata_warn(ctx, "%s: primitive %zu: attribute '%.64s' is not a SCALAR or VECn with a name that fits; skipped", path, i, sem);
+                continue;
+            }
+            char what[80];
+            snprintf(what, sizeof what, "%.64s", sem);
+            accessor acc;
+            if ((s = get_accessor(&r, &attrs->items[k], what, &acc))) goto done;
+            if (acc.count != p->pos.count) {
+                s = gerr(&r, acc.json_offset, "%s has %zu elements but POSITION has %zu", acc.what, acc.count, p->pos.count);
+                goto done;
+            }
+            int id = -1;
+            for (int c = 0; c < ncustom && id < 0; c++)
+                if (!strcmp(custom[c].name, name)) id = c;
+            if (id >= 0) {
+                int taken = 0; /* two semantics of one primitive named alike by strata_names */
+                for (size_t e = npc; e-- > 0 && pc[e].prim == nprims && !taken;) taken = pc[e].id == id;
+                if (taken) continue;
+            }
+            if (id < 0) {
+                if (ncustom == GLB_MAX_EXTRA) { custom_skipped++; continue; }
+                id = ncustom++;
+                snprintf(custom[id].name, sizeof custom[id].name, "%s", name);
+                custom[id].comps = 0;
+                custom[id].data = NULL;
+            }
+            if ((int)acc.comps > custom[id].comps) custom[id].comps = (int)acc.comps;
+            if (npc == cap_pc) {
+                size_t cap = cap_pc ? cap_pc * 2 : 8;
+                prim_custom *q = strata_realloc(pc, cap * sizeof *q);
+                if (!q) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path); goto done; }
+                pc = q;
+                cap_pc = cap;
+            }
+            pc[npc].prim = nprims;
+            pc[npc].id = id;
+            pc[npc].acc = acc;
+            npc++;
+        }
         if (jn) {
             if ((s = get_accessor(&r, jn, "NORMAL", &p->nrm)) || (s = check_format(&r, &p->nrm, 1, 0, 0, 3, 3))) goto done;
             p->has_nrm = 1;
@@ -640,10 +911,16 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
         nprims++;
     }
     if (!nprims) { s = gerr(&r, plist->offset, "the first mesh has no TRIANGLES primitive"); goto done; }
+    if (custom_skipped)
+        strata_warn(ctx, "%s: more than %d application-specific attributes; %d skipped", path, GLB_MAX_EXTRA, custom_skipped);
     /* Accessors may be shared by primitives; cap the output so a small file
-     * cannot expand into a huge mesh by reusing one accessor many times. */
+     * cannot expand into a huge mesh by reusing one accessor many times (the
+     * masks and application-specific attributes count too: each is a float
+     * per component and point, whichever primitives have it). */
+    uint64_t floats_per_point = (uint64_t)mask_comps;
+    for (int c = 0; c < ncustom; c++) floats_per_point += (uint64_t)custom[c].comps;
     if (total_points > UINT32_MAX || total_corners > UINT32_MAX ||
-        total_points * 12 + total_corners * 4 > (uint64_t)len * 8 + (1u << 20)) {
+        total_points * (12 + 4 * floats_per_point) + total_corners * 4 > (uint64_t)len * 8 + (1u << 20)) {
         s = strata_fail(ctx, STRATA_ERR_LIMIT, "%s: primitives reference %llu vertices and %llu indices, too many for a %zu byte file",
                         path, (unsigned long long)total_points, (unsigned long long)total_corners, len);
         goto done;
@@ -686,6 +963,61 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
     float *cd = any_col ? strata_geo_add(ctx, g, STRATA_POINT, "Cd", STRATA_FLOAT, 3) : NULL;
     float *al = any_alpha ? strata_geo_add(ctx, g, STRATA_POINT, "Alpha", STRATA_FLOAT, 1) : NULL;
     if ((all_nrm && !N) || (any_uv && !uv) || (any_col && !cd) || (any_alpha && !al)) { s = strata_last_status(ctx); goto done; }
+    /* COLOR_1 -> "mask", the application-specific attributes, zero-filled
+     * where a primitive has none */
+    float *mask = mask_comps ? strata_geo_add(ctx, g, STRATA_POINT, "mask", STRATA_FLOAT, mask_comps) : NULL;
+    if (mask_comps && !mask) { s = strata_last_status(ctx); goto done; }
+    for (int c = 0; c < ncustom; c++)
+        if (!(custom[c].data = strata_geo_add(ctx, g, STRATA_POINT, custom[c].name, STRATA_FLOAT, custom[c].comps))) {
+            s = strata_last_status(ctx);
+            goto done;
+        }
+    size_t at_pc = 0;
+    base = 0;
+    for (size_t i = 0; i < nprims; i++) {
+        const primitive *p = &prims[i];
+        for (; at_pc < npc && pc[at_pc].prim < i; at_pc++) {}
+        for (int pass = -1; pass < (int)npc; pass++) {
+            const accessor *src;
+            float *dst;
+            int comps;
+            if (pass < 0) {
+                if (!p->has_mask) continue;
+                src = &p->mask, dst = mask, comps = mask_comps;
+            } else {
+                size_t e = at_pc + (size_t)pass;
+                if (e >= npc || pc[e].prim != i) break;
+                src = &pc[e].acc, dst = custom[pc[e].id].data, comps = custom[pc[e].id].comps;
+            }
+            for (size_t v = 0; v < p->pos.count; v++) {
+                if (v % STRATA_IO_POLL == 0 && (s = strata_check_stop(ctx, path))) goto done;
+                for (size_t k = 0; k < src->comps; k++) {
+                    double x = read_component(src, v, k);
+                    if (!isfinite(x) || fabs(x) > FLT_MAX) {
+                        s = gerr(&r, (size_t)(src->data + v * src->stride - file), "%s %zu is not a finite float", src->what, v);
+                        goto done;
+                    }
+                    dst[(size_t)comps * (base + v) + k] = (float)x;
+                }
+            }
+        }
+        base += p->pos.count;
+    }
+    /* channel names from the extras */
+    for (size_t i = 0; i < nprims; i++) {
+        const primitive *p = &prims[i];
+        if (i % 4096 == 0 && (s = strata_check_stop(ctx, path))) goto done;
+        if (!p->extras) continue;
+        if (p->has_mask && (s = read_labels(ctx, g, p->extras, "COLOR_1", "mask", mask_comps))) goto done;
+        const strata_json *masks = strata_json_get(p->extras, "strata_masks");
+        for (size_t k = 0; masks && masks->type == STRATA_JSON_OBJECT && k < masks->length; k++) {
+            const char *sem = masks->keys[k];
+            if (sem[0] != '_') continue;
+            const char *name = custom_name(p->extras, sem);
+            const strata_attr *a = name ? strata_geo_find(g, STRATA_POINT, name) : NULL;
+            if (a && (s = read_labels(ctx, g, p->extras, sem, name, a->components))) goto done;
+        }
+    }
     base = 0;
     for (size_t i = 0; i < nprims; i++) {
         const primitive *p = &prims[i];
@@ -721,6 +1053,7 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
         base += p->pos.count;
     }
 done:
+    strata_free(pc);
     strata_free(corners);
     strata_free(prims);
     strata_json_free(doc);

@@ -103,6 +103,11 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
  * vertex uvs split points where they differ), COLOR_0 (from "Cd"), uint32 indices.
  * Polygons are triangulated. Output is deterministic byte for byte. */
 strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const char *path);
+/* 1 when strata_glb_write writes point attribute a of g beyond P / N / uv /
+ * Cd / Alpha: "mask" (float, as COLOR_1) and float point attributes of 1-4
+ * components named "_<name>" (application-specific attributes "_<NAME>"; of
+ * two names with one upper case, the first). For strata_save's warning. */
+int strata_glb_writes(const strata_geo *g, const strata_attr *a);
 
 /* Attribute conventions of the readers/writers: point "P", "N", "uv" (float x2),
  * "Cd" (float x3, linear 0..1). OBJ/GLB uvs and normals that differ per corner

@@ -2,7 +2,7 @@
  * determinism, hostile containers and JSON.
  * Set STRATA_GLTF_VALIDATOR to a node script that takes .glb paths and exits
  * non-zero on validator errors to also run Khronos' glTF-Validator. */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE /* memmem */
 #include "testutil.h"
 #include "io/io.h"
 #include "io/json.h"
@@ -28,7 +28,7 @@ static strata_geo *cube(strata_context *ctx, int vertex_uv) {
     return g;
 }
 
-static char *validate_paths[8];
+static char *validate_paths[16];
 static int nvalidate;
 
 static void test_round_trip(strata_context *ctx) {
@@ -402,6 +402,102 @@ static strata_status write_op(strata_context *ctx, void *user) {
     return strata_glb_write(ctx, job->g, job->path);
 }
 
+
+/* Material masks (issue 12): "mask" as COLOR_1 with its channel names in the
+ * primitive's extras, "_x" float point attributes as application-specific
+ * attributes, all read back; and a foreign file's "_X" attribute. */
+static void test_masks(strata_context *ctx) {
+    for (int vertex_uv = 0; vertex_uv < 2; vertex_uv++) {
+        strata_geo *g = cube(ctx, vertex_uv), *r = NULL;
+        float *mask = strata_geo_add(ctx, g, STRATA_POINT, "mask", STRATA_FLOAT, 4);
+        float *wet = strata_geo_add(ctx, g, STRATA_POINT, "_wetness", STRATA_FLOAT, 1);
+        float *flow = strata_geo_add(ctx, g, STRATA_POINT, "_FLOW", STRATA_FLOAT, 2);
+        float *clash = strata_geo_add(ctx, g, STRATA_POINT, "_flow", STRATA_FLOAT, 3);
+        int32_t *iattr = strata_geo_add(ctx, g, STRATA_POINT, "_count", STRATA_INT, 1);
+        for (int i = 0; i < 8; i++) {
+            for (int k = 0; k < 4; k++) mask[4 * i + k] = (float)(i + k) / 5.0f - 0.2f; /* some outside [0, 1] */
+            wet[i] = 3.5f * i - 2;
+            flow[2 * i] = (float)i;
+            flow[2 * i + 1] = -1;
+            clash[3 * i] = 9;
+            iattr[i] = i;
+        }
+        static const char *labels[] = {"mask:sand", "mask:moss", "mask:rock", "mask:wet", "_wetness:damp"};
+        for (int k = 0; k < 5; k++) ((int32_t *)strata_geo_add(ctx, g, STRATA_DETAIL, labels[k], STRATA_INT, 1))[0] = k % 4;
+        CHECK(strata_glb_writes(g, strata_geo_find(g, STRATA_POINT, "mask")));
+        CHECK(strata_glb_writes(g, strata_geo_find(g, STRATA_POINT, "_wetness")));
+        CHECK(strata_glb_writes(g, strata_geo_find(g, STRATA_POINT, "_FLOW")));
+        CHECK(!strata_glb_writes(g, strata_geo_find(g, STRATA_POINT, "_flow")));  /* the same semantic, second */
+        CHECK(!strata_glb_writes(g, strata_geo_find(g, STRATA_POINT, "_count"))); /* glTF has no int32 attributes */
+        const char *path = test_path(vertex_uv ? "masks_split.glb" : "masks.glb");
+        CHECK_OK(ctx, strata_glb_write(ctx, g, path));
+        validate_paths[nvalidate++] = strdup(path);
+        size_t n = 0;
+        unsigned char *t = test_slurp(path, &n);
+        CHECK(t && memmem(t, n, "\"COLOR_1\":", 10) && memmem(t, n, "\"_WETNESS\":", 11) && memmem(t, n, "\"_FLOW\":", 8));
+        const char *ex = "\"extras\":{\"strata_masks\":{\"COLOR_1\":[\"sand\",\"moss\",\"rock\",\"wet\"],\"_WETNESS\":[\"damp\"]},"
+                         "\"strata_names\":{\"_WETNESS\":\"_wetness\"}}";
+        CHECK(t && memmem(t, n, ex, strlen(ex)));
+        free(t);
+        CHECK_OK(ctx, strata_glb_read(ctx, path, &r));
+        if (r) {
+            const strata_attr *m = strata_geo_find(r, STRATA_POINT, "mask"), *w = strata_geo_find(r, STRATA_POINT, "_wetness"),
+                              *f = strata_geo_find(r, STRATA_POINT, "_FLOW");
+            CHECK(m && m->components == 4 && w && w->components == 1 && f && f->components == 2);
+            CHECK(!strata_geo_find(r, STRATA_POINT, "_WETNESS"));
+            const float *P0 = strata_geo_P(g), *P1 = strata_geo_P(r);
+            for (size_t v = 0; m && w && f && v < r->npoints; v++) {
+                int i = 0; /* the source point at this position */
+                while (i < 7 && memcmp(P0 + 3 * i, P1 + 3 * v, 12) != 0) i++;
+                for (int k = 0; k < 4; k++) {
+                    float want = mask[4 * i + k] < 0 ? 0 : mask[4 * i + k] > 1 ? 1 : mask[4 * i + k];
+                    CHECK(((const float *)m->data->data)[4 * v + (size_t)k] == want);
+                }
+                CHECK(((const float *)w->data->data)[v] == wet[i]);
+                CHECK(((const float *)f->data->data)[2 * v] == flow[2 * i]);
+            }
+            for (int k = 0; k < 5; k++) {
+                const strata_attr *d = strata_geo_find(r, STRATA_DETAIL, labels[k]);
+                CHECK(d && d->type == STRATA_INT && ((const int32_t *)d->data->data)[0] == k % 4);
+            }
+            strata_geo_release(r);
+        }
+        strata_geo_release(g);
+    }
+
+    /* a foreign file: a ubyte _TEMPERATURE, a MAT2 _M (skipped), COLOR_1 VEC3 */
+    bb bin = {{0}, 0}, glb;
+    tri_bin(&bin, 2, 0);
+    for (int i = 0; i < 3; i++) bin.d[bin.n++] = (unsigned char)(10 * i);
+    bin.d[bin.n++] = 0;
+    for (int i = 0; i < 9; i++) b_f32(&bin, 0.5f);
+    const char *js =
+        "{\"asset\":{\"version\":\"2.0\"},\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"_TEMPERATURE\":2,"
+        "\"_M\":3,\"COLOR_1\":4},\"indices\":1,\"extras\":{\"strata_masks\":{\"COLOR_1\":[\"a\",\"\",7]},"
+        "\"strata_names\":{\"_M\":\"P\"}}}]}],"
+        "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+        "{\"bufferView\":1,\"componentType\":5125,\"count\":3,\"type\":\"SCALAR\"},"
+        "{\"bufferView\":2,\"componentType\":5121,\"count\":3,\"type\":\"SCALAR\"},"
+        "{\"bufferView\":3,\"componentType\":5126,\"count\":3,\"type\":\"MAT2\"},"
+        "{\"bufferView\":3,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"}],"
+        "\"bufferViews\":[{\"buffer\":0,\"byteLength\":36},{\"buffer\":0,\"byteOffset\":36,\"byteLength\":12},"
+        "{\"buffer\":0,\"byteOffset\":48,\"byteLength\":3},{\"buffer\":0,\"byteOffset\":52,\"byteLength\":36}],"
+        "\"buffers\":[{\"byteLength\":88}]}";
+    make_glb(&glb, js, &bin);
+    strata_geo *g = NULL;
+    CHECK_OK(ctx, strata_glb_read(ctx, test_write("foreign.glb", glb.d, glb.n), &g));
+    if (g) {
+        const strata_attr *t = strata_geo_find(g, STRATA_POINT, "_TEMPERATURE"), *m = strata_geo_find(g, STRATA_POINT, "mask");
+        CHECK(t && t->components == 1 && ((const float *)t->data->data)[2] == 20.0f);
+        CHECK(!strata_geo_find(g, STRATA_POINT, "_M"));
+        CHECK(m && m->components == 3 && ((const float *)m->data->data)[4] == 0.5f);
+        size_t details = 0; /* "" and 7 are no labels */
+        for (size_t i = 0; i < g->nattrs; i++) details += g->attrs[i].cls == STRATA_DETAIL;
+        CHECK(strata_geo_find(g, STRATA_DETAIL, "mask:a") && details == 1);
+        strata_geo_release(g);
+    }
+}
+
 static void test_oom(strata_context *ctx) {
     strata_geo *g = cube(ctx, 1);
     const char *path = test_path("oom.glb");
@@ -419,6 +515,7 @@ int main(void) {
     test_split(ctx);
     test_hand_built(ctx);
     test_json(ctx);
+    test_masks(ctx);
     test_oom(ctx);
     const char *validator = getenv("STRATA_GLTF_VALIDATOR");
     if (validator && *validator) {
