@@ -123,6 +123,19 @@ strata_status strata_png_write_rgb8(strata_context *ctx, const char *path, int w
  * the decoded size is checked against the memory cap first. Caller frees *out. */
 strata_status strata_png_read_grey(strata_context *ctx, const char *path, int *width, int *height,
                                    float **out);
+/* One channel of any PNG as floats 0..1 (16-bit precision kept), rows top to
+ * bottom: red, green or blue (a grey image gives its grey for each), alpha (a
+ * channel or a tRNS chunk; 1 without either), or luma as strata_png_read_grey.
+ * The same checks and limits as strata_png_read_grey. Caller frees *out. */
+typedef enum strata_png_channel {
+    STRATA_PNG_LUMA = 0,
+    STRATA_PNG_RED,
+    STRATA_PNG_GREEN,
+    STRATA_PNG_BLUE,
+    STRATA_PNG_ALPHA
+} strata_png_channel;
+strata_status strata_png_read_channel(strata_context *ctx, const char *path, strata_png_channel channel, int *width,
+                                      int *height, float **out);
 
 /* ---- heightmaps ---- */
 typedef struct strata_heightmap_opts {

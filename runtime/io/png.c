@@ -1,6 +1,7 @@
 /* PNG through libpng: 8-bit RGB writing (atomic, byte-deterministic) and a
- * hostile-input-safe reader that turns any PNG colour type into float grey
- * for heightmaps.
+ * hostile-input-safe reader that turns any PNG colour type into one float
+ * channel: grey (Rec. 709 luma) for heightmaps, or red, green, blue or alpha
+ * for painted masks.
  *
  * libpng reports errors by calling the error function, which must not return;
  * ours records the message and longjmps back to the setjmp in the helper that
@@ -44,6 +45,7 @@ typedef struct png_state {
     FILE *fp;
     uint64_t offset;
     char io_message[96];
+    strata_png_channel channel; /* reader: what to extract */
     /* reader buffers, released by the caller */
     unsigned char *image;
     png_bytep *rows;
@@ -218,18 +220,25 @@ static strata_status read_grey_pixels(png_state *st, int *width, int *height) {
      * 16-bit samples are kept as they are (precision for heightmaps). */
     if (colour_type == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(st->png);
     if (colour_type == PNG_COLOR_TYPE_GRAY && bit_depth < 8) png_set_expand_gray_1_2_4_to_8(st->png);
-    /* Alpha is not height: it is dropped whether it is a channel or a tRNS
-     * chunk (which png_set_palette_to_rgb turns into a fourth channel), so a
-     * palette image with transparency reads like the same image without. */
-    if ((colour_type & PNG_COLOR_MASK_ALPHA) || png_get_valid(st->png, st->info, PNG_INFO_tRNS))
+    /* Alpha is not height, nor red, green or blue: unless it is the channel
+     * asked for, it is dropped whether it is a channel or a tRNS chunk (which
+     * png_set_palette_to_rgb turns into a fourth channel), so a palette image
+     * with transparency reads like the same image without. Asked for, a tRNS
+     * chunk becomes an alpha channel (PNG spec 11.3.2.1: the listed colour or
+     * palette entries get its alpha; every other pixel is opaque). */
+    int want_alpha = st->channel == STRATA_PNG_ALPHA;
+    if (want_alpha) {
+        if (png_get_valid(st->png, st->info, PNG_INFO_tRNS)) png_set_tRNS_to_alpha(st->png);
+    } else if ((colour_type & PNG_COLOR_MASK_ALPHA) || png_get_valid(st->png, st->info, PNG_INFO_tRNS)) {
         png_set_strip_alpha(st->png);
+    }
     int passes = png_set_interlace_handling(st->png);
     png_read_update_info(st->png, st->info);
 
     size_t channels = png_get_channels(st->png, st->info);
     size_t sample_bytes = png_get_bit_depth(st->png, st->info) == 16 ? 2 : 1;
     size_t rowbytes = png_get_rowbytes(st->png, st->info);
-    if (channels != 1 && channels != 3)
+    if (channels < 1 || channels > 4 || (!want_alpha && channels != 1 && channels != 3))
         return strata_fail(st->ctx, STRATA_ERR_PARSE, "%s: unsupported PNG layout (%zu channels after conversion)",
                            st->path, channels);
     size_t row_needed, pixels, image_bytes, grey_bytes;
@@ -266,13 +275,22 @@ static strata_status read_grey_pixels(png_state *st, int *width, int *height) {
         const unsigned char *row = st->rows[y];
         float *dst = st->grey + (size_t)y * w;
         for (png_uint_32 x = 0; x < w; x++) {
-            float c[3];
+            float c[4];
             for (size_t k = 0; k < channels; k++) {
                 const unsigned char *p = row + (x * channels + k) * sample_bytes;
                 /* PNG samples are big-endian (PNG spec, section 7.1). */
                 c[k] = sample_bytes == 2 ? (float)((unsigned)p[0] << 8 | p[1]) / 65535.0f : (float)p[0] / 255.0f;
             }
-            dst[x] = channels == 1 ? c[0] : luma(c[0], c[1], c[2]);
+            /* grey (1), grey + alpha (2), RGB (3), RGBA (4): a grey pixel is
+             * its value in red, green and blue; no alpha is opaque */
+            int colour = channels >= 3;
+            switch (st->channel) {
+            case STRATA_PNG_RED: dst[x] = c[0]; break;
+            case STRATA_PNG_GREEN: dst[x] = colour ? c[1] : c[0]; break;
+            case STRATA_PNG_BLUE: dst[x] = colour ? c[2] : c[0]; break;
+            case STRATA_PNG_ALPHA: dst[x] = channels == 2 ? c[1] : channels == 4 ? c[3] : 1.0f; break;
+            default: dst[x] = colour ? luma(c[0], c[1], c[2]) : c[0]; break;
+            }
         }
     }
     *width = (int)w;
@@ -282,6 +300,11 @@ static strata_status read_grey_pixels(png_state *st, int *width, int *height) {
 
 strata_status strata_png_read_grey(strata_context *ctx, const char *path, int *width, int *height,
                                    float **out) {
+    return strata_png_read_channel(ctx, path, STRATA_PNG_LUMA, width, height, out);
+}
+
+strata_status strata_png_read_channel(strata_context *ctx, const char *path, strata_png_channel channel, int *width,
+                                      int *height, float **out) {
     if (!path || !width || !height || !out)
         return strata_fail(ctx, STRATA_ERR_INVALID, "PNG read: missing path or output");
     *out = NULL;
@@ -318,11 +341,11 @@ strata_status strata_png_read_grey(strata_context *ctx, const char *path, int *w
                            (unsigned)w, (unsigned)h, PNG_READ_MAX_SIDE, PNG_READ_MAX_SIDE);
     }
     /* The decoded size, known from IHDR alone: rows of 1 (grey) or 3 (any
-     * colour; alpha is dropped) samples of 1 or 2 bytes, the float grey
+     * colour; alpha is dropped unless it is asked for, then one more) samples of 1 or 2 bytes, the float grey
      * result and the row pointers. Checked against the memory cap before
      * libpng allocates anything; libpng's own side limit then allows just
      * the sides an image of this layout could have under the cap. */
-    int channels = (head[25] & PNG_COLOR_MASK_COLOR) ? 3 : 1;
+    int channels = ((head[25] & PNG_COLOR_MASK_COLOR) ? 3 : 1) + (channel == STRATA_PNG_ALPHA ? 1 : 0);
     int sample = head[24] == 16 ? 2 : 1;
     double pixel_bytes = (double)(channels * sample) + sizeof(float);
     double decode_bytes = (double)w * h * pixel_bytes + (double)h * sizeof(png_bytep);
@@ -358,6 +381,7 @@ strata_status strata_png_read_grey(strata_context *ctx, const char *path, int *w
     st.fp = fp;
     st.offset = 8;
     st.side_limit = side_limit;
+    st.channel = channel;
     st.png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, &st, on_png_error, on_png_warning, &st,
                                       on_png_malloc, on_png_free);
     if (st.png) st.info = png_create_info_struct(st.png);

@@ -419,11 +419,67 @@ static void test_palette_trns(strata_context *ctx) {
     strata_free(grey);
 }
 
+
+/* One channel of RGBA, grey + alpha, 16-bit RGB and palette + tRNS images
+ * (painted masks, issue 12). */
+static void test_channels(strata_context *ctx) {
+    /* 2x2 RGBA: red, green / blue, white at half alpha */
+    static const unsigned char rgba[16] = {255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 255, 128};
+    const char *path = write_raw_png("rgba.png", 2, 2, 8, PNG_COLOR_TYPE_RGB_ALPHA, rgba, 8, NULL, 0);
+    static const strata_png_channel ch[5] = {STRATA_PNG_RED, STRATA_PNG_GREEN, STRATA_PNG_BLUE, STRATA_PNG_ALPHA, STRATA_PNG_LUMA};
+    for (int c = 0; c < 5; c++) {
+        int w = 0, h = 0;
+        float *v = NULL;
+        CHECK_OK(ctx, strata_png_read_channel(ctx, path, ch[c], &w, &h, &v));
+        if (!v || w != 2 || h != 2) { CHECK(0); strata_free(v); continue; }
+        for (int i = 0; i < 4; i++) {
+            const unsigned char *p = rgba + 4 * i;
+            double want = c < 4 ? p[c] / 255.0 : (p[0] == p[1] && p[1] == p[2] ? p[0] / 255.0
+                                                 : 0.2126 * p[0] / 255.0 + 0.7152 * p[1] / 255.0 + 0.0722 * p[2] / 255.0);
+            CHECK_NEAR(v[i], want, 1e-6);
+        }
+        strata_free(v);
+    }
+    /* grey + alpha, 16 bit: grey in r, g and b, alpha from its channel */
+    static const unsigned char ga16[8] = {0x12, 0x34, 0xFF, 0xFF, 0x80, 0x00, 0x00, 0x01};
+    path = write_raw_png("ga16.png", 2, 1, 16, PNG_COLOR_TYPE_GRAY_ALPHA, ga16, 8, NULL, 0);
+    int w = 0, h = 0;
+    float *v = NULL;
+    CHECK_OK(ctx, strata_png_read_channel(ctx, path, STRATA_PNG_BLUE, &w, &h, &v));
+    if (v) { CHECK(v[0] == 0x1234 / 65535.0f && v[1] == 0x8000 / 65535.0f); strata_free(v); v = NULL; }
+    CHECK_OK(ctx, strata_png_read_channel(ctx, path, STRATA_PNG_ALPHA, &w, &h, &v));
+    if (v) { CHECK(v[0] == 1.0f && v[1] == 1 / 65535.0f); strata_free(v); v = NULL; }
+    /* no alpha at all: opaque */
+    static const unsigned char rgb[3] = {10, 20, 30};
+    path = write_raw_png("rgb1.png", 1, 1, 8, PNG_COLOR_TYPE_RGB, rgb, 3, NULL, 0);
+    CHECK_OK(ctx, strata_png_read_channel(ctx, path, STRATA_PNG_ALPHA, &w, &h, &v));
+    if (v) { CHECK(v[0] == 1.0f); strata_free(v); v = NULL; }
+    CHECK_OK(ctx, strata_png_read_channel(ctx, path, STRATA_PNG_GREEN, &w, &h, &v));
+    if (v) { CHECK(v[0] == 20 / 255.0f); strata_free(v); v = NULL; }
+    /* palette + tRNS: the palette entry's alpha */
+    png_color pal[2] = {{0, 0, 255}, {200, 100, 50}};
+    static const png_byte alpha[1] = {51};
+    unsigned char idx[2] = {0, 1};
+    trns_alpha = alpha;
+    trns_count = 1;
+    path = write_raw_png("pal-alpha.png", 2, 1, 8, PNG_COLOR_TYPE_PALETTE, idx, 2, pal, 2);
+    trns_alpha = NULL;
+    trns_count = 0;
+    CHECK_OK(ctx, strata_png_read_channel(ctx, path, STRATA_PNG_ALPHA, &w, &h, &v));
+    if (v) { CHECK(v[0] == 51 / 255.0f && v[1] == 1.0f); strata_free(v); v = NULL; }
+    CHECK_OK(ctx, strata_png_read_channel(ctx, path, STRATA_PNG_RED, &w, &h, &v));
+    if (v) { CHECK(v[0] == 0.0f && v[1] == 200 / 255.0f); strata_free(v); v = NULL; }
+    /* errors name the file */
+    CHECK(strata_png_read_channel(ctx, test_path("missing.png"), STRATA_PNG_RED, &w, &h, &v) == STRATA_ERR_IO &&
+          mentions(ctx, "missing.png") && v == NULL);
+}
+
 int main(void) {
     strata_context *ctx = strata_context_new();
     test_hostile_chunk(ctx);
     test_round_trip(ctx);
     test_palette_trns(ctx);
+    test_channels(ctx);
     test_16bit_grey(ctx);
     test_colour_types(ctx);
     test_malformed(ctx);
