@@ -122,68 +122,83 @@ static int pick_asset(const strata_scatter_rule *r, uint32_t u) {
     return r->assets[r->nassets - 1];
 }
 
-/* ---- spatial hash grid over accepted instances ---- */
+/* ---- spatial hash grid over accepted instances: (x, z) columns ---- */
+typedef struct hslot { uint64_t key; uint32_t head; uint32_t pad; } hslot; /* key 0: empty */
 typedef struct hgrid {
     double cell, inv;
     size_t mask;       /* table size - 1 */
-    uint64_t *keys;    /* cell key | 1 << 63 when used */
-    uint32_t *head;    /* first item of the cell, items chained by next */
-    uint32_t *next;
+    size_t used;       /* occupied slots */
+    hslot *slots;      /* key and head side by side: one cache line per probe */
+    uint32_t *next;    /* items chained per cell */
     const float *pts;  /* 3 floats per item */
     size_t n, cap;
 } hgrid;
 
 static void hgrid_free(hgrid *g) {
-    strata_free(g->keys); strata_free(g->head); strata_free(g->next);
+    strata_free(g->slots); strata_free(g->next);
     memset(g, 0, sizeof *g);
 }
+/* The table starts small and doubles at half load: it holds occupied cells,
+ * far fewer than the candidates, and a small table stays in cache. */
 static int hgrid_init(hgrid *g, double cell, size_t cap, const float *pts) {
     memset(g, 0, sizeof *g);
     g->cell = cell; g->inv = 1.0 / cell; g->pts = pts; g->cap = cap;
-    size_t size = 64;
-    while (size < 2 * cap + 1) size <<= 1;
-    g->mask = size - 1;
-    g->keys = strata_malloc(size * sizeof(uint64_t));
-    g->head = strata_malloc(size * sizeof(uint32_t));
+    g->mask = 1023;
+    g->slots = strata_calloc(g->mask + 1, sizeof(hslot));
     g->next = strata_malloc((cap ? cap : 1) * sizeof(uint32_t));
-    if (!g->keys || !g->head || !g->next) { hgrid_free(g); return -1; }
-    memset(g->keys, 0, size * sizeof(uint64_t));
+    if (!g->slots || !g->next) { hgrid_free(g); return -1; }
     return 0;
 }
-static inline uint64_t cell_key(int64_t x, int64_t y, int64_t z) {
-    return ((uint64_t)(x & 0x1FFFFF) << 42) | ((uint64_t)(y & 0x1FFFFF) << 21) | (uint64_t)(z & 0x1FFFFF) |
-           (1ull << 63);
+static inline uint64_t cell_key(int64_t x, int64_t z) {
+    return ((uint64_t)(x & 0x7FFFFFFF) << 32) | (uint64_t)(uint32_t)z | (1ull << 63);
 }
 static inline size_t cell_slot(const hgrid *g, uint64_t key) {
     uint64_t h = key * 0x9E3779B97F4A7C15ull;
-    size_t s = (size_t)(h >> 20) & g->mask;
-    while (g->keys[s] && g->keys[s] != key) s = (s + 1) & g->mask;
+    size_t s = (size_t)(h >> 32) & g->mask;
+    while (g->slots[s].key && g->slots[s].key != key) s = (s + 1) & g->mask;
     return s;
 }
-static void hgrid_insert(hgrid *g, uint32_t item) {
-    const float *p = g->pts + 3 * (size_t)item;
-    uint64_t key = cell_key((int64_t)floor(p[0] * g->inv), (int64_t)floor(p[1] * g->inv), (int64_t)floor(p[2] * g->inv));
-    size_t s = cell_slot(g, key);
-    if (!g->keys[s]) { g->keys[s] = key; g->next[item] = UINT32_MAX; }
-    else g->next[item] = g->head[s];
-    g->head[s] = item;
-    g->n++;
+static int hgrid_grow(hgrid *g) {
+    size_t old = g->mask + 1;
+    hslot *os = g->slots;
+    hslot *ns = strata_calloc(2 * old, sizeof(hslot));
+    if (!ns) return -1;
+    g->slots = ns;
+    g->mask = 2 * old - 1;
+    for (size_t i = 0; i < old; i++)
+        if (os[i].key) g->slots[cell_slot(g, os[i].key)] = os[i];
+    strata_free(os);
+    return 0;
 }
-/* 1 when an item lies nearer than d to p. */
+static int hgrid_insert(hgrid *g, uint32_t item) {
+    if (2 * (g->used + 1) > g->mask + 1 && hgrid_grow(g)) return -1;
+    const float *p = g->pts + 3 * (size_t)item;
+    uint64_t key = cell_key((int64_t)floor(p[0] * g->inv), (int64_t)floor(p[2] * g->inv));
+    size_t s = cell_slot(g, key);
+    if (!g->slots[s].key) { g->slots[s].key = key; g->next[item] = UINT32_MAX; g->used++; }
+    else g->next[item] = g->slots[s].head;
+    g->slots[s].head = item;
+    g->n++;
+    return 0;
+}
+/* 1 when an item lies nearer than d to p (3D distance). The cells are
+ * columns (x, z), 2d wide as the callers make them: the query's square spans
+ * at most 2 x 2 of them, 4 lookups where cubes of size d take 27, and a lookup
+ * (a hash probe, likely a cache miss) costs more than the few extra distance
+ * tests with the points above or below in the same column (overhangs). */
 static int hgrid_near(const hgrid *g, const float p[3], double d) {
     if (!g->n || d <= 0) return 0;
     double d2 = d * d;
     int64_t lo[3], hi[3];
-    for (int k = 0; k < 3; k++) {
+    for (int k = 0; k < 3; k += 2) {
         lo[k] = (int64_t)floor((p[k] - d) * g->inv);
         hi[k] = (int64_t)floor((p[k] + d) * g->inv);
     }
     for (int64_t x = lo[0]; x <= hi[0]; x++)
-        for (int64_t y = lo[1]; y <= hi[1]; y++)
             for (int64_t z = lo[2]; z <= hi[2]; z++) {
-                size_t s = cell_slot(g, cell_key(x, y, z));
-                if (!g->keys[s]) continue;
-                for (uint32_t i = g->head[s]; i != UINT32_MAX; i = g->next[i]) {
+                size_t s = cell_slot(g, cell_key(x, z));
+                if (!g->slots[s].key) continue;
+                for (uint32_t i = g->slots[s].head; i != UINT32_MAX; i = g->next[i]) {
                     const float *q = g->pts + 3 * (size_t)i;
                     double dx = q[0] - p[0], dy = q[1] - p[1], dz = q[2] - p[2];
                     if (dx * dx + dy * dy + dz * dz < d2) return 1;
@@ -556,7 +571,7 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
         uint32_t *mine_idx = strata_malloc((kept ? kept : 1) * sizeof(uint32_t));
         hgrid own;
         memset(&own, 0, sizeof own);
-        if (!mine || !mine_idx || (R->radius > 0 && hgrid_init(&own, R->radius, kept, mine))) {
+        if (!mine || !mine_idx || (R->radius > 0 && hgrid_init(&own, 2 * R->radius, kept, mine))) {
             strata_free(mine); strata_free(mine_idx);
             s = strata_fail(ctx, STRATA_ERR_NOMEM, "scatter: out of memory");
             goto done;
@@ -572,7 +587,10 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
             if (R->radius > 0 && hgrid_near(&own, x->p, R->radius)) { rm_radius++; continue; }
             memcpy(mine + 3 * nmine, x->p, 12);
             mine_idx[nmine] = pairs[i].v;
-            if (R->radius > 0) hgrid_insert(&own, (uint32_t)nmine);
+            if (R->radius > 0 && hgrid_insert(&own, (uint32_t)nmine)) {
+                s = strata_fail(ctx, STRATA_ERR_NOMEM, "scatter: out of memory");
+                break;
+            }
             nmine++;
         }
         hgrid_free(&own);
@@ -581,12 +599,14 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
         double cell = 0;
         for (int q = r + 1; q < nrules; q++) if (rules[q].avoid && rules[q].avoid[r] > cell) cell = rules[q].avoid[r];
         if (cell > 0) {
-            if (hgrid_init(&grids[r], cell, nmine, mine)) {
+            if (hgrid_init(&grids[r], 2 * cell, nmine, mine)) {
                 strata_free(mine); strata_free(mine_idx);
                 s = strata_fail(ctx, STRATA_ERR_NOMEM, "scatter: out of memory");
                 goto done;
             }
-            for (size_t i = 0; i < nmine; i++) hgrid_insert(&grids[r], (uint32_t)i);
+            for (size_t i = 0; i < nmine; i++)
+                if (hgrid_insert(&grids[r], (uint32_t)i)) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "scatter: out of memory"); break; }
+            if (s) { strata_free(mine_idx); goto done; }
             /* the grid keeps `mine` (freed with the grids below) */
         }
         if (npl + nmine > cap_pl) {
