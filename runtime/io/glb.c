@@ -258,14 +258,20 @@ static int channel_labels(const strata_geo *g, const char *name, int comps, cons
 /* The primitive's extras (spec 3.12: application-specific data, any JSON):
  * "strata_masks" names the channels of COLOR_1 and of application-specific
  * attributes, "strata_names" gives the strata name of an application-specific
- * attribute whose semantic differs from it. Nothing when neither applies. */
-static void extras_json(strata_strbuf *js, const strata_geo *g, const extra_attr *x, size_t n) {
-    int open = 0;
+ * attribute whose semantic differs from it, "strata_color_0": "filler" marks a
+ * white COLOR_0 written only because COLOR_1 needs a COLOR_0. Nothing when
+ * none applies. */
+static void extras_json(strata_strbuf *js, const strata_geo *g, const extra_attr *x, size_t n, int white_cd) {
+    int open = 0, masks = 0;
+    if (white_cd) {
+        strata_strbuf_puts(js, ",\"extras\":{\"strata_color_0\":\"filler\"");
+        open = 1;
+    }
     for (size_t i = 0; i < n; i++) {
         const char *labels[4];
         if (!channel_labels(g, x[i].a->name, x[i].comps, labels)) continue;
-        strata_strbuf_puts(js, open ? "," : ",\"extras\":{\"strata_masks\":{");
-        open = 1;
+        strata_strbuf_puts(js, masks ? "," : open ? ",\"strata_masks\":{" : ",\"extras\":{\"strata_masks\":{");
+        open = masks = 1;
         strata_strbuf_json_string(js, x[i].semantic);
         strata_strbuf_puts(js, ":[");
         for (int k = 0; k < x[i].comps; k++) {
@@ -274,7 +280,7 @@ static void extras_json(strata_strbuf *js, const strata_geo *g, const extra_attr
         }
         strata_strbuf_puts(js, "]");
     }
-    if (open) strata_strbuf_puts(js, "}");
+    if (masks) strata_strbuf_puts(js, "}");
     int names = 0;
     for (size_t i = 0; i < n; i++) {
         if (x[i].colour || strcmp(x[i].semantic, x[i].a->name) == 0) continue;
@@ -325,14 +331,21 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
     /* a separate point/vertex/face "Alpha" makes a 3-component colour VEC4 */
     corner_attr alpha = {NULL, NULL};
     if (cd.a && cd.a->components == 3) find_attr(t, "Alpha", 1, &alpha);
+    extra_attr extra[GLB_MAX_EXTRA];
+    size_t nextra = plan_extras(t, extra);
     int cd_comps = cd.a ? (cd.a->components >= 4 || alpha.a ? 4 : 3) : 0;
+    /* Spec 3.7.2.1 numbers each semantic's sets from 0 without gaps (the
+     * validator's MESH_PRIMITIVE_INDEXED_SEMANTIC_CONTINUITY), so COLOR_1
+     * without "Cd" needs a COLOR_0: white, which leaves a material's base
+     * colour as it is; the extras mark it as filler so that reading the
+     * file back makes no "Cd". */
+    int white_cd = !cd.a && nextra && extra[0].colour;
+    if (white_cd) cd_comps = 3;
     const uint32_t *cp = strata_geo_corners(t);
     size_t nc = t->ncorners;
     const float *P = strata_geo_P(t);
     uint32_t *corner_vertex = strata_malloc(nc * 4), *rep = NULL;
     unsigned char *bin = NULL;
-    extra_attr extra[GLB_MAX_EXTRA];
-    size_t nextra = plan_extras(t, extra);
     strata_strbuf js;
     strata_strbuf_init(&js);
     size_t nv = 0;
@@ -387,6 +400,8 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
             put_f32(o_uv + 8 * v, u[0]);
             put_f32(o_uv + 8 * v + 4, 1.0f - u[1]);
         }
+        if (white_cd)
+            for (int j = 0; j < 3; j++) put_f32(o_cd + 4 * (3 * v + (size_t)j), 1.0f);
         if (cd.a) {
             const float *k = split ? corner_value(&cd, cp, c) : cd.data + (size_t)cd.a->components * v;
             for (int j = 0; j < cd_comps; j++) {
@@ -412,7 +427,7 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
 
     /* JSON (spec 3.1: asset.version is required; 3.5: scenes and nodes) */
     int acc = 0;
-    int a_pos = acc++, a_nrm = acc++, a_uv = uv.a ? acc++ : -1, a_cd = cd.a ? acc++ : -1;
+    int a_pos = acc++, a_nrm = acc++, a_uv = uv.a ? acc++ : -1, a_cd = cd_comps ? acc++ : -1;
     int a_extra = acc;
     acc += (int)nextra;
     int a_idx = acc++;
@@ -428,7 +443,7 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
         strata_strbuf_printf(&js, ":%d", a_extra + (int)i);
     }
     strata_strbuf_printf(&js, "},\"indices\":%d,\"mode\":4", a_idx);
-    extras_json(&js, t, extra, nextra);
+    extras_json(&js, t, extra, nextra, white_cd);
     strata_strbuf_puts(&js, "}]}],\"accessors\":[");
     accessor_json(&js, 1, a_pos, GL_FLOAT, nv, "VEC3", mn, mx);
     accessor_json(&js, 0, a_nrm, GL_FLOAT, nv, "VEC3", NULL, NULL);
@@ -818,6 +833,8 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
                           *jc = strata_json_get(attrs, "COLOR_0"), *ji = strata_json_get(pj, "indices"),
                           *jm = strata_json_get(attrs, "COLOR_1");
         p->extras = strata_json_get(pj, "extras");
+        const char *filler = strata_json_str(strata_json_get(p->extras, "strata_color_0"));
+        if (filler && !strcmp(filler, "filler")) jc = NULL; /* the writer's white COLOR_0 beside a COLOR_1 */
         if (jm) {
             if ((s = get_accessor(&r, jm, "COLOR_1", &p->mask)) || (s = check_format(&r, &p->mask, 1, 1, 0, 3, 4))) goto done;
             if (p->mask.count != p->pos.count) {

@@ -465,6 +465,19 @@ static void test_masks(strata_context *ctx) {
         strata_geo_release(g);
     }
 
+    /* a mask without "Cd": COLOR_1 needs a COLOR_0 (spec 3.7.2.1), a white
+     * filler that reads back as no "Cd" */
+    strata_geo *nc = test_cube(ctx), *rn = NULL;
+    float *nm = strata_geo_add(ctx, nc, STRATA_POINT, "mask", STRATA_FLOAT, 4);
+    for (int i = 0; i < 32; i++) nm[i] = 0.25f;
+    const char *pn = test_path("mask_no_cd.glb");
+    CHECK_OK(ctx, strata_glb_write(ctx, nc, pn));
+    validate_paths[nvalidate++] = strdup(pn);
+    CHECK_OK(ctx, strata_glb_read(ctx, pn, &rn));
+    CHECK(rn && !strata_geo_find(rn, STRATA_POINT, "Cd") && strata_geo_find(rn, STRATA_POINT, "mask"));
+    strata_geo_release(rn);
+    strata_geo_release(nc);
+
     /* a foreign file: a ubyte _TEMPERATURE, a MAT2 _M (skipped), COLOR_1 VEC3 */
     bb bin = {{0}, 0}, glb;
     tri_bin(&bin, 2, 0);
