@@ -229,11 +229,18 @@ static size_t plan_extras(const strata_geo *g, extra_attr *x) {
 }
 
 int strata_glb_writes(const strata_geo *g, const strata_attr *a) {
-    if (a->cls != STRATA_POINT) return 0;
     extra_attr x[GLB_MAX_EXTRA];
     size_t n = plan_extras(g, x);
-    for (size_t i = 0; i < n; i++)
+    for (size_t i = 0; i < n; i++) {
         if (x[i].a == a) return 1;
+        /* a channel label "<attribute>:<label>" of a written attribute goes to the extras */
+        size_t nl = strlen(x[i].a->name);
+        if (a->cls == STRATA_DETAIL && a->type == STRATA_INT && a->components == 1 &&
+            !strncmp(a->name, x[i].a->name, nl) && a->name[nl] == ':' && a->name[nl + 1]) {
+            int32_t v = ((const int32_t *)a->data->data)[0];
+            if (v >= 0 && v < x[i].comps) return 1;
+        }
+    }
     return 0;
 }
 

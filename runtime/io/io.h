@@ -106,7 +106,8 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
 /* 1 when strata_glb_write writes point attribute a of g beyond P / N / uv /
  * Cd / Alpha: "mask" (float, as COLOR_1) and float point attributes of 1-4
  * components named "_<name>" (application-specific attributes "_<NAME>"; of
- * two names with one upper case, the first). For strata_save's warning. */
+ * two names with one upper case, the first), and their channel labels (int
+ * details "<attribute>:<label>", in the extras). For strata_save's warning. */
 int strata_glb_writes(const strata_geo *g, const strata_attr *a);
 
 /* Attribute conventions of the readers/writers: point "P", "N", "uv" (float x2),

@@ -429,6 +429,7 @@ static void test_masks(strata_context *ctx) {
         CHECK(strata_glb_writes(g, strata_geo_find(g, STRATA_POINT, "_FLOW")));
         CHECK(!strata_glb_writes(g, strata_geo_find(g, STRATA_POINT, "_flow")));  /* the same semantic, second */
         CHECK(!strata_glb_writes(g, strata_geo_find(g, STRATA_POINT, "_count"))); /* glTF has no int32 attributes */
+        CHECK(strata_glb_writes(g, strata_geo_find(g, STRATA_DETAIL, "mask:wet")));
         const char *path = test_path(vertex_uv ? "masks_split.glb" : "masks.glb");
         CHECK_OK(ctx, strata_glb_write(ctx, g, path));
         validate_paths[nvalidate++] = strdup(path);
