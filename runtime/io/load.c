@@ -39,9 +39,13 @@ static strata_status refuse_nonfinite(strata_context *ctx, const strata_geo *g, 
     return strata_fail(ctx, STRATA_ERR_INVALID, "%s: geometry has NaN or Inf values; not written", path);
 }
 
-/* Which attributes a format stores (see docs/formats.md). */
-static int stored(const strata_attr *a, int obj, int ply) {
+/* Which attributes a format stores (see docs/formats.md). PLY's and glTF's
+ * writers say for their generic attributes (PLY: every point attribute whose
+ * name is a header word, name tables; glTF: "mask", "_name" and their labels). */
+static int stored(const strata_geo *g, const strata_attr *a, int obj, int ply) {
     const char *n = a->name;
+    if (ply) return strata_ply_writes(g, a);
+    if (!obj && strata_glb_writes(g, a)) return 1;
     if (a->cls == STRATA_DETAIL) return 0;
     if (!strcmp(n, "P")) return 1;
     if (!strcmp(n, "N") || !strcmp(n, "uv")) return a->cls == STRATA_POINT || (!ply && a->cls == STRATA_VERTEX);
@@ -59,7 +63,7 @@ static void warn_dropped(strata_context *ctx, const strata_geo *g, const char *p
     list[0] = 0;
     for (size_t i = 0; i < g->nattrs; i++) {
         const strata_attr *a = &g->attrs[i];
-        if (stored(a, obj, ply)) continue;
+        if (stored(g, a, obj, ply)) continue;
         if (dropped++ < 8 && len < sizeof list - 80)
             len += (size_t)snprintf(list + len, sizeof list - len, "%s%s %s", dropped > 1 ? ", " : "",
                                     strata_attr_class_name(a->cls), a->name);
