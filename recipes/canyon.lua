@@ -44,6 +44,24 @@ local P = S.params {
   near_track = 12,      -- the reduction's importance weight within 10 m of the track (1 farther away)
   near_shells = 12,     -- the reduction's importance weight on the tunnel and the arch
   regularize = 0.01,    -- the reductions' edge length term: even triangles, and the weight acts on flat ground
+  colour = {
+    ao_rays = 64,       -- ambient occlusion rays per point of the game mesh
+    ao_distance = 10,   -- metres an AO ray looks for rock
+    sun = { 0.45, 0.8, 0.4 }, -- the direction towards the sun
+  },
+  vegetation = {
+    seed = 11,
+    trees = 0.012,      -- instances per m^2 where the mask is 1
+    tree_radius = 7,    -- metres between trees
+    shrubs = 0.08,
+    shrub_radius = 2.5,
+    grass = 1.2,
+    grass_radius = 0.45,
+    rocks = 0.25,       -- in crevices
+    rock_radius = 1.2,
+    ivy = 0.35,         -- on walls
+    ivy_radius = 0.9,
+  },
   uv = {
     scale = 0.25,       -- uv units per metre (a texture repeats every 4 m)
     conformal = true,   -- least-squares conformal uv per chart on the even (retopologised) surface
@@ -243,27 +261,113 @@ local game = S.stage("game", { detailed }, function(dense)
   return { mesh = out, dense = uv, report = r, uv = q, transfer = t }
 end)
 
-S.stage("export", { layout, game }, function(l, gm)
-  local g = gm.mesh
+-- colour (report chapter 6): ambient occlusion, a sun and an open-sky term,
+-- the report's mask chain, vertex colours and the material mask channels an
+-- engine blends textures by
+local coloured = S.stage("colour", { game }, function(gm)
+  local g, ao = gm.mesh:normals():ambient_occlusion { rays = P.colour.ao_rays, distance = P.colour.ao_distance, seed = P.seed }
+  g = g:light { sun = P.colour.sun, name = "sun" }
+       -- straight up, 200 m: 0 under the arch and in the tunnel, where AO's 10 m rays may still see sky
+       :light { sun = { 0, 1, 0 }, name = "sky", distance = 200 }
+       :curvature { name = "curvature", smooth = 3 }
+  local ny = g:attr("N"):component(2)
+  local up = ny:clamp(0, 1)
+  local wall = (1 - ny):remap(0.3, 0.6)                        -- 1 on walls and ceilings, 0 on ground flatter than 45 degrees
+  local clear = g:attr "track_mask" * g:attr "plateau_mask"     -- 0 on the paths, 1 four metres away
+  local shells = (g:group_mask "tunnel" + g:group_mask "arch"):clamp(0, 1)
+  -- the report's chain: AO to the power 7, smoothed, times clamp(N.y, 0, 1), minus the walls
+  g = g:smooth_attr(g:attr "ao" ^ 7, { out = "open", iterations = 4 })
+  local open = g:attr "open"
+  local sky = g:attr "sky"
+  local crease = (g:attr "curvature" * -1):remap(0.04, 0.25)     -- concave: crevices and wall feet
+  local masks = {
+    tree = ((open * up:remap(0.88, 0.96) - wall):clamp(0, 1) * sky * clear * (1 - shells)),
+    shrub = ((open:remap(0, 0.6) * up:remap(0.75, 0.9) - wall):clamp(0, 1) * clear * (1 - shells)),
+    grass = ((up:remap(0.7, 0.88) - wall):clamp(0, 1) * clear:remap(0.3, 1) * (1 - shells) * g:attr("sun"):remap(0.1, 0.5)),
+    rock = (crease * (1 - g:attr "ao"):remap(0.15, 0.6) * clear),
+    ivy = (wall * (1 - shells) * sky:remap(0, 1) * clear:remap(0.5, 1)),
+    -- material channels: sand on sunny tops, moss away from the sun, rock on walls, wetness in crevices
+    sand = (up:remap(0.85, 0.97) * g:attr("sun"):remap(0.5, 0.9) * clear),
+    moss = (up:remap(0.5, 0.8) * (1 - g:attr "sun"):remap(0.3, 0.8) * g:attr "ao"),
+    rock_material = wall:max(1 - clear):clamp(0, 1),
+    wet = (crease:max((1 - g:attr "ao"):remap(0.3, 0.8))):clamp(0, 1),
+  }
+  for name, m in pairs(masks) do g = g:set(name .. "_mask", m) end
+  -- vertex colours: rock, then grass on flat ground, sand, moss and the dirt of the paths, darkened by AO
+  local function mix(a, colour, t) return a * (1 - t) + t * colour end
+  local lin = function(hex) return S.color_ramp { { 0, hex } }(0) end
+  local rock = S.color_ramp { { -1, "#6f6458" }, { 1, "#9a8a76" } }(g:attr "curvature" * 8)
+  local albedo = mix(rock, { lin "#56703a" }, (up:remap(0.75, 0.9) * clear))
+  albedo = mix(albedo, { lin "#c2ad84" }, masks.sand * 0.7)
+  albedo = mix(albedo, { lin "#465326" }, masks.moss * 0.6)
+  albedo = mix(albedo, { lin "#7d6650" }, 1 - clear)
+  g = g:set("Cd", albedo * (g:attr "ao" * 0.6 + 0.4))
+  S.log("colour: %d ambient occlusion rays", ao.rays)
+  return g
+end)
+
+-- vegetation and props (report chapter 6.2): the biggest take the best
+-- places and push the smaller away; rocks in crevices, ivy only on walls
+local scattered = S.stage("scatter", { coloured }, function(g)
+  local V = P.vegetation
+  local inst, r = S.scatter(g, {
+    { name = "trees", asset = { { "Pine", 3 }, { "Fir", 2 } }, mask = "tree_mask", ramp = { { 0.2, 0 }, { 0.6, 1 } },
+      density = V.trees, radius = V.tree_radius, priority = 5, align = "world", scale = { 0.8, 1.3 } },
+    { name = "rocks", asset = { { "Boulder", 1 }, { "Stone", 3 } }, mask = "rock_mask", density = V.rocks,
+      radius = V.rock_radius, priority = 4, align = "normal", scale = { 0.5, 1.6 }, avoid = { trees = 2 } },
+    { name = "shrubs", asset = "Bush", mask = "shrub_mask", ramp = { { 0.1, 0 }, { 0.5, 1 } }, density = V.shrubs,
+      radius = V.shrub_radius, priority = 3, align = 0.3, scale = { 0.6, 1.2 }, avoid = { trees = 3, rocks = 1.2 } },
+    { name = "ivy", asset = "Ivy", mask = "ivy_mask", density = V.ivy, radius = V.ivy_radius, priority = 2,
+      align = "normal", scale = { 0.7, 1.3 }, avoid = { rocks = 0.8 } },
+    { name = "grass", asset = { { "Grass", 4 }, { "Flowers", 1 } }, mask = "grass_mask", density = V.grass,
+      radius = V.grass_radius, priority = 1, align = 0.6, scale = { 0.7, 1.2 },
+      avoid = { trees = 1.5, shrubs = 1, rocks = 0.7 } },
+  }, { seed = V.seed, keep = { "group:tunnel", "group:arch", "sky" } })
+  for _, name in ipairs(r.order) do
+    local s = r.rules[name]
+    S.log("scatter %-6s %6d placed of %6d candidates (%.0f expected; %d too close, %d avoided)", name, s.placed,
+          s.candidates, s.expected, s.removed_radius, s.removed_avoid)
+  end
+  return inst
+end)
+
+S.stage("export", { layout, game, coloured, scattered }, function(l, gm, g, inst)
   -- face sources and groups drive the later stages; the interchange formats
-  -- here do not hold them
-  local out = g:remove("source"):remove("group:terrain"):remove("group:tunnel"):remove("group:arch")
-               :remove("track_mask"):remove("plateau_mask"):remove("near_track"):remove("uv_folded")
+  -- here do not hold them. The vertex colours Cd go to COLOR_0, the four
+  -- material masks to COLOR_1 (sand, moss, rock, wet) and AO to _AO.
+  local out = g:pack_masks { r = "sand_mask", g = "moss_mask", b = "rock_material_mask", a = "wet_mask",
+                             labels = { r = "sand", g = "moss", b = "rock", a = "wet" } }
+               :set("_ao", g:attr "ao")
+  local keep = { P = true, N = true, uv = true, Cd = true, mask = true, _ao = true }
   for _, a in ipairs(out:attributes()) do
-    if a.class == "detail" then out = out:remove(a.name) end -- uv records and quality numbers
+    if not keep[a.name] and not a.name:match "^mask:" then out = out:remove(a.name) end
   end
   out:save(S.out "terrain.glb")
-  out:save(S.out "terrain.obj")
+  -- OBJ holds positions, normals, uv (and, as the export issue adds, colours); the masks live in the glTF
+  local obj = out:remove("mask"):remove("_ao")
+  for _, a in ipairs(obj:attributes()) do if a.name:match "^mask:" then obj = obj:remove(a.name) end end
+  obj:save(S.out "terrain.obj")
+  inst:save(S.out "instances.ply")
   -- the layout's own geometry, as OBJ (keeps UVs and face groups) for the next stages and for DCC tools
   for i, t in ipairs(l.targets) do t:save(S.out(("inputs/path_%d.obj"):format(i))) end
   l.subtract[1]:save(S.out "inputs/tunnel.obj")
   l.add[1]:save(S.out "inputs/arch.obj")
-  S.preview(g)
+  local proxies = inst:proxies { styles = {
+    Pine = { shape = "cone", size = { 3.5, 9 }, colour = "#1f3d1c" }, Fir = { shape = "cone", size = { 3, 11 }, colour = "#274a26" },
+    Bush = { shape = "sphere", size = { 1.6, 1.2 }, colour = "#4d6b2a" },
+    Grass = { shape = "cone", size = { 0.25, 0.5 }, colour = "#7a9a3e" }, Flowers = { shape = "cone", size = { 0.25, 0.4 }, colour = "#c9b23a" },
+    Boulder = { shape = "box", size = { 1.2, 0.9 }, colour = "#6e675e" }, Stone = { shape = "box", size = { 0.5, 0.35 }, colour = "#7d766c" },
+    Ivy = { shape = "sphere", size = { 0.8, 0.8 }, colour = "#35541f" },
+  } }
+  S.preview(g, proxies)
   -- with --preview, close-ups of the rock on the dense mesh: the arch and the
   -- plateau's edge, and the canyon where it passes the tunnel under the embankment
   if S.previewing then
     S.view("closeup_arch", gm.dense:crop { min = { -75, -40 }, max = { -5, 30 } }, { azimuth = 210, elevation = 28 })
     S.view("closeup_canyon", gm.dense:crop { min = { -30, -50 }, max = { 40, 20 } }, { azimuth = 40, elevation = 32 })
+    -- the arch and the plateau with their vegetation (the proxies are a mesh: cropped by their faces' centres)
+    local lo, hi = { -75, -30 }, { -5, 40 }
+    S.view("vegetation", g:crop { min = lo, max = hi }, proxies:crop { min = lo, max = hi }, { azimuth = 200, elevation = 30 })
   end
-  S.log("terrain: %s", tostring(g))
+  S.log("terrain: %s; %d instances", tostring(g), inst:point_count())
 end)

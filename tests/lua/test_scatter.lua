@@ -142,6 +142,17 @@ local keep_ok = #h > 10
 for i = 1, #h do if math.abs(h[i] - kx[i]) > 1e-3 then keep_ok = false end end
 T.check(keep_ok, "keep interpolates a point attribute at each instance")
 
+-- a painted mask: a 2x2 image (red green / blue white) read through the grid's uv;
+-- its red channel is 1 in the top-left quarter (red) and 0 in the top-right one (green)
+local painted = S.grid { size = { 40, 40 }, cells = { 40, 40 } }
+  :sample_image("../data/masks_2x2.png", { name = "paint", channel = "r", wrap = "clamp" })
+local pp = S.scatter(painted, { { name = "p", density = 1, mask = "paint" } }, { keep = { "uv" } })
+local puv, tl, tr = pp:attr("uv"):totable(), 0, 0
+for i = 1, #puv, 2 do
+  if puv[i + 1] > 0.5 then if puv[i] < 0.5 then tl = tl + 1 else tr = tr + 1 end end
+end
+T.check(tl > 2 * tr and tr > 0, ("a painted mask: %d instances on red, %d on green"):format(tl, tr))
+
 -- along a curve: every 2 m, the frame's up, n * 36 degrees of roll
 local path = S.curve { { 0, 0, 0 }, { 20, 0, 0 } }
 local beams = path:place { spacing = 2, asset = "Beam", name = "beams", roll = function(n) return n * 36 end }

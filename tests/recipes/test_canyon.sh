@@ -8,7 +8,7 @@ rm -rf "$tmp"; mkdir -p "$tmp"
 
 # the default recipe at its default size, as a user runs it
 check "default run" bash -c "'$bin' run recipes/canyon.lua --out '$tmp/default' --preview > '$tmp/default.log' 2>&1"
-for f in terrain.glb terrain.obj preview.png closeup_arch.png closeup_canyon.png; do check "default writes $f" test -s "$tmp/default/$f"; done
+for f in terrain.glb terrain.obj instances.ply preview.png closeup_arch.png closeup_canyon.png vegetation.png; do check "default writes $f" test -s "$tmp/default/$f"; done
 check "no staging folder left" bash -c "! ls -a '$tmp/default' | grep -q staging"
 # the level is one surface: the extrusion's walls and bottom are gone (open edges
 # only along the level's border), no NaN
@@ -18,6 +18,10 @@ check "walls and bottom removed" "$bin" run tests/recipes/check_canyon.lua --qui
 # the game mesh (issue 11): the budget, UVs, manifold, open edges only on the border
 check "game mesh: budget, uv, manifold" "$bin" run tests/recipes/check_game.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.glb"
 check "obj keeps the uv (vt)" grep -q "^vt " "$tmp/default/terrain.obj"
+# colour and scatter (issue 12): every rule placed some, no tree on a wall, in
+# the tunnel, on the arch or under anything; ivy on walls; colours and masks in the glTF
+check "instances: trees on open flat ground, ivy on walls" "$bin" run tests/recipes/check_scatter.lua --quiet --out "$tmp/chk" -p instances="$tmp/default/instances.ply" -p terrain="$tmp/default/terrain.glb"
+check "colour and scatter logged" grep -q "scatter trees" "$tmp/default.log"
 # UV quality on every source (the recipe logs it): stretch p95 <= 2, no flipped triangles
 for src in terrain tunnel arch; do
   check "uv quality: $src" awk -v s="$src" '$2 == "uv" && $3 == s { found = 1; p95 = $8; sub(",", "", p95); if (p95 + 0 > 2 || $9 + 0 != 0) bad = 1 }
@@ -43,7 +47,7 @@ small=(-p size=80 -p cells=40 -p voxel=1 --preview --quiet)
 "$bin" run recipes/canyon.lua --out "$tmp/t2" -p seed=3 --threads 2 "${small[@]}"
 "$bin" run recipes/canyon.lua --out "$tmp/t2b" -p seed=3 --threads 2 "${small[@]}"
 "$bin" run recipes/canyon.lua --out "$tmp/s4" -p seed=4 --threads 2 "${small[@]}"
-for f in terrain.glb terrain.obj preview.png; do
+for f in terrain.glb terrain.obj instances.ply preview.png; do
   check "$f identical for --threads 1 and 2" cmp -s "$tmp/t1/$f" "$tmp/t2/$f"
   check "$f identical run to run" cmp -s "$tmp/t2/$f" "$tmp/t2b/$f"
 done
