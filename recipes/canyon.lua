@@ -80,6 +80,15 @@ for _, k in ipairs { "budget", "retopo" } do
   end
 end
 
+-- the vegetation's densities and distances, checked before the long stages run
+for _, k in ipairs { "trees", "tree_radius", "shrubs", "shrub_radius", "grass", "grass_radius", "rocks", "rock_radius",
+                     "ivy", "ivy_radius" } do
+  local v = P.vegetation[k]
+  if type(v) ~= "number" or not (v >= 0) or v == math.huge then
+    S.error(("parameter vegetation.%s must be a number >= 0, got %s"):format(k, tostring(v)))
+  end
+end
+
 local layout = S.stage("layout", function()
   -- the terrain reaches a few metres past the level on every side and is
   -- cropped after meshing, so the level's border is plain ground, not the rim

@@ -161,7 +161,9 @@ floats interpolated, face values from the triangle), e.g. `"group:tunnel"`.]],
     for i = 1, #rules do
       local rule = rules[i]
       if type(rule) ~= "table" or core.typeof(rule) then scatter_error(who, "rule %d must be a table", i) end
-      local x = R.parse(rule_op, rule)
+      -- the messages name the rule: "S.scatter: rule 2 ('shrubs'): option 'density' ..."
+      local label = type(rule.name) == "string" and (" ('" .. rule.name .. "')") or ""
+      local x = R.parse(setmetatable({ display = who .. ": rule " .. i .. label }, { __index = rule_op }), rule)
       if by_name[x.name] then scatter_error(who, "two rules are named %q", x.name) end
       x.index = i
       by_name[x.name] = x
