@@ -3,15 +3,7 @@
 -- slope and height, the inputs of the mask chain that the Array maths does not
 -- cover ("AO to the power 7, smoothed, times clamp(N.y, 0, 1), minus the walls").
 local R = require "strata.registry"
-local core = require "strata.core"
 
--- what smooth_attr smooths: a point attribute's name or an Array (one element per point)
-R.types.attr_source = function(_, v)
-  if type(v) == "string" or core.typeof(v) == "Array" then return v end
-  return nil, "must be a point attribute name or a strata.Array with one element per point"
-end
-R.type_doc.attr_source = "string|Array"
-R.lua_type.attr_source = "string|strata.Array"
 R.lua_type["Mesh|Array"] = "strata.Mesh|strata.Array"
 
 R.op {
@@ -35,7 +27,7 @@ components are smoothed per component (a vector is not renormalised).
 Int attributes (ids, groups) are refused. About `iterations * strength` sets
 the reach: the values spread over roughly `sqrt(iterations * strength)` edges.]],
   args = {
-    { "attr", "attr_source", doc = "the float point attribute's name, or a float Array with one element per point" },
+    { "attr", "point_mask", doc = "the float point attribute's name, or a float Array with one element per point" },
   },
   options = {
     { "iterations", "integer", 10, min = 0, max = 100000, doc = "smoothing sweeps (0 returns the values unchanged)" },

@@ -3,7 +3,6 @@
 -- to the reduced one.
 local R = require "strata.registry"
 local core = require "strata.core"
-require "strata.ops_noise" -- the point_mask type (weight)
 
 R.op {
   kind = "Mesh", name = "reduce",

@@ -5,13 +5,6 @@
 local R = require "strata.registry"
 local core = require "strata.core"
 
--- one channel of pack_masks: a point attribute's name or an Array (one element per point)
-R.types.mask_channel = function(_, v)
-  if type(v) == "string" or core.typeof(v) == "Array" then return v end
-  return nil, "must be a point attribute name or a strata.Array with one element per point"
-end
-R.type_doc.mask_channel = "string|Array"
-R.lua_type.mask_channel = "string|strata.Array"
 
 -- pack_masks' labels: {r = "sand", a = "wet"}
 R.types.mask_labels = function(_, v)
@@ -45,10 +38,10 @@ engine material knows which channel is which. A new pack replaces the labels
 of an older one of the same name. Labels are printable ASCII without spaces.]],
   options = {
     { "name", "string", "mask", doc = "the point attribute to write" },
-    { "r", "mask_channel", doc = "the red channel: a point attribute name or an Array" },
-    { "g", "mask_channel", doc = "the green channel" },
-    { "b", "mask_channel", doc = "the blue channel" },
-    { "a", "mask_channel", doc = "the alpha channel" },
+    { "r", "point_mask", doc = "the red channel: a point attribute name or an Array" },
+    { "g", "point_mask", doc = "the green channel" },
+    { "b", "point_mask", doc = "the blue channel" },
+    { "a", "point_mask", doc = "the alpha channel" },
     { "labels", "mask_labels", doc = "channel labels {r = \"sand\", ...}: override the attribute names, name Arrays" },
   },
   check = function(o)

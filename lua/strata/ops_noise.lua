@@ -240,12 +240,6 @@ R.type_doc.displace_along = '"N"|{x, y, z}'
 R.lua_type.displace_along = "string|number[]"
 
 -- one float per point: an Array or the name of a point attribute
-R.types.point_mask = function(_, v)
-  if core.typeof(v) == "Array" or type(v) == "string" then return v end
-  return nil, "must be a strata.Array or a point attribute name"
-end
-R.type_doc.point_mask = "Array|string"
-R.lua_type.point_mask = "strata.Array|string"
 
 -- where to sample: a geometry (its P) or a vec3 Array as they are; a list of
 -- {x, y, z} flattened to {x1, y1, z1, x2, ...} (the C side reads 3n numbers)

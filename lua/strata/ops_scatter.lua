@@ -105,7 +105,7 @@ from 0, returning degrees: the report's `n * 36`).]],
   options = {
     { "name", "string", required = true, pattern = NAME_PATTERN, pattern_doc = NAME_DOC, doc = "the rule's name (the instances' `rule`)" },
     { "asset", "any", doc = 'what to place: a name, a list of names, a list of {name, weight} or {name = weight} (default: the rule\'s name)' },
-    { "mask", "any", doc = "a float point attribute's name or an Array (one value per point): where the rule places (default 1 everywhere)" },
+    { "mask", "point_mask", doc = "a float point attribute's name or an Array (one value per point): where the rule places (default 1 everywhere)" },
     { "ramp", "any", doc = "an S.ramp (or its list of keys) the mask goes through before the clamp to [0, 1]" },
     { "density", "number", required = true, min = 0, unit = "1/m^2", doc = "instances per square metre where the ramped mask is 1" },
     { "radius", "number", 0, min = 0, unit = "m", doc = "least distance between two instances of this rule" },

@@ -225,6 +225,12 @@ checkers.Points = userdata("Points")
 checkers.Geometry = userdata("Mesh", "Points", "Curve")
 checkers.Volume = userdata("Volume")
 checkers.Array = userdata("Array")
+-- one value per point: a point attribute's name or a strata.Array (masks,
+-- weights, channels; the C side reads it with strata_lua_point_floats)
+checkers.point_mask = function(_, v)
+  if core.typeof(v) == "Array" or type(v) == "string" then return v end
+  return nil, "must be a strata.Array or a point attribute name"
+end
 -- a mesh or a list of meshes (copied into a plain list)
 checkers.Meshes = function(_, v)
   if core.typeof(v) == "Mesh" then return { v } end
@@ -252,7 +258,7 @@ local type_doc = {
   outpath = "path", vec2 = "number|{x, y}", vec3 = "number|{x, y, z}", vec4 = "number|{4 numbers}",
   numbers = "{numbers}", points = "{{x, y, z}...}", list = "list", table = "table",
   ["function"] = "function", any = "any", Mesh = "Mesh", Curve = "Curve", Points = "Points",
-  Geometry = "Geometry", Volume = "Volume", Array = "Array", Meshes = "Mesh|{Mesh...}",
+  Geometry = "Geometry", Volume = "Volume", Array = "Array", Meshes = "Mesh|{Mesh...}", point_mask = "Array|string",
 }
 local lua_type = {
   number = "number", integer = "integer", boolean = "boolean", string = "string", path = "string",
@@ -260,7 +266,7 @@ local lua_type = {
   numbers = "number[]", points = "number[][]", list = "any[]", table = "table",
   ["function"] = "function", any = "any", Mesh = "strata.Mesh", Curve = "strata.Curve",
   Points = "strata.Points", Geometry = "strata.Geometry", Volume = "strata.Volume",
-  Array = "strata.Array", Meshes = "strata.Mesh|strata.Mesh[]", table_list = "table[]",
+  Array = "strata.Array", Meshes = "strata.Mesh|strata.Mesh[]", table_list = "table[]", point_mask = "strata.Array|string",
 }
 R.type_doc, R.lua_type = type_doc, lua_type
 

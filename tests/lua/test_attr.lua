@@ -155,7 +155,7 @@ T.raises(function() ints:smooth_attr("id") end, "attribute 'id' holds integers",
 T.raises(function() ints:smooth_attr(ints:attr("id")) end, "the Array holds integers", "int Array")
 T.raises(function() box:smooth_attr("uv") end, "attribute 'uv' is a vertex attribute", "a vertex attribute")
 T.raises(function() m:smooth_attr(S.array(3, 1)) end, "the Array has 3 values but the mesh has", "wrong length")
-T.raises(function() m:smooth_attr(5) end, "mesh:smooth_attr: argument 1 (attr) must be a point attribute name or a strata.Array", "a number")
+T.raises(function() m:smooth_attr(5) end, "mesh:smooth_attr: argument 1 (attr) must be a strata.Array or a point attribute name", "a number")
 T.raises(function() m:smooth_attr("v", { strength = 2 }) end, "mesh:smooth_attr: option 'strength' must be from 0 to 1", "strength")
 T.raises(function() m:smooth_attr("v", { iterations = -1 }) end, "option 'iterations'", "iterations")
 T.raises(function() m:smooth_attr("v", { out = "" }) end, "mesh:smooth_attr: option 'out': attribute name", "empty out")
