@@ -352,6 +352,8 @@ int luaopen_strata_core(lua_State *L) {
     strata_lua_open_attr(L);
     strata_lua_open_image(L);
     strata_lua_open_scatter(L);
+    strata_lua_open_export(L);
+    strata_lua_open_tiles(L);
     lua_pushliteral(L, STRATA_VERSION);
     lua_setfield(L, -2, "version");
     /* C limits the registry's declarations quote (lua/strata/ops_*.lua) */

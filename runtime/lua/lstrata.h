@@ -110,6 +110,8 @@ void strata_lua_open_color(lua_State *L);   /* l_color.c: ambient occlusion, sun
 void strata_lua_open_attr(lua_State *L);    /* l_attr.c: attribute maths over the mesh (smoothing, curvature, slope) */
 void strata_lua_open_image(lua_State *L);   /* l_image.c: painted masks (an image read through the UVs), mask packing */
 void strata_lua_open_scatter(lua_State *L); /* l_scatter.c: rule-based scattering, curve placement, proxies */
+void strata_lua_open_export(lua_State *L);  /* l_export.c: engine exports (instances, T3D, glTF instancing, USD) */
+void strata_lua_open_tiles(lua_State *L);   /* l_tiles.c: cutting a level into tiles */
 
 /* ---- what a recipe may load and touch (l_sandbox.c) ---- */
 typedef struct strata_sandbox {
