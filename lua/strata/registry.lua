@@ -27,6 +27,7 @@ R.kinds = {
   { id = "S.profile", title = "Profiles", module = true, prefix = "S.profile." },
   { id = "S.volume", title = "Volume functions", module = true, prefix = "S.volume." },
   { id = "S.noise", title = "Noise functions", module = true, prefix = "S.noise." },
+  { id = "S.export", title = "Export functions", module = true, prefix = "S.export." },
   { id = "Geometry", title = "Geometry (meshes, points and curves)", var = "g", lua = "strata.Geometry" },
   { id = "Mesh", title = "strata.Mesh", var = "m", base = "Geometry", lua = "strata.Mesh" },
   { id = "Points", title = "strata.Points", var = "p", base = "Geometry", lua = "strata.Points" },
