@@ -785,6 +785,46 @@ strata_status strata_scatter_orient(strata_context *ctx, strata_geo *points) {
     return STRATA_OK;
 }
 
+strata_status strata_instances_resolve(strata_context *ctx, const strata_geo *points, const strata_asset_spec *specs,
+                                       int nspecs, uint64_t seed, float *q, float *pos, float *scale_out) {
+    const strata_attr *up = strata_geo_find(points, STRATA_POINT, "up");
+    const strata_attr *roll = strata_geo_find(points, STRATA_POINT, "roll");
+    const strata_attr *sc = strata_geo_find(points, STRATA_POINT, "scale");
+    const strata_attr *as = strata_geo_find(points, STRATA_POINT, "asset");
+    if (!up || up->type != STRATA_FLOAT || up->components != 3 || !roll || roll->type != STRATA_FLOAT ||
+        roll->components != 1 || !as || as->type != STRATA_INT || as->components != 1)
+        return strata_fail(ctx, STRATA_ERR_INVALID,
+                           "instances: the points need up (float x3), roll (float x1) and asset (int x1), as S.scatter makes them");
+    if (sc && (sc->type != STRATA_FLOAT || sc->components != 1)) sc = NULL;
+    const float *P = strata_geo_P(points), *U = up->data->data, *Rl = roll->data->data;
+    const int32_t *A = as->data->data;
+    for (size_t i = 0; i < points->npoints; i++) {
+        int a = A[i];
+        if (a < 0 || a >= nspecs)
+            return strata_fail(ctx, STRATA_ERR_INVALID, "instances: instance %zu has asset %d, which the asset table does not have", i, a);
+        const strata_asset_spec *x = specs + a;
+        double t[3] = {U[3 * i], U[3 * i + 1], U[3 * i + 2]};
+        normalize3(t);
+        if (!(t[0] * t[0] + t[1] * t[1] + t[2] * t[2] > 0.5)) { t[0] = 0; t[1] = 1; t[2] = 0; }
+        if (!isfinite(Rl[i])) return strata_fail(ctx, STRATA_ERR_INVALID, "instances: roll of instance %zu is not finite", i);
+        double qa[4], qr[4], qar[4], qf[4], h = 0.5 * Rl[i] * PI_D / 180.0, sh = sin(h);
+        shortest_arc(x->up, t, qa);
+        qr[0] = x->up[0] * sh; qr[1] = x->up[1] * sh; qr[2] = x->up[2] * sh; qr[3] = cos(h);
+        qmul(qa, qr, qar);
+        qmul(qar, x->offset, qf);
+        double l = sqrt(qf[0] * qf[0] + qf[1] * qf[1] + qf[2] * qf[2] + qf[3] * qf[3]);
+        for (int k = 0; k < 4; k++) q[4 * i + k] = (float)(qf[k] / l);
+        for (int k = 0; k < 3; k++) pos[3 * i + k] = (float)(P[3 * i + k] + x->pivot * t[k]);
+        double s0 = sc ? ((const float *)sc->data->data)[i] : 1.0, u = 0;
+        if (x->scale_max != x->scale_min) {
+            uint64_t key = strata_hash_bytes(P + 3 * i, 12, seed);
+            u = u01(strata_philox(seed, key, (uint64_t)a).v[0]);
+        }
+        scale_out[i] = (float)(s0 * (x->scale_min + (x->scale_max - x->scale_min) * u));
+    }
+    return STRATA_OK;
+}
+
 /* ---- proxies ---- */
 typedef struct shape { int np, nt; double p[32][3]; int t[64][3]; } shape;
 
@@ -906,5 +946,22 @@ strata_status strata_scatter_proxies(strata_context *ctx, const strata_geo *poin
 done:
     strata_free(sh); strata_free(V); strata_free(C); strata_free(T);
     strata_geo_release(g);
+    return s;
+}
+
+strata_status strata_proxy_mesh(strata_context *ctx, const strata_proxy_style *style, const double up[3], strata_geo **out) {
+    *out = NULL;
+    strata_geo *one = strata_geo_new(STRATA_POINTS, 1);
+    if (!one) return strata_fail(ctx, STRATA_ERR_NOMEM, "proxy: out of memory");
+    float *q = strata_geo_add(ctx, one, STRATA_POINT, "orient", STRATA_FLOAT, 4);
+    strata_status s = q ? STRATA_OK : strata_last_status(ctx);
+    if (!s) {
+        static const double Y[3] = {0, 1, 0};
+        double qa[4];
+        shortest_arc(Y, up, qa);
+        for (int k = 0; k < 4; k++) q[k] = (float)qa[k];
+        s = strata_scatter_proxies(ctx, one, style, 1, out);
+    }
+    strata_geo_release(one);
     return s;
 }

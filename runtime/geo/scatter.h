@@ -96,6 +96,27 @@ typedef struct strata_place_opts {
 strata_status strata_place_along(strata_context *ctx, const strata_geo *curve, const strata_place_opts *o,
                                  const char *rule_name, const char *const *asset_names, strata_geo **out);
 
+/* An asset's placement (the asset table of the export issue, FORMATS.md):
+ * the axis of the asset's own space that goes onto the instance's `up`, a
+ * rotation applied to the asset first (a fix-up of how it was modelled), a
+ * pivot offset in metres along `up` (negative sinks it) and a scale range. */
+typedef struct strata_asset_spec {
+    double up[3];         /* unit vector, asset space */
+    double offset[4];     /* unit quaternion (x, y, z, w) applied before everything */
+    double pivot;
+    double scale_min, scale_max;
+} strata_asset_spec;
+
+/* For every instance of `points` (attributes P, up, roll, scale, asset, id):
+ *   orient = q_align(a -> up) * q_roll(a, roll) * offset    (a: the asset's up axis)
+ *   P'     = P + pivot * up
+ *   scale' = scale * (min + (max - min) * u),  u from the RNG keyed by the
+ *            instance's position bits and `seed` (so a tile gets the same value)
+ * into q (4 floats each), pos (3) and scale_out (1). specs indexed by the
+ * "asset" attribute; an instance whose asset has no spec is an error. */
+strata_status strata_instances_resolve(strata_context *ctx, const strata_geo *points, const strata_asset_spec *specs,
+                                       int nspecs, uint64_t seed, float *q, float *pos, float *scale_out);
+
 /* Recomputes "orient" from "up" and "roll" (after a recipe set its own roll). */
 strata_status strata_scatter_orient(strata_context *ctx, strata_geo *points);
 
@@ -112,6 +133,10 @@ typedef struct strata_proxy_style {
  * by orient, scale and P: cones for trees, spheres for shrubs, boxes for rocks. */
 strata_status strata_scatter_proxies(strata_context *ctx, const strata_geo *points, const strata_proxy_style *styles,
                                      int nstyles, strata_geo **out);
+
+/* One proxy shape in an asset's own space, standing along `up` (unit),
+ * coloured; what an export uses as the asset's mesh when it has no file. */
+strata_status strata_proxy_mesh(strata_context *ctx, const strata_proxy_style *style, const double up[3], strata_geo **out);
 
 #ifdef __cplusplus
 }

@@ -301,22 +301,72 @@ static void extras_json(strata_strbuf *js, const strata_geo *g, const extra_attr
     if (open) strata_strbuf_puts(js, "}");
 }
 
-static void accessor_json(strata_strbuf *js, int first, int view, int ctype, size_t count, const char *type,
-                          const float *mn, const float *mx) {
-    strata_strbuf_printf(js, "%s{\"bufferView\":%d,\"componentType\":%d,\"count\":%zu,\"type\":\"%s\"", first ? "" : ",",
-                         view, ctype, count, type);
+/* ---- the writer: a scene built mesh by mesh into one BIN buffer ----
+ * Every mesh's arrays go into one buffer, each in its own bufferView with one
+ * accessor (spec 3.6); views start at multiples of 4 (every element here is a
+ * multiple of 4 bytes, spec 3.6.2.4). Nodes reference meshes, optionally with
+ * EXT_mesh_gpu_instancing (Khronos extension: TRANSLATION / ROTATION / SCALE
+ * accessors, one element per instance, applied as T * R * S before the node). */
+typedef struct glb_builder {
+    strata_strbuf meshes, accessors, views, nodes;
+    int nmeshes, naccessors, nviews, nnodes, instancing;
+    unsigned char *bin;
+    size_t len, cap;
+} glb_builder;
+
+static void builder_init(glb_builder *b) {
+    memset(b, 0, sizeof *b);
+    strata_strbuf_init(&b->meshes); strata_strbuf_init(&b->accessors);
+    strata_strbuf_init(&b->views); strata_strbuf_init(&b->nodes);
+}
+static void builder_free(glb_builder *b) {
+    strata_strbuf_free(&b->meshes); strata_strbuf_free(&b->accessors);
+    strata_strbuf_free(&b->views); strata_strbuf_free(&b->nodes);
+    strata_free(b->bin);
+    memset(b, 0, sizeof *b);
+}
+static int builder_failed(const glb_builder *b) {
+    return b->meshes.failed || b->accessors.failed || b->views.failed || b->nodes.failed;
+}
+/* Room for `bytes` more (the caller checks the 4 GiB limit first); NULL on OOM. */
+static unsigned char *bin_grow(glb_builder *b, size_t bytes) {
+    if (b->len + bytes > b->cap) {
+        size_t cap = b->cap ? b->cap : 1 << 16;
+        while (cap < b->len + bytes) cap *= 2;
+        unsigned char *n = strata_realloc(b->bin, cap);
+        if (!n) return NULL;
+        b->bin = n;
+        b->cap = cap;
+    }
+    unsigned char *p = b->bin + b->len;
+    b->len += bytes;
+    return p;
+}
+/* A view over the last `bytes` of the buffer and one accessor on it; returns the accessor. */
+static int add_accessor(glb_builder *b, size_t bytes, int target, int ctype, size_t count, const char *type,
+                        const float *mn, const float *mx) {
+    strata_strbuf_printf(&b->views, "%s{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu", b->nviews ? "," : "",
+                         b->len - bytes, bytes);
+    if (target) strata_strbuf_printf(&b->views, ",\"target\":%d", target);
+    strata_strbuf_puts(&b->views, "}");
+    strata_strbuf_printf(&b->accessors, "%s{\"bufferView\":%d,\"componentType\":%d,\"count\":%zu,\"type\":\"%s\"",
+                         b->naccessors ? "," : "", b->nviews, ctype, count, type);
     if (mn) {
         /* the exact value of each float, so min/max match the data bit for bit */
-        strata_strbuf_puts(js, ",\"min\":[");
-        for (int j = 0; j < 3; j++) { if (j) strata_strbuf_puts(js, ","); strata_strbuf_double(js, (double)mn[j]); }
-        strata_strbuf_puts(js, "],\"max\":[");
-        for (int j = 0; j < 3; j++) { if (j) strata_strbuf_puts(js, ","); strata_strbuf_double(js, (double)mx[j]); }
-        strata_strbuf_puts(js, "]");
+        strata_strbuf_puts(&b->accessors, ",\"min\":[");
+        for (int j = 0; j < 3; j++) { if (j) strata_strbuf_puts(&b->accessors, ","); strata_strbuf_double(&b->accessors, (double)mn[j]); }
+        strata_strbuf_puts(&b->accessors, "],\"max\":[");
+        for (int j = 0; j < 3; j++) { if (j) strata_strbuf_puts(&b->accessors, ","); strata_strbuf_double(&b->accessors, (double)mx[j]); }
+        strata_strbuf_puts(&b->accessors, "]");
     }
-    strata_strbuf_puts(js, "}");
+    strata_strbuf_puts(&b->accessors, "}");
+    b->nviews++;
+    return b->naccessors++;
 }
 
-strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const char *path) {
+/* Appends mesh g as glTF mesh number *index (its name when not NULL). */
+static strata_status add_mesh(strata_context *ctx, glb_builder *b, const strata_geo *g, const char *path,
+                              const char *name, int *index) {
     if (g->kind != STRATA_MESH || g->nfaces == 0)
         return strata_fail(ctx, STRATA_ERR_INVALID, "%s: glTF export needs a mesh with at least one face", path);
     if (strata_geo_has_nonfinite(g, 1))
@@ -352,9 +402,6 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
     size_t nc = t->ncorners;
     const float *P = strata_geo_P(t);
     uint32_t *corner_vertex = strata_malloc(nc * 4), *rep = NULL;
-    unsigned char *bin = NULL;
-    strata_strbuf js;
-    strata_strbuf_init(&js);
     size_t nv = 0;
     if (!corner_vertex) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path); goto done; }
     int split = N.a->cls != STRATA_POINT || (uv.a && uv.a->cls != STRATA_POINT) || (cd.a && cd.a->cls != STRATA_POINT) ||
@@ -367,7 +414,6 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
         nv = t->npoints;
         memcpy(corner_vertex, cp, nc * 4);
     }
-    /* buffer layout: every element is a multiple of 4 bytes, so every view stays aligned (spec 3.6.2.4) */
     size_t sz_pos = nv * 12, sz_nrm = nv * 12, sz_uv = uv.a ? nv * 8 : 0, sz_cd = nv * 4 * (size_t)cd_comps,
            sz_idx = nc * 4;
     uint64_t total = (uint64_t)sz_pos + sz_nrm + sz_uv + sz_cd + sz_idx;
@@ -375,14 +421,20 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
         extra[i].size = nv * 4 * (size_t)extra[i].comps;
         total += extra[i].size;
     }
-    if (total > (uint64_t)UINT32_MAX - (1u << 20)) {
+    if (total + b->len > (uint64_t)UINT32_MAX - (1u << 20)) {
         s = strata_fail(ctx, STRATA_ERR_LIMIT, "%s: %llu bytes of mesh data exceed the 4 GiB GLB limit", path,
-                        (unsigned long long)total);
+                        (unsigned long long)(total + b->len));
         goto done;
     }
-    bin = strata_malloc((size_t)total);
-    if (!bin) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory for %llu bytes", path, (unsigned long long)total); goto done; }
-    unsigned char *o_pos = bin, *o_nrm = o_pos + sz_pos, *o_uv = o_nrm + sz_nrm, *o_cd = o_uv + sz_uv, *o_idx = o_cd + sz_cd;
+    if ((s = strata_check_memory(ctx, path, (double)total * 2, NULL))) goto done;
+    size_t base = b->len;
+    if (!bin_grow(b, (size_t)total)) {
+        s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory for %llu bytes", path, (unsigned long long)total);
+        goto done;
+    }
+    b->len = base; /* the views below claim the bytes one array at a time */
+    unsigned char *o_pos = b->bin + base, *o_nrm = o_pos + sz_pos, *o_uv = o_nrm + sz_nrm, *o_cd = o_uv + sz_uv,
+                  *o_idx = o_cd + sz_cd;
     for (size_t i = 0; i < nextra; i++) {
         extra[i].out = o_idx;
         o_idx += extra[i].size;
@@ -431,65 +483,113 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
         if (c % STRATA_IO_POLL == 0 && (s = strata_check_stop(ctx, path))) goto done;
         put_u32(o_idx + 4 * c, corner_vertex[c]);
     }
-
-    /* JSON (spec 3.1: asset.version is required; 3.5: scenes and nodes) */
-    int acc = 0;
-    int a_pos = acc++, a_nrm = acc++, a_uv = uv.a ? acc++ : -1, a_cd = cd_comps ? acc++ : -1;
-    int a_extra = acc;
-    acc += (int)nextra;
-    int a_idx = acc++;
-    strata_strbuf_puts(&js, "{\"asset\":{\"generator\":\"strata\",\"version\":\"2.0\"},\"scene\":0,"
-                            "\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
-                            "\"meshes\":[{\"primitives\":[{\"attributes\":{");
-    strata_strbuf_printf(&js, "\"POSITION\":%d,\"NORMAL\":%d", a_pos, a_nrm);
-    if (a_uv >= 0) strata_strbuf_printf(&js, ",\"TEXCOORD_0\":%d", a_uv);
-    if (a_cd >= 0) strata_strbuf_printf(&js, ",\"COLOR_0\":%d", a_cd);
-    for (size_t i = 0; i < nextra; i++) {
-        strata_strbuf_puts(&js, ",");
-        strata_strbuf_json_string(&js, extra[i].semantic);
-        strata_strbuf_printf(&js, ":%d", a_extra + (int)i);
+    /* the views and accessors, in the order the arrays lie in the buffer */
+    b->len += sz_pos;
+    int a_pos = add_accessor(b, sz_pos, GL_ARRAY_BUFFER, GL_FLOAT, nv, "VEC3", mn, mx);
+    b->len += sz_nrm;
+    int a_nrm = add_accessor(b, sz_nrm, GL_ARRAY_BUFFER, GL_FLOAT, nv, "VEC3", NULL, NULL);
+    int a_uv = -1, a_cd = -1, a_extra[GLB_MAX_EXTRA];
+    if (sz_uv) { b->len += sz_uv; a_uv = add_accessor(b, sz_uv, GL_ARRAY_BUFFER, GL_FLOAT, nv, "VEC2", NULL, NULL); }
+    if (sz_cd) {
+        b->len += sz_cd;
+        a_cd = add_accessor(b, sz_cd, GL_ARRAY_BUFFER, GL_FLOAT, nv, cd_comps == 4 ? "VEC4" : "VEC3", NULL, NULL);
     }
-    strata_strbuf_printf(&js, "},\"indices\":%d,\"mode\":4", a_idx);
-    extras_json(&js, t, extra, nextra, white_cd);
-    strata_strbuf_puts(&js, "}]}],\"accessors\":[");
-    accessor_json(&js, 1, a_pos, GL_FLOAT, nv, "VEC3", mn, mx);
-    accessor_json(&js, 0, a_nrm, GL_FLOAT, nv, "VEC3", NULL, NULL);
-    if (a_uv >= 0) accessor_json(&js, 0, a_uv, GL_FLOAT, nv, "VEC2", NULL, NULL);
-    if (a_cd >= 0) accessor_json(&js, 0, a_cd, GL_FLOAT, nv, cd_comps == 4 ? "VEC4" : "VEC3", NULL, NULL);
     static const char *const vec_type[] = {"", "SCALAR", "VEC2", "VEC3", "VEC4"};
-    for (size_t i = 0; i < nextra; i++)
-        accessor_json(&js, 0, a_extra + (int)i, GL_FLOAT, nv, vec_type[extra[i].comps], NULL, NULL);
-    accessor_json(&js, 0, a_idx, GL_UNSIGNED_INT, nc, "SCALAR", NULL, NULL);
-    strata_strbuf_puts(&js, "],\"bufferViews\":[");
-    /* views in the order of the accessors (one each, the empty ones absent) */
-    size_t sizes[4 + GLB_MAX_EXTRA + 1], nsizes = 0, off = 0;
-    sizes[nsizes++] = sz_pos;
-    sizes[nsizes++] = sz_nrm;
-    sizes[nsizes++] = sz_uv;
-    sizes[nsizes++] = sz_cd;
-    for (size_t i = 0; i < nextra; i++) sizes[nsizes++] = extra[i].size;
-    sizes[nsizes++] = sz_idx;
-    int first = 1;
-    for (size_t i = 0; i < nsizes; i++) {
-        if (!sizes[i]) continue;
-        strata_strbuf_printf(&js, "%s{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu,\"target\":%d}", first ? "" : ",",
-                             off, sizes[i], i == nsizes - 1 ? GL_ELEMENT_ARRAY_BUFFER : GL_ARRAY_BUFFER);
-        off += sizes[i];
-        first = 0;
+    for (size_t i = 0; i < nextra; i++) {
+        b->len += extra[i].size;
+        a_extra[i] = add_accessor(b, extra[i].size, GL_ARRAY_BUFFER, GL_FLOAT, nv, vec_type[extra[i].comps], NULL, NULL);
     }
-    strata_strbuf_printf(&js, "],\"buffers\":[{\"byteLength\":%zu}]}", (size_t)total);
-    while (js.len % 4 && !js.failed) strata_strbuf_append(&js, " ", 1); /* spec 4.4.3.1: JSON chunk padded with spaces */
-    if (js.failed) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path); goto done; }
+    b->len += sz_idx;
+    int a_idx = add_accessor(b, sz_idx, GL_ELEMENT_ARRAY_BUFFER, GL_UNSIGNED_INT, nc, "SCALAR", NULL, NULL);
+    strata_strbuf *js = &b->meshes;
+    strata_strbuf_puts(js, b->nmeshes ? ",{" : "{");
+    if (name) { strata_strbuf_puts(js, "\"name\":"); strata_strbuf_json_string(js, name); strata_strbuf_puts(js, ","); }
+    strata_strbuf_printf(js, "\"primitives\":[{\"attributes\":{\"POSITION\":%d,\"NORMAL\":%d", a_pos, a_nrm);
+    if (a_uv >= 0) strata_strbuf_printf(js, ",\"TEXCOORD_0\":%d", a_uv);
+    if (a_cd >= 0) strata_strbuf_printf(js, ",\"COLOR_0\":%d", a_cd);
+    for (size_t i = 0; i < nextra; i++) {
+        strata_strbuf_puts(js, ",");
+        strata_strbuf_json_string(js, extra[i].semantic);
+        strata_strbuf_printf(js, ":%d", a_extra[i]);
+    }
+    strata_strbuf_printf(js, "},\"indices\":%d,\"mode\":4", a_idx);
+    extras_json(js, t, extra, nextra, white_cd);
+    strata_strbuf_puts(js, "}]}");
+    *index = b->nmeshes++;
+done:
+    strata_free(rep);
+    strata_free(corner_vertex);
+    strata_geo_release(t);
+    return s;
+}
 
-    /* spec 4.4.2 header + 4.4.3 chunks; the BIN data is a multiple of 4 already */
+/* A node showing mesh `mesh`, instanced when inst is not NULL. */
+static strata_status add_node(strata_context *ctx, glb_builder *b, const char *path, int mesh, const char *name,
+                              const strata_glb_instances *inst) {
+    strata_strbuf *js = &b->nodes;
+    int a_t = -1, a_r = -1, a_s = -1;
+    if (inst) {
+        size_t n = inst->count;
+        if (n == 0) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: an instanced node needs at least one instance", path);
+        size_t bytes = n * 40;
+        if ((uint64_t)b->len + bytes > (uint64_t)UINT32_MAX - (1u << 20))
+            return strata_fail(ctx, STRATA_ERR_LIMIT, "%s: the instances exceed the 4 GiB GLB limit", path);
+        if (!bin_grow(b, bytes)) return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path);
+        b->len -= bytes;
+        unsigned char *o = b->bin + b->len;
+        for (size_t i = 0; i < n; i++) {
+            for (int k = 0; k < 3; k++) put_f32(o + 12 * i + 4 * k, inst->translation[3 * i + k]);
+            for (int k = 0; k < 4; k++) put_f32(o + 12 * n + 16 * i + 4 * k, inst->rotation[4 * i + k]);
+            for (int k = 0; k < 3; k++) put_f32(o + 28 * n + 12 * i + 4 * k, inst->scale[3 * i + k]);
+        }
+        /* instance attributes are not vertex data: their views have no target */
+        b->len += 12 * n; a_t = add_accessor(b, 12 * n, 0, GL_FLOAT, n, "VEC3", NULL, NULL);
+        b->len += 16 * n; a_r = add_accessor(b, 16 * n, 0, GL_FLOAT, n, "VEC4", NULL, NULL);
+        b->len += 12 * n; a_s = add_accessor(b, 12 * n, 0, GL_FLOAT, n, "VEC3", NULL, NULL);
+        b->instancing = 1;
+    }
+    strata_strbuf_puts(js, b->nnodes ? ",{" : "{");
+    if (name) { strata_strbuf_puts(js, "\"name\":"); strata_strbuf_json_string(js, name); strata_strbuf_puts(js, ","); }
+    strata_strbuf_printf(js, "\"mesh\":%d", mesh);
+    if (inst)
+        strata_strbuf_printf(js, ",\"extensions\":{\"EXT_mesh_gpu_instancing\":{\"attributes\":"
+                                 "{\"TRANSLATION\":%d,\"ROTATION\":%d,\"SCALE\":%d}}}", a_t, a_r, a_s);
+    strata_strbuf_puts(js, "}");
+    b->nnodes++;
+    return STRATA_OK;
+}
+
+/* The JSON chunk (spec 3.1: asset.version is required; 3.5: scenes and
+ * nodes) and the BIN chunk (spec 4.4.2 header, 4.4.3 chunks). The extension
+ * goes into extensionsUsed only, not extensionsRequired, so viewers without
+ * it still open the file (they show one copy of each asset). */
+static strata_status builder_write(strata_context *ctx, glb_builder *b, const char *path) {
+    strata_strbuf js;
+    strata_strbuf_init(&js);
+    strata_strbuf_puts(&js, "{\"asset\":{\"generator\":\"strata\",\"version\":\"2.0\"},");
+    if (b->instancing) strata_strbuf_puts(&js, "\"extensionsUsed\":[\"EXT_mesh_gpu_instancing\"],");
+    strata_strbuf_puts(&js, "\"scene\":0,\"scenes\":[{\"nodes\":[");
+    for (int i = 0; i < b->nnodes; i++) strata_strbuf_printf(&js, "%s%d", i ? "," : "", i);
+    strata_strbuf_puts(&js, "]}],\"nodes\":[");
+    strata_strbuf_append(&js, b->nodes.data, b->nodes.len);
+    strata_strbuf_puts(&js, "],\"meshes\":[");
+    strata_strbuf_append(&js, b->meshes.data, b->meshes.len);
+    strata_strbuf_puts(&js, "],\"accessors\":[");
+    strata_strbuf_append(&js, b->accessors.data, b->accessors.len);
+    strata_strbuf_puts(&js, "],\"bufferViews\":[");
+    strata_strbuf_append(&js, b->views.data, b->views.len);
+    strata_strbuf_printf(&js, "],\"buffers\":[{\"byteLength\":%zu}]}", b->len);
+    while (js.len % 4 && !js.failed) strata_strbuf_append(&js, " ", 1); /* spec 4.4.3.1: JSON chunk padded with spaces */
+    strata_status s = STRATA_OK;
+    if (js.failed || builder_failed(b)) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path); goto done; }
     unsigned char hdr[20], bhdr[8];
-    uint32_t length = (uint32_t)(12 + 8 + js.len + 8 + total);
+    uint32_t length = (uint32_t)(12 + 8 + js.len + 8 + b->len);
     put_u32(hdr, GLB_MAGIC);
     put_u32(hdr + 4, 2);
     put_u32(hdr + 8, length);
     put_u32(hdr + 12, (uint32_t)js.len);
     put_u32(hdr + 16, CHUNK_JSON);
-    put_u32(bhdr, (uint32_t)total);
+    put_u32(bhdr, (uint32_t)b->len);
     put_u32(bhdr + 4, CHUNK_BIN);
     strata_outfile f;
     if ((s = strata_outfile_open(ctx, &f, path))) goto done;
@@ -498,22 +598,44 @@ strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const c
     strata_outfile_write(&f, bhdr, 8);
     /* the BIN chunk in pieces, polling for a stop between them; a failed
      * write ends the loop and the commit reports its errno */
-    for (size_t done_bytes = 0; done_bytes < (size_t)total && !f.error;) {
+    for (size_t done_bytes = 0; done_bytes < b->len && !f.error;) {
         if ((s = strata_check_stop(ctx, path))) {
             strata_outfile_abort(&f);
             goto done;
         }
-        size_t k = (size_t)total - done_bytes < STRATA_IO_CHUNK ? (size_t)total - done_bytes : STRATA_IO_CHUNK;
-        strata_outfile_write(&f, bin + done_bytes, k);
+        size_t k = b->len - done_bytes < STRATA_IO_CHUNK ? b->len - done_bytes : STRATA_IO_CHUNK;
+        strata_outfile_write(&f, b->bin + done_bytes, k);
         done_bytes += k;
     }
     s = strata_outfile_commit(ctx, &f);
 done:
     strata_strbuf_free(&js);
-    strata_free(bin);
-    strata_free(rep);
-    strata_free(corner_vertex);
-    strata_geo_release(t);
+    return s;
+}
+
+strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const char *path) {
+    glb_builder b;
+    builder_init(&b);
+    int mesh = 0;
+    strata_status s = add_mesh(ctx, &b, g, path, NULL, &mesh);
+    if (!s) s = add_node(ctx, &b, path, mesh, NULL, NULL);
+    if (!s) s = builder_write(ctx, &b, path);
+    builder_free(&b);
+    return s;
+}
+
+strata_status strata_glb_write_scene(strata_context *ctx, const char *path, const strata_glb_item *items, size_t n) {
+    if (n == 0) return strata_fail(ctx, STRATA_ERR_INVALID, "%s: a glTF scene needs at least one mesh", path);
+    glb_builder b;
+    builder_init(&b);
+    strata_status s = STRATA_OK;
+    for (size_t i = 0; i < n && !s; i++) {
+        int mesh = 0;
+        if ((s = add_mesh(ctx, &b, items[i].mesh, path, items[i].name, &mesh))) break;
+        s = add_node(ctx, &b, path, mesh, items[i].name, items[i].instances);
+    }
+    if (!s) s = builder_write(ctx, &b, path);
+    builder_free(&b);
     return s;
 }
 

@@ -103,6 +103,19 @@ strata_status strata_glb_read(strata_context *ctx, const char *path, strata_geo 
  * vertex uvs split points where they differ), COLOR_0 (from "Cd"), uint32 indices.
  * Polygons are triangulated. Output is deterministic byte for byte. */
 strata_status strata_glb_write(strata_context *ctx, const strata_geo *g, const char *path);
+/* A scene of several meshes, each on its own node, instanced with
+ * EXT_mesh_gpu_instancing when `instances` is not NULL (count instances:
+ * translation x3, rotation quaternion x, y, z, w x4, scale x3 floats each). */
+typedef struct strata_glb_instances {
+    size_t count;
+    const float *translation, *rotation, *scale;
+} strata_glb_instances;
+typedef struct strata_glb_item {
+    const strata_geo *mesh;
+    const char *name;                       /* the mesh's and node's name, or NULL */
+    const strata_glb_instances *instances;  /* NULL: the mesh once, where it is */
+} strata_glb_item;
+strata_status strata_glb_write_scene(strata_context *ctx, const char *path, const strata_glb_item *items, size_t n);
 /* 1 when strata_glb_write writes point attribute a of g beyond P / N / uv /
  * Cd / Alpha: "mask" (float, as COLOR_1) and float point attributes of 1-4
  * components named "_<name>" (application-specific attributes "_<NAME>"; of
