@@ -23,9 +23,13 @@
  *
  * Writing: `v` (with colours when point "Cd" exists), `vt` from point or vertex
  * "uv", `vn` from point or vertex "N", `g` lines from "group:*" face attributes,
- * 1-based `f` lines; a curve is written as one `l` statement.
+ * 1-based `f` lines; a curve is written as one `l` statement. Floats are the
+ * shortest text that reads back to the same float32 (runtime/io/fmt.h), so a
+ * written file reads back bit for bit; the bytes do not depend on the thread
+ * count.
  */
 #include "io/io.h"
+#include "io/fmt.h"
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
@@ -115,7 +119,10 @@ static int read_numbers(obj_reader *r, const char **sp, double *out, int max) {
             return -1;
         }
         if (isnan(d)) { rerr(r, "NaN is not a valid number", NULL); return -1; }
-        if (fabs(d) > FLT_MAX) { rerr(r, "number is infinite or out of range for a 32-bit float", NULL); return -1; }
+        /* out of range: rounds to an infinite float. The shortest text of
+         * FLT_MAX ("3.4028235e+38") is above FLT_MAX and still rounds to it,
+         * so the bound is the halfway point to 2^128. */
+        if (fabs(d) >= 0x1.ffffffp127) { rerr(r, "number is infinite or out of range for a 32-bit float", NULL); return -1; }
         out[n++] = d;
         s = e;
     }
@@ -414,19 +421,48 @@ done:
     return s;
 }
 
-/* ---- writer ---- */
+/* ---- writer ----
+ * libc's float formatting held the old writer to about 18 MB/s. The text is
+ * now made with strata_fmt_f32 / strata_fmt_u64 (runtime/io/fmt.h: shortest
+ * round-trip digits) in chunks of OBJ_CHUNK elements (points, uvs, normals,
+ * curve points or face corners), each chunk in its own buffer, formatted in
+ * parallel by strata_parallel_for and written in chunk order. Each element's
+ * text depends only on the element, so the bytes are the same for any thread
+ * count. A batch of chunks is formatted and written before the next, which
+ * keeps the buffers a few MiB and polls for a stop between batches. */
 
-static void put_floats(strata_outfile *f, const char *prefix, const float *v, int n) {
-    char line[8 + 4 * 33];
-    size_t k = strlen(prefix);
-    memcpy(line, prefix, k);
-    for (int j = 0; j < n; j++) {
-        line[k++] = ' ';
-        k += (size_t)strata_format_float(line + k, v[j]);
-    }
-    line[k++] = '\n';
-    strata_outfile_write(f, line, k);
-}
+#define OBJ_CHUNK 8192
+/* bytes an element can take: "v" + 6 x (' ' + 15) + '\n'; per corner
+ * ' ' + three 10-digit indices (at most 2^32) + two '/', plus the "f" and
+ * '\n' of a face, which has at least one corner */
+#define OBJ_V_MAX (1 + 6 * (STRATA_FMT_F32_MAX) + 1)
+#define OBJ_CORNER_MAX (1 + 3 * 10 + 2 + 2)
+#define OBJ_SLACK 8 /* the formatters' NUL after the last element */
+#define OBJ_BATCH_MAX 64
+
+typedef enum obj_section { OBJ_V, OBJ_VT, OBJ_VN, OBJ_L, OBJ_F } obj_section;
+
+typedef struct obj_chunk {
+    char *text;
+    size_t cap, len;
+} obj_chunk;
+
+typedef struct obj_writer {
+    const strata_geo *g;
+    const float *P, *cd, *uv, *N;
+    int cd_comps, uv_comps, N_comps;
+    int uv_per_point, N_per_point;
+    const uint32_t *face_start, *corners;
+    const int32_t *groups[OBJ_MAX_GROUPS];
+    const char *group_names[OBJ_MAX_GROUPS]; /* after "group:" */
+    int ngroups;
+    size_t group_line_max;
+    /* the batch being formatted: section, element count, first element */
+    obj_section section;
+    size_t n, start;
+    obj_chunk *chunks;
+    size_t nchunks;
+} obj_writer;
 
 static const strata_attr *float_attr(const strata_geo *g, const char *name, int min_comps, int allow_vertex) {
     const strata_attr *a = strata_geo_find(g, STRATA_POINT, name);
@@ -435,12 +471,213 @@ static const strata_attr *float_attr(const strata_geo *g, const char *name, int 
     return a;
 }
 
-/* Called before element i of a writing loop: every STRATA_IO_POLL elements a
- * stop request ends the write (*s set); a failed write ends it too (the
- * commit then reports its errno). Returns 1 when the loop must end. */
-static int write_poll(strata_context *ctx, strata_outfile *f, size_t i, strata_status *s) {
-    if (i % STRATA_IO_POLL == 0 && (*s = strata_check_stop(ctx, f->path)) != STRATA_OK) return 1;
-    return f->error != 0;
+static uint64_t face_mask(const obj_writer *w, size_t face) {
+    uint64_t mask = 0;
+    for (int k = 0; k < w->ngroups; k++)
+        if (w->groups[k][face]) mask |= (uint64_t)1 << k;
+    return mask;
+}
+
+static char *put_floats(char *p, const float *v, int n) {
+    for (int j = 0; j < n; j++) {
+        *p++ = ' ';
+        p += strata_fmt_f32(p, v[j]);
+    }
+    *p++ = '\n';
+    return p;
+}
+
+static char *put_group_line(const obj_writer *w, char *p, uint64_t mask) {
+    *p++ = 'g';
+    for (int k = 0; k < w->ngroups; k++)
+        if (mask & ((uint64_t)1 << k)) {
+            size_t len = strlen(w->group_names[k]);
+            *p++ = ' ';
+            memcpy(p, w->group_names[k], len);
+            p += len;
+        }
+    *p++ = '\n';
+    return p;
+}
+
+/* The last face starting at or before corner c. */
+static size_t face_of_corner(const obj_writer *w, size_t c) {
+    size_t lo = 0, hi = w->g->nfaces;
+    while (hi - lo > 1) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (w->face_start[mid] <= c) lo = mid;
+        else hi = mid;
+    }
+    return lo;
+}
+
+/* Face corners [b, e): "f" where a face starts (after a `g` line when its
+ * groups differ from the face before), the corner, '\n' where it ends. A
+ * chunk may begin or end inside a face, so a huge polygon is cut too. */
+static char *put_corners(const obj_writer *w, size_t b, size_t e, char *p) {
+    const uint32_t *fs = w->face_start, *cp = w->corners;
+    size_t f = face_of_corner(w, b);
+    uint64_t prev = 0;
+    if (w->ngroups) prev = b == fs[f] ? (f ? face_mask(w, f - 1) : 0) : face_mask(w, f);
+    for (size_t c = b; c < e; c++) {
+        if (c == fs[f]) {
+            if (w->ngroups) {
+                uint64_t mask = face_mask(w, f);
+                if (mask != prev) p = put_group_line(w, p, mask);
+                prev = mask;
+            }
+            *p++ = 'f';
+        }
+        *p++ = ' ';
+        char *v = p;
+        p += strata_fmt_u64(p, (uint64_t)cp[c] + 1);
+        size_t vlen = (size_t)(p - v);
+        if (w->uv || w->N) {
+            *p++ = '/';
+            if (w->uv) {
+                if (w->uv_per_point) { memmove(p, v, vlen); p += vlen; }
+                else p += strata_fmt_u64(p, (uint64_t)c + 1);
+            }
+            if (w->N) {
+                *p++ = '/';
+                if (w->N_per_point) { memmove(p, v, vlen); p += vlen; }
+                else p += strata_fmt_u64(p, (uint64_t)c + 1);
+            }
+        }
+        if (c + 1 == fs[f + 1]) {
+            *p++ = '\n';
+            f++;
+        }
+    }
+    return p;
+}
+
+/* strata_range_fn: elements [start + b, start + e) of the section into
+ * chunk b / OBJ_CHUNK, whose buffer the caller sized (no allocation, no
+ * failure here). */
+static strata_status format_chunk(void *user, size_t b, size_t e) {
+    obj_writer *w = user;
+    obj_chunk *chunk = &w->chunks[b / OBJ_CHUNK];
+    char *p = chunk->text;
+    b += w->start;
+    e += w->start;
+    switch (w->section) {
+    case OBJ_V:
+        for (size_t i = b; i < e; i++) {
+            *p++ = 'v';
+            if (w->cd) {
+                float v[6];
+                memcpy(v, w->P + 3 * i, 12);
+                memcpy(v + 3, w->cd + (size_t)w->cd_comps * i, 12);
+                p = put_floats(p, v, 6);
+            } else {
+                p = put_floats(p, w->P + 3 * i, 3);
+            }
+        }
+        break;
+    case OBJ_VT:
+        for (size_t i = b; i < e; i++) {
+            *p++ = 'v';
+            *p++ = 't';
+            p = put_floats(p, w->uv + (size_t)w->uv_comps * i, 2);
+        }
+        break;
+    case OBJ_VN:
+        for (size_t i = b; i < e; i++) {
+            *p++ = 'v';
+            *p++ = 'n';
+            p = put_floats(p, w->N + (size_t)w->N_comps * i, 3);
+        }
+        break;
+    case OBJ_L:
+        if (b == 0) *p++ = 'l';
+        for (size_t i = b; i < e; i++) {
+            *p++ = ' ';
+            p += strata_fmt_u64(p, (uint64_t)i + 1);
+        }
+        if (e == w->n) {
+            if (w->g->closed) { memcpy(p, " 1", 2); p += 2; }
+            *p++ = '\n';
+        }
+        break;
+    case OBJ_F:
+        p = put_corners(w, b, e, p);
+        break;
+    }
+    chunk->len = (size_t)(p - chunk->text);
+    return STRATA_OK;
+}
+
+/* Bytes chunk [b, e) of the section can take: fixed per element, except that
+ * face corners may also carry `g` lines, counted here (only with groups). */
+static size_t chunk_bound(const obj_writer *w, size_t b, size_t e) {
+    size_t n = e - b;
+    switch (w->section) {
+    case OBJ_V: return n * (w->cd ? OBJ_V_MAX : 1 + 3 * STRATA_FMT_F32_MAX + 1) + OBJ_SLACK;
+    case OBJ_VT: return n * (2 + 2 * STRATA_FMT_F32_MAX + 1) + OBJ_SLACK;
+    case OBJ_VN: return n * (2 + 3 * STRATA_FMT_F32_MAX + 1) + OBJ_SLACK;
+    case OBJ_L: return 1 + n * 11 + 3 + OBJ_SLACK;
+    case OBJ_F: break;
+    }
+    size_t bytes = n * OBJ_CORNER_MAX + OBJ_SLACK;
+    if (w->ngroups) {
+        size_t f = face_of_corner(w, b), lines = 0;
+        uint64_t prev = b == w->face_start[f] ? (f ? face_mask(w, f - 1) : 0) : face_mask(w, f);
+        if (b != w->face_start[f]) f++;
+        for (; f < w->g->nfaces && w->face_start[f] < e; f++) {
+            uint64_t mask = face_mask(w, f);
+            lines += mask != prev;
+            prev = mask;
+        }
+        bytes += lines * w->group_line_max;
+    }
+    return bytes;
+}
+
+/* A failure of strata_parallel_for, worded with the file's name. */
+static strata_status parallel_failure(strata_context *ctx, const char *path, strata_status s) {
+    if (s == STRATA_ERR_INTERRUPTED) {
+        strata_status t = strata_check_stop(ctx, path);
+        if (t) return t;
+    }
+    char msg[256];
+    snprintf(msg, sizeof msg, "%s", strata_last_error(ctx));
+    return strata_fail(ctx, s, "%s: %s", path, msg);
+}
+
+/* Formats and writes n elements of one section, batch after batch. */
+static strata_status write_section(strata_context *ctx, obj_writer *w, strata_outfile *f, obj_section section,
+                                   size_t n) {
+    size_t batch = w->nchunks * OBJ_CHUNK;
+    w->section = section;
+    w->n = n;
+    for (size_t start = 0; start < n; start += batch) {
+        strata_status s = strata_check_stop(ctx, f->path);
+        if (s) return s;
+        if (f->error) return STRATA_OK; /* the commit reports it */
+        size_t count = n - start < batch ? n - start : batch, nchunks = (count + OBJ_CHUNK - 1) / OBJ_CHUNK;
+        w->start = start;
+        /* size the buffers, checking the memory cap before growing them */
+        size_t bound[OBJ_BATCH_MAX], grow = 0;
+        for (size_t c = 0; c < nchunks; c++) {
+            size_t b = start + c * OBJ_CHUNK, e = b + OBJ_CHUNK < start + count ? b + OBJ_CHUNK : start + count;
+            bound[c] = chunk_bound(w, b, e);
+            if (bound[c] > w->chunks[c].cap) grow += bound[c] - w->chunks[c].cap;
+        }
+        if (grow && (s = strata_check_memory(ctx, f->path, (double)grow, NULL))) return s;
+        for (size_t c = 0; c < nchunks; c++) {
+            obj_chunk *chunk = &w->chunks[c];
+            if (bound[c] <= chunk->cap) continue;
+            strata_free(chunk->text);
+            chunk->cap = 0;
+            if (!(chunk->text = strata_malloc(bound[c])))
+                return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory for %zu bytes of text", f->path, bound[c]);
+            chunk->cap = bound[c];
+        }
+        if ((s = strata_parallel_for(ctx, count, OBJ_CHUNK, format_chunk, w))) return parallel_failure(ctx, f->path, s);
+        for (size_t c = 0; c < nchunks; c++) strata_outfile_write(f, w->chunks[c].text, w->chunks[c].len);
+    }
+    return STRATA_OK;
 }
 
 strata_status strata_obj_write(strata_context *ctx, const strata_geo *g, const char *path) {
@@ -448,84 +685,48 @@ strata_status strata_obj_write(strata_context *ctx, const strata_geo *g, const c
         return strata_fail(ctx, STRATA_ERR_INVALID, "%s: geometry has NaN or Inf values; not written", path);
     strata_status s = strata_check_stop(ctx, path);
     if (s) return s;
-    strata_outfile f;
-    if ((s = strata_outfile_open(ctx, &f, path))) return s;
-    const float *P = strata_geo_P(g);
+    obj_writer w;
+    memset(&w, 0, sizeof w);
+    w.g = g;
+    w.P = strata_geo_P(g);
     const strata_attr *cd = float_attr(g, "Cd", 3, 0);
     const strata_attr *uv = g->kind == STRATA_MESH ? float_attr(g, "uv", 2, 1) : NULL;
     const strata_attr *N = g->kind == STRATA_MESH ? float_attr(g, "N", 3, 1) : NULL;
-    strata_outfile_puts(&f, "# strata " STRATA_VERSION "\n");
-    for (size_t i = 0; i < g->npoints; i++) {
-        if (write_poll(ctx, &f, i, &s)) goto end;
-        float v[6];
-        memcpy(v, P + 3 * i, 12);
-        if (cd) memcpy(v + 3, (const float *)cd->data->data + (size_t)cd->components * i, 12);
-        put_floats(&f, "v", v, cd ? 6 : 3);
-    }
-    size_t n_uv = uv ? strata_geo_count(g, uv->cls) : 0, n_N = N ? strata_geo_count(g, N->cls) : 0;
-    for (size_t i = 0; i < n_uv; i++) {
-        if (write_poll(ctx, &f, i, &s)) goto end;
-        put_floats(&f, "vt", (const float *)uv->data->data + (size_t)uv->components * i, 2);
-    }
-    for (size_t i = 0; i < n_N; i++) {
-        if (write_poll(ctx, &f, i, &s)) goto end;
-        put_floats(&f, "vn", (const float *)N->data->data + (size_t)N->components * i, 3);
-    }
-    char tok[80];
-    if (g->kind == STRATA_CURVE && g->npoints) {
-        strata_outfile_puts(&f, "l");
-        for (size_t i = 0; i < g->npoints; i++) {
-            if (write_poll(ctx, &f, i, &s)) goto end;
-            strata_outfile_write(&f, tok, (size_t)snprintf(tok, sizeof tok, " %zu", i + 1));
-        }
-        if (g->closed) strata_outfile_puts(&f, " 1");
-        strata_outfile_puts(&f, "\n");
-    }
+    if (cd) { w.cd = cd->data->data; w.cd_comps = cd->components; }
+    if (uv) { w.uv = uv->data->data; w.uv_comps = uv->components; w.uv_per_point = uv->cls == STRATA_POINT; }
+    if (N) { w.N = N->data->data; w.N_comps = N->components; w.N_per_point = N->cls == STRATA_POINT; }
+    w.face_start = strata_geo_face_start(g);
+    w.corners = strata_geo_corners(g);
     /* group attributes, in attribute order */
-    const strata_attr *groups[OBJ_MAX_GROUPS];
-    int ngroups = 0;
-    for (size_t i = 0; i < g->nattrs && ngroups < OBJ_MAX_GROUPS; i++) {
+    w.group_line_max = 2;
+    for (size_t i = 0; i < g->nattrs && w.ngroups < OBJ_MAX_GROUPS; i++) {
         const strata_attr *a = &g->attrs[i];
         if (a->cls == STRATA_FACE && a->type == STRATA_INT && a->components == 1 && strncmp(a->name, "group:", 6) == 0 &&
-            a->name[6] && !strpbrk(a->name + 6, " \t#"))
-            groups[ngroups++] = a;
-    }
-    const uint32_t *fs = strata_geo_face_start(g), *cp = strata_geo_corners(g);
-    uint64_t prev_mask = 0;
-    for (size_t fi = 0; g->kind == STRATA_MESH && fi < g->nfaces; fi++) {
-        if (write_poll(ctx, &f, fi, &s)) goto end;
-        uint64_t mask = 0;
-        for (int k = 0; k < ngroups; k++)
-            if (((const int32_t *)groups[k]->data->data)[fi]) mask |= (uint64_t)1 << k;
-        if (mask != prev_mask) {
-            strata_outfile_puts(&f, "g");
-            for (int k = 0; k < ngroups; k++)
-                if (mask & ((uint64_t)1 << k)) {
-                    strata_outfile_puts(&f, " ");
-                    strata_outfile_puts(&f, groups[k]->name + 6);
-                }
-            strata_outfile_puts(&f, "\n");
-            prev_mask = mask;
+            a->name[6] && !strpbrk(a->name + 6, " \t#")) {
+            w.groups[w.ngroups] = a->data->data;
+            w.group_names[w.ngroups++] = a->name + 6;
+            w.group_line_max += 1 + strlen(a->name + 6);
         }
-        strata_outfile_puts(&f, "f");
-        for (uint32_t c = fs[fi]; c < fs[fi + 1]; c++) {
-            if (c % STRATA_IO_POLL == 0 && write_poll(ctx, &f, 0, &s)) goto end; /* one huge polygon */
-            unsigned long long v = (unsigned long long)cp[c] + 1;
-            unsigned long long t = uv ? (uv->cls == STRATA_POINT ? v : (unsigned long long)c + 1) : 0;
-            unsigned long long n = N ? (N->cls == STRATA_POINT ? v : (unsigned long long)c + 1) : 0;
-            int k;
-            if (uv && N) k = snprintf(tok, sizeof tok, " %llu/%llu/%llu", v, t, n);
-            else if (uv) k = snprintf(tok, sizeof tok, " %llu/%llu", v, t);
-            else if (N) k = snprintf(tok, sizeof tok, " %llu//%llu", v, n);
-            else k = snprintf(tok, sizeof tok, " %llu", v);
-            strata_outfile_write(&f, tok, (size_t)k);
-        }
-        strata_outfile_puts(&f, "\n");
     }
-end:
-    if (s) {
-        strata_outfile_abort(&f);
-        return s;
-    }
-    return strata_outfile_commit(ctx, &f);
+    /* a batch: four chunks a thread, to keep every thread busy, and at most
+     * OBJ_BATCH_MAX, so the buffers stay small (points with colours take
+     * 800 KiB a chunk) */
+    int threads = strata_context_threads(ctx);
+    w.nchunks = threads < 2 ? 8 : threads * 4 > OBJ_BATCH_MAX ? OBJ_BATCH_MAX : (size_t)threads * 4;
+    w.chunks = strata_calloc(w.nchunks, sizeof *w.chunks);
+    if (!w.chunks) return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path);
+    strata_outfile f;
+    if ((s = strata_outfile_open(ctx, &f, path))) goto done;
+    strata_outfile_puts(&f, "# strata " STRATA_VERSION "\n");
+    size_t n_uv = uv ? strata_geo_count(g, uv->cls) : 0, n_N = N ? strata_geo_count(g, N->cls) : 0;
+    if (!(s = write_section(ctx, &w, &f, OBJ_V, g->npoints)) && !(s = write_section(ctx, &w, &f, OBJ_VT, n_uv)) &&
+        !(s = write_section(ctx, &w, &f, OBJ_VN, n_N)) &&
+        !(s = write_section(ctx, &w, &f, OBJ_L, g->kind == STRATA_CURVE ? g->npoints : 0)))
+        s = write_section(ctx, &w, &f, OBJ_F, g->kind == STRATA_MESH && g->nfaces ? g->ncorners : 0);
+    if (s) strata_outfile_abort(&f);
+    else s = strata_outfile_commit(ctx, &f);
+done:
+    for (size_t c = 0; c < w.nchunks; c++) strata_free(w.chunks[c].text);
+    strata_free(w.chunks);
+    return s;
 }

@@ -174,6 +174,8 @@ static void test_malformed(strata_context *ctx) {
         {"inf.obj", "v 0 inf 0\n", ":4: number is infinite"},
         {"absurd.obj", "v 0 0 1e400\n", ":4: number is infinite or out of range"},
         {"float_range.obj", "v 0 0 1e39\n", ":4: number is infinite or out of range"},
+        /* just past halfway from FLT_MAX to 2^128: rounds to infinity */
+        {"float_edge.obj", "v 0 0 3.4028236e38\n", ":4: number is infinite or out of range"},
         {"badnum.obj", "v 0 0 1.5x\n", ":4: bad number"},
         {"vcount.obj", "v 0 0\n", ":4: 'v' needs"},
         {"garbage_face.obj", "f 1 2 3x\n", ":4: bad face corner"},
@@ -233,6 +235,112 @@ static void test_dispatch(strata_context *ctx) {
     strata_geo_release(g);
 }
 
+/* A displaced 300 x 300 grid (90601 points, 180000 triangles: several
+ * batches of the writer's chunks) with full-precision noise in P, uv, N and
+ * Cd, so most values need 8 or 9 digits, some tiny, huge and negative-zero
+ * values, two face groups changing every few faces, and a polygon of 20000
+ * corners that spans chunks. */
+static strata_geo *noisy_mesh(strata_context *ctx) {
+    strata_grid_opts o = {{10, 10}, {300, 300}, {0, 0, 0}};
+    strata_geo *grid = NULL;
+    if (strata_grid(ctx, &o, &grid)) return NULL;
+    size_t np = grid->npoints, ring = 20000, nf = grid->nfaces + 1;
+    uint32_t *fs = malloc((nf + 1) * 4), *cp = malloc((grid->ncorners + ring) * 4);
+    memcpy(fs, strata_geo_face_start(grid), (grid->nfaces + 1) * 4);
+    memcpy(cp, strata_geo_corners(grid), grid->ncorners * 4);
+    for (size_t i = 0; i < ring; i++) cp[grid->ncorners + i] = (uint32_t)(i * 4 % np);
+    fs[nf] = (uint32_t)(grid->ncorners + ring);
+    strata_geo *g = strata_geo_new(STRATA_MESH, np);
+    float *P = strata_geo_P_write(g);
+    memcpy(P, strata_geo_P(grid), np * 12);
+    CHECK_OK(ctx, strata_geo_set_faces(ctx, g, nf, fs, cp, grid->ncorners + ring));
+    free(fs);
+    free(cp);
+    strata_geo_release(grid);
+    float *uv = strata_geo_add(ctx, g, STRATA_POINT, "uv", STRATA_FLOAT, 2);
+    float *N = strata_geo_add(ctx, g, STRATA_POINT, "N", STRATA_FLOAT, 3);
+    float *cd = strata_geo_add(ctx, g, STRATA_POINT, "Cd", STRATA_FLOAT, 3);
+    for (size_t i = 0; i < np; i++) {
+        P[3 * i + 1] = 3.0f * strata_rng_float(1, 1, i) - 1.5f;
+        P[3 * i] += 1e-3f * strata_rng_float(1, 2, i);
+        for (int j = 0; j < 2; j++) uv[2 * i + j] = strata_rng_float(1, 3 + (uint64_t)j, i);
+        for (int j = 0; j < 3; j++) N[3 * i + j] = 2.0f * strata_rng_float(1, 5 + (uint64_t)j, i) - 1.0f;
+        for (int j = 0; j < 3; j++) cd[3 * i + j] = strata_rng_float(1, 8 + (uint64_t)j, i);
+    }
+    P[0] = 3.4028235e38f; P[1] = -0.0f; P[2] = 1.4e-45f;
+    uv[0] = 1e-7f; N[0] = -1.17549435e-38f; cd[0] = 0.1f;
+    int32_t *ga = strata_geo_add(ctx, g, STRATA_FACE, "group:rock", STRATA_INT, 1);
+    int32_t *gb = strata_geo_add(ctx, g, STRATA_FACE, "group:path", STRATA_INT, 1);
+    for (size_t f = 0; f < nf; f++) { ga[f] = f / 7 % 2; gb[f] = f / 5 % 3 == 0; }
+    return g;
+}
+
+static void test_bit_identical(strata_context *ctx) {
+    strata_geo *g = noisy_mesh(ctx), *r = NULL;
+    CHECK(g != NULL);
+    if (!g) return;
+    int old_threads = strata_context_threads(ctx);
+    const char *p1 = test_path("noisy1.obj"), *p2 = test_path("noisy2.obj");
+    CHECK_OK(ctx, strata_context_set_threads(ctx, 1));
+    CHECK_OK(ctx, strata_obj_write(ctx, g, p1));
+    CHECK_OK(ctx, strata_context_set_threads(ctx, 2));
+    CHECK_OK(ctx, strata_obj_write(ctx, g, p2));
+    strata_context_set_threads(ctx, old_threads);
+    size_t n1 = 0, n2 = 0;
+    unsigned char *a = test_slurp(p1, &n1), *b = test_slurp(p2, &n2);
+    CHECK(a && b && n1 > (10u << 20) && n1 == n2 && memcmp(a, b, n1) == 0);
+    /* the 20000-gon is one line; the groups are written where they change */
+    CHECK(a && strstr((char *)a, "\ng rock path\nf ") != NULL && strstr((char *)a, "\ng\nf ") != NULL);
+    free(a);
+    free(b);
+    CHECK_OK(ctx, strata_obj_read(ctx, p1, &r));
+    if (r) {
+        CHECK(r->npoints == g->npoints && r->nfaces == g->nfaces && r->ncorners == g->ncorners);
+        const char *names[] = {"P", "uv", "N", "Cd"};
+        for (int i = 0; i < 4; i++) {
+            int same = same_floats(strata_geo_find(g, STRATA_POINT, names[i]), strata_geo_find(r, STRATA_POINT, names[i]));
+            if (!same) fprintf(stderr, "noisy mesh: '%s' differs after the round trip\n", names[i]);
+            CHECK(same);
+        }
+        CHECK(memcmp(strata_geo_corners(g), strata_geo_corners(r), g->ncorners * 4) == 0);
+        CHECK(memcmp(strata_geo_face_start(g), strata_geo_face_start(r), (g->nfaces + 1) * 4) == 0);
+        const char *groups[] = {"group:rock", "group:path"};
+        for (int i = 0; i < 2; i++) {
+            const strata_attr *x = strata_geo_find(g, STRATA_FACE, groups[i]), *y = strata_geo_find(r, STRATA_FACE, groups[i]);
+            CHECK(y && memcmp(x->data->data, y->data->data, x->data->bytes) == 0);
+        }
+        strata_geo_release(r);
+    }
+    strata_geo_release(g);
+
+    /* a closed curve of 30000 points: one `l` line across chunks */
+    size_t n = 30000;
+    strata_geo *c = strata_geo_new(STRATA_CURVE, n);
+    c->closed = 1;
+    float *P = strata_geo_P_write(c);
+    for (size_t i = 0; i < 3 * n; i++) P[i] = (float)i * 0.5f;
+    const char *pc = test_path("curve.obj");
+    CHECK_OK(ctx, strata_context_set_threads(ctx, 2));
+    CHECK_OK(ctx, strata_obj_write(ctx, c, pc));
+    strata_context_set_threads(ctx, old_threads);
+    unsigned char *t = test_slurp(pc, &n1);
+    char *l = t ? strstr((char *)t, "\nl 1 2 3 ") : NULL;
+    CHECK(l != NULL);
+    if (l) {
+        size_t k = 2;
+        int ok = 1;
+        for (size_t i = 0; i < n && ok; i++) {
+            char want[24];
+            int len = snprintf(want, sizeof want, " %zu", i + 1);
+            ok = memcmp(l + k, want, (size_t)len) == 0;
+            k += (size_t)len;
+        }
+        CHECK(ok && strcmp(l + k, " 1\n") == 0);
+    }
+    free(t);
+    strata_geo_release(c);
+}
+
 /* reads the OBJ at path user: a success must be the whole cube */
 static strata_status read_op(strata_context *ctx, void *user) {
     strata_geo *r = NULL;
@@ -264,6 +372,7 @@ int main(void) {
     strata_context *ctx = strata_context_new();
     strata_context_set_warn(ctx, NULL, NULL);
     test_round_trip(ctx);
+    test_bit_identical(ctx);
     test_features(ctx);
     test_malformed(ctx);
     test_atomic(ctx);
