@@ -57,9 +57,9 @@ local P = S.params {
     shrub_radius = 2.5,
     grass = 1.2,
     grass_radius = 0.45,
-    rocks = 0.25,       -- in crevices
+    rocks = 0.6,        -- in crevices
     rock_radius = 1.2,
-    ivy = 0.35,         -- on walls
+    ivy = 1.0,          -- on walls
     ivy_radius = 0.9,
   },
   uv = {
@@ -292,9 +292,11 @@ local coloured = S.stage("colour", { game }, function(gm)
   local masks = {
     tree = ((open * up:remap(0.88, 0.96) - wall):clamp(0, 1) * sky * clear * (1 - shells)),
     shrub = ((open:remap(0, 0.6) * up:remap(0.75, 0.9) - wall):clamp(0, 1) * clear * (1 - shells)),
-    grass = ((up:remap(0.7, 0.88) - wall):clamp(0, 1) * clear:remap(0.3, 1) * (1 - shells) * g:attr("sun"):remap(0.1, 0.5)),
-    rock = (crease * (1 - g:attr "ao"):remap(0.15, 0.6) * clear),
-    ivy = (wall * (1 - shells) * sky:remap(0, 1) * clear:remap(0.5, 1)),
+    grass = ((up:remap(0.7, 0.88) - wall):clamp(0, 1) * clear:remap(0.3, 1) * (1 - shells) * g:attr("sun"):remap(0.1, 0.5)
+             * sky),
+    -- rocks rest in crevices on the ground: not on ceilings, in the tunnel or on the arch
+    rock = (crease * (1 - g:attr "ao"):remap(0.15, 0.6) * clear * (1 - shells) * up:remap(0.3, 0.6)),
+    ivy = ((1 - ny):remap(0.45, 0.7) * (1 - shells) * sky * clear:remap(0.5, 1)),
     -- material channels: sand on sunny tops, moss away from the sun, rock on walls, wetness in crevices
     sand = (up:remap(0.85, 0.97) * g:attr("sun"):remap(0.5, 0.9) * clear),
     moss = (up:remap(0.5, 0.8) * (1 - g:attr "sun"):remap(0.3, 0.8) * g:attr "ao"),

@@ -27,9 +27,10 @@ R.op {
   summary = "Packs up to four scalar masks into one float x4 point attribute (RGBA, clamped to [0, 1]) with named channels.",
   doc = [[Each of `r`, `g`, `b` and `a` is a float point attribute's name or an
 Array with one value per point; a missing channel is 0 and every value is
-clamped to [0, 1]. The result is the point attribute `name` (float x4), which
-`save` writes as glTF `COLOR_1` and as the PLY properties `<name>_x` ...
-`<name>_w`. Each channel is labelled by its attribute's name, or by `labels`
+clamped to [0, 1]. The result is the point attribute `name` (float x4). glTF
+has one such slot, `COLOR_1`, which `save` fills from the attribute named
+`mask` (the default); other names are for intermediate packs and PLY, which
+writes any of them as `<name>_x` ... `<name>_w`. Each channel is labelled by its attribute's name, or by `labels`
 (needed for an Array): the labels are int detail attributes
 `"<name>:<label>" = channel` (0 for r ... 3 for a), the file formats' name-table
 convention, and the glTF writer lists them in the primitive's extras
@@ -83,7 +84,7 @@ A point no face uses gets 0.]],
     { "name", "string", "paint", doc = "the point attribute to write" },
     { "channel", "string", "luma", choices = { "r", "g", "b", "a", "luma" }, doc = "the image channel to read" },
     { "uv", "string", "uv", doc = "the uv attribute (float x2, point or vertex)" },
-    { "wrap", "string", "repeat", choices = { "repeat", "clamp" }, doc = "outside [0, 1]: tile the image or hold its edges" },
+    { "wrap", "string", "clamp", choices = { "clamp", "repeat" }, doc = "outside [0, 1] and between the edge pixels: hold the edges (a level's mask) or tile the image (a repeating texture)" },
     { "flip_v", "boolean", true, doc = "v runs upwards from the image's bottom row (strata's convention); false: downwards from the top" },
   },
   returns = { { "Mesh", "the mesh with the float point attribute" } },

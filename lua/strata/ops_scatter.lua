@@ -24,6 +24,11 @@ local function parse_assets(who, v)
     scatter_error(who, 'asset must be a name, a list of names, a list of {name, weight} or {name = weight}, got %s', type(v))
   end
   local names, weights = {}, {}
+  local n, keys = #v, 0
+  for _ in pairs(v) do keys = keys + 1 end
+  if n > 0 and keys ~= n then
+    scatter_error(who, 'asset mixes a list and a map; give {"Pine", "Fir"}, {{"Pine", 3}, {"Fir", 1}} or {Pine = 3, Fir = 1}')
+  end
   if #v > 0 then
     for i = 1, #v do
       local e = v[i]
@@ -81,7 +86,7 @@ local function apply_roll_fn(who, pts, fn, r)
       if type(d) ~= "number" or d ~= d or math.abs(d) == math.huge then
         scatter_error(who, "the roll function returned %s for instance %d (a finite number of degrees is needed)", tostring(d), k)
       end
-      roll[i] = roll[i] + d
+      roll[i] = (roll[i] + d) % 360
       k = k + 1
     end
   end
@@ -111,7 +116,7 @@ from 0, returning degrees: the report's `n * 36`).]],
     { "radius", "number", 0, min = 0, unit = "m", doc = "least distance between two instances of this rule" },
     { "priority", "number", 0, doc = "rules run from the highest priority down (equal: in the order given)" },
     { "avoid", "table", {}, doc = "{rule = metres}: keep this far from the instances of earlier rules" },
-    { "scale", "vec2", { 1, 1 }, gt = 0, doc = "uniform scale: a random value from {min, max} (or one number)" },
+    { "scale", "vec2", { 1, 1 }, gt = 0, max = 1e4, doc = "uniform scale: a random value from {min, max} (or one number)" },
     { "align", "any", "normal", doc = '"normal", "world" or a blend from 0 (world) to 1 (normal)' },
     { "roll", "any", "random", doc = '"random", degrees, or function(n) -> degrees (n: the instance\'s number in its rule, from 0)' },
     { "seed", "integer", min = 0, doc = "the rule's random seed (default: the scatter's seed); the rule's name is mixed in" },
@@ -179,6 +184,7 @@ floats interpolated, face values from the triangle), e.g. `"group:tunnel"`.]],
     local np = mesh:point_count()
     for i, x in ipairs(list) do
       local rw = who .. ": rule '" .. x.name .. "'"
+      if #x.name > 57 then scatter_error(who, "rule name %q is longer than 57 characters", x.name) end
       local anames, weights = parse_assets(rw, x.asset or x.name)
       local ids = {}
       for k, a in ipairs(anames) do
@@ -203,6 +209,7 @@ floats interpolated, face values from the triangle), e.g. `"group:tunnel"`.]],
           if type(r) == "table" and getmetatable(r) == nil then r = require("strata").ramp(r) end
           local ok, v = pcall(r, m)
           if not ok or core.typeof(v) ~= "Array" then scatter_error(rw, "ramp must be an S.ramp or its keys (%s)", tostring(v)) end
+          if v:components() ~= 1 then scatter_error(rw, "ramp must give one value per point (an S.ramp, not an S.color_ramp)") end
           m = v
         end
         density = m:clamp(0, 1) * x.density
@@ -230,8 +237,11 @@ floats interpolated, face values from the triangle), e.g. `"group:tunnel"`.]],
         align = parse_align(rw, x.align), roll_mode = mode, roll_deg = deg, assets = ids, weights = weights,
       }
     end
+    local kept = {}
     for i, k in ipairs(o.keep) do
       if type(k) ~= "string" then scatter_error(who, "keep %d must be an attribute name", i) end
+      if kept[k] then scatter_error(who, "keep lists '%s' twice", k) end
+      kept[k] = true
     end
     local pts, stats = core._scatter(mesh, crules, names, o.keep, o.max_instances)
     for i, fn in pairs(roll_fns) do pts = apply_roll_fn(who .. ": rule '" .. order[i] .. "'", pts, fn, i - 1) end
@@ -258,7 +268,7 @@ The same attributes as `S.scatter`, with one rule `name`.]],
     { "offset", "vec3", { 0, 0, 0 }, unit = "m", doc = "{right, up, along} in the curve's frame" },
     { "align", "string", "curve", choices = { "curve", "world" }, doc = "up from the curve's frame or world +Y" },
     { "roll", "any", 0, doc = 'degrees, "random", or function(n) -> degrees' },
-    { "scale", "vec2", { 1, 1 }, gt = 0, doc = "uniform scale: a random value from {min, max} (or one number)" },
+    { "scale", "vec2", { 1, 1 }, gt = 0, max = 1e4, doc = "uniform scale: a random value from {min, max} (or one number)" },
     { "seed", "integer", 0, min = 0, doc = "the random seed (scale, random roll, asset choice)" },
   },
   returns = { { "Points", "the instances" } },
@@ -353,10 +363,11 @@ palette. `S.preview(level, instances)` draws instances this way by itself.]],
       local st = o.styles[names[i] or ""] or {}
       if type(st) ~= "table" then scatter_error(who, "styles.%s must be a table", names[i]) end
       for k in pairs(st) do
-        if k ~= "shape" and k ~= "size" and k ~= "colour" then
+        if k ~= "shape" and k ~= "size" and k ~= "colour" and k ~= "color" then
           scatter_error(who, "styles.%s: unknown key '%s' (known: shape, size, colour)", names[i], tostring(k))
         end
       end
+      local col = st.colour or st.color
       local shape = st.shape or o.shape
       if SHAPES[shape] == nil then scatter_error(who, 'styles.%s: shape must be "cone", "sphere" or "box"', names[i]) end
       local size = st.size or o.size
@@ -365,7 +376,7 @@ palette. `S.preview(level, instances)` draws instances this way by itself.]],
         scatter_error(who, "styles.%s: size must be {width, height} > 0", names[i])
       end
       styles[i] = { shape = SHAPES[shape], width = size[1], height = size[2],
-                    colour = st.colour and style_colour(who, st.colour) or PALETTE[(i - 1) % #PALETTE + 1] }
+                    colour = col and style_colour(who, col) or PALETTE[(i - 1) % #PALETTE + 1] }
     end
     return core._proxies(p, styles)
   end,

@@ -26,7 +26,10 @@
 #include <string.h>
 
 #define SCATTER_GRAIN 4096
-#define CANDIDATE_BYTES 48.0 /* per candidate: the record, the sort pairs, the grid */
+/* per candidate: the record (48), two sort pairs (32), the accepted copy and
+ * its grid links (~24), and room for the instance it may become (~110 in the
+ * output points and the placed list) */
+#define CANDIDATE_BYTES 220.0
 #define PI_D 3.14159265358979323846
 
 typedef struct cand {
@@ -400,9 +403,9 @@ static strata_status copy_kept(strata_context *ctx, const strata_geo *tm, const 
         const strata_attr *a = strata_geo_find(tm, STRATA_POINT, name);
         if (!a) a = strata_geo_find(tm, STRATA_VERTEX, name);
         if (!a) a = strata_geo_find(tm, STRATA_FACE, name);
-        if (!a) return strata_fail(ctx, STRATA_ERR_INVALID, "scatter: keep: the mesh has no point, vertex or face attribute '%s'", name);
+        if (!a) return strata_fail(ctx, STRATA_ERR_INVALID, "S.scatter: keep: the mesh has no point, vertex or face attribute '%s'", name);
         if (strata_geo_find(pts, STRATA_POINT, name))
-            return strata_fail(ctx, STRATA_ERR_INVALID, "scatter: keep: '%s' is one of the instances' own attributes", name);
+            return strata_fail(ctx, STRATA_ERR_INVALID, "S.scatter: keep: '%s' is one of the instances' own attributes", name);
         void *dst = strata_geo_add(ctx, pts, STRATA_POINT, name, a->type, a->components);
         if (!dst) return strata_last_status(ctx);
         const int nc = a->components;
@@ -443,10 +446,10 @@ static strata_status name_table(strata_context *ctx, strata_geo *g, const char *
         char an[STRATA_ATTR_NAME_MAX];
         int len = snprintf(an, sizeof an, "%s:%s", prefix, names[i]);
         if (len < 0 || len >= (int)sizeof an)
-            return strata_fail(ctx, STRATA_ERR_INVALID, "scatter: the %s name '%s' is too long (at most %d characters)", prefix,
+            return strata_fail(ctx, STRATA_ERR_INVALID, "S.scatter: the %s name '%s' is too long (at most %d characters)", prefix,
                                names[i], (int)(sizeof an - strlen(prefix) - 2));
         if (strata_geo_find(g, STRATA_DETAIL, an))
-            return strata_fail(ctx, STRATA_ERR_INVALID, "scatter: the %s name '%s' is given twice", prefix, names[i]);
+            return strata_fail(ctx, STRATA_ERR_INVALID, "S.scatter: the %s name '%s' is given twice", prefix, names[i]);
         int32_t *v = strata_geo_add(ctx, g, STRATA_DETAIL, an, STRATA_INT, 1);
         if (!v) return strata_last_status(ctx);
         *v = i;
@@ -461,7 +464,7 @@ typedef struct out_attrs {
 
 static strata_status instance_attrs(strata_context *ctx, strata_geo *g, out_attrs *o) {
     o->P = strata_geo_P_write(g);
-    if (!o->P && g->npoints) return strata_fail(ctx, STRATA_ERR_NOMEM, "scatter: out of memory");
+    if (!o->P && g->npoints) return strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory");
     if (!(o->N = strata_geo_add(ctx, g, STRATA_POINT, "N", STRATA_FLOAT, 3)) ||
         !(o->up = strata_geo_add(ctx, g, STRATA_POINT, "up", STRATA_FLOAT, 3)) ||
         !(o->roll = strata_geo_add(ctx, g, STRATA_POINT, "roll", STRATA_FLOAT, 1)) ||
@@ -479,18 +482,23 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
                              const char *const *keep, double max_instances, strata_geo **out,
                              strata_scatter_stats *stats) {
     *out = NULL;
-    if (!mesh || mesh->kind != STRATA_MESH) return strata_fail(ctx, STRATA_ERR_INVALID, "scatter: the surface must be a mesh");
-    if (nrules < 1) return strata_fail(ctx, STRATA_ERR_INVALID, "scatter: give at least one rule");
+    if (!mesh || mesh->kind != STRATA_MESH) return strata_fail(ctx, STRATA_ERR_INVALID, "S.scatter: the surface must be a mesh");
+    if (nrules < 1) return strata_fail(ctx, STRATA_ERR_INVALID, "S.scatter: give at least one rule");
     for (int r = 0; r < nrules; r++) {
         const strata_scatter_rule *x = rules + r;
         if (!(x->radius >= 0) || !isfinite(x->radius))
-            return strata_fail(ctx, STRATA_ERR_INVALID, "scatter: rule '%s': radius must be >= 0", x->name);
-        if (x->nassets < 1) return strata_fail(ctx, STRATA_ERR_INVALID, "scatter: rule '%s': no asset", x->name);
+            return strata_fail(ctx, STRATA_ERR_INVALID, "S.scatter: rule '%s': radius must be >= 0", x->name);
+        if (x->nassets < 1) return strata_fail(ctx, STRATA_ERR_INVALID, "S.scatter: rule '%s': no asset", x->name);
         for (int k = 0; k < x->nassets; k++)
             if (x->assets[k] < 0 || x->assets[k] >= nasset_names || !(x->weights[k] > 0) || !isfinite(x->weights[k]))
-                return strata_fail(ctx, STRATA_ERR_INVALID, "scatter: rule '%s': asset %d has a bad index or weight", x->name, k + 1);
+                return strata_fail(ctx, STRATA_ERR_INVALID, "S.scatter: rule '%s': asset %d has a bad index or weight", x->name, k + 1);
         if (!x->density && !(x->density_const >= 0 && isfinite(x->density_const)))
-            return strata_fail(ctx, STRATA_ERR_INVALID, "scatter: rule '%s': density must be >= 0", x->name);
+            return strata_fail(ctx, STRATA_ERR_INVALID, "S.scatter: rule '%s': density must be >= 0", x->name);
+        for (size_t p = 0; x->density && p < mesh->npoints; p++)
+            if (!isfinite(x->density[p]))
+                return strata_fail(ctx, STRATA_ERR_INVALID,
+                                   "S.scatter: rule '%s': the mask is %s at point %zu (the mask, its ramp or the density "
+                                   "gives no number there)", x->name, isnan(x->density[p]) ? "NaN" : "infinite", p + 1);
     }
     strata_status s = STRATA_OK;
     strata_geo *tm = NULL, *pts = NULL;
@@ -516,7 +524,7 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
     m.tri = strata_geo_corners(tm);
     m.ntris = tm->nfaces;
     m.npoints = tm->npoints;
-    if ((s = strata_check_memory(ctx, "scatter: triangle keys", (double)m.ntris * 41.0, NULL))) goto done;
+    if ((s = strata_check_memory(ctx, "S.scatter: triangle keys", (double)m.ntris * 41.0, NULL))) goto done;
     m.key = strata_malloc((m.ntris ? m.ntris : 1) * sizeof(uint64_t));
     m.perm = strata_malloc(m.ntris ? m.ntris : 1);
     count = strata_malloc((m.ntris ? m.ntris : 1) * sizeof(uint32_t));
@@ -526,7 +534,7 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
     seeds = strata_malloc((size_t)nrules * sizeof(uint64_t));
     grids = strata_malloc((size_t)nrules * sizeof(hgrid));
     if (!m.key || !m.perm || !count || !expected || !area || !offset || !seeds || !grids) {
-        s = strata_fail(ctx, STRATA_ERR_NOMEM, "scatter: out of memory");
+        s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory");
         goto done;
     }
     memset(grids, 0, (size_t)nrules * sizeof(hgrid));
@@ -545,12 +553,12 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
         for (size_t t = 0; t < m.ntris; t++) { total_expected += expected[t]; total_area += area[t]; ncand += count[t]; }
         if (ncand > max_instances) {
             s = strata_fail(ctx, STRATA_ERR_LIMIT,
-                            "scatter: rule '%s' would draw about %.0f candidates (%.0f m^2 at up to its density), more than "
+                            "S.scatter: rule '%s' would draw about %.0f candidates (%.0f m^2 at up to its density), more than "
                             "max_instances = %.0f; lower its density or raise max_instances",
                             R->name, ncand, total_area, max_instances);
             goto done;
         }
-        if ((s = strata_check_memory(ctx, "scatter: candidates", ncand * CANDIDATE_BYTES + (double)npl * sizeof(placed),
+        if ((s = strata_check_memory(ctx, "S.scatter: candidates", ncand * CANDIDATE_BYTES + (double)npl * sizeof(placed),
                                      "lower the rule's density"))) goto done;
         size_t nc = (size_t)ncand;
         offset[0] = 0;
@@ -559,7 +567,7 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
         cands = strata_malloc((nc ? nc : 1) * sizeof(cand));
         pairs = strata_malloc((nc ? nc : 1) * sizeof(kv));
         tmp = strata_malloc((nc ? nc : 1) * sizeof(kv));
-        if (!cands || !pairs || !tmp) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "scatter: out of memory for %zu candidates", nc); goto done; }
+        if (!cands || !pairs || !tmp) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory for %zu candidates", nc); goto done; }
         gj.out = cands;
         if ((s = strata_parallel_for(ctx, m.ntris, SCATTER_GRAIN, fill_range, &gj))) goto done;
         size_t kept = 0;
@@ -573,7 +581,7 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
         memset(&own, 0, sizeof own);
         if (!mine || !mine_idx || (R->radius > 0 && hgrid_init(&own, 2 * R->radius, kept, mine))) {
             strata_free(mine); strata_free(mine_idx);
-            s = strata_fail(ctx, STRATA_ERR_NOMEM, "scatter: out of memory");
+            s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory");
             goto done;
         }
         size_t nmine = 0, rm_radius = 0, rm_avoid = 0;
@@ -588,7 +596,7 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
             memcpy(mine + 3 * nmine, x->p, 12);
             mine_idx[nmine] = pairs[i].v;
             if (R->radius > 0 && hgrid_insert(&own, (uint32_t)nmine)) {
-                s = strata_fail(ctx, STRATA_ERR_NOMEM, "scatter: out of memory");
+                s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory");
                 break;
             }
             nmine++;
@@ -601,11 +609,11 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
         if (cell > 0) {
             if (hgrid_init(&grids[r], 2 * cell, nmine, mine)) {
                 strata_free(mine); strata_free(mine_idx);
-                s = strata_fail(ctx, STRATA_ERR_NOMEM, "scatter: out of memory");
+                s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory");
                 goto done;
             }
             for (size_t i = 0; i < nmine; i++)
-                if (hgrid_insert(&grids[r], (uint32_t)i)) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "scatter: out of memory"); break; }
+                if (hgrid_insert(&grids[r], (uint32_t)i)) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory"); break; }
             if (s) { strata_free(mine_idx); goto done; }
             /* the grid keeps `mine` (freed with the grids below) */
         }
@@ -613,7 +621,7 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
             size_t nc2 = cap_pl ? cap_pl : 1024;
             while (nc2 < npl + nmine) nc2 *= 2;
             placed *np = strata_realloc(pl, nc2 * sizeof(placed));
-            if (!np) { if (cell <= 0) strata_free(mine); strata_free(mine_idx); s = strata_fail(ctx, STRATA_ERR_NOMEM, "scatter: out of memory"); goto done; }
+            if (!np) { if (cell <= 0) strata_free(mine); strata_free(mine_idx); s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory"); goto done; }
             pl = np; cap_pl = nc2;
         }
         for (size_t i = 0; i < nmine; i++) { pl[npl].c = cands[mine_idx[i]]; pl[npl].rule = r; npl++; }
@@ -629,9 +637,9 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
         }
     }
 
-    if ((s = strata_check_memory(ctx, "scatter: instances", (double)npl * 96.0, NULL))) goto done;
+    if ((s = strata_check_memory(ctx, "S.scatter: instances", (double)npl * 96.0, NULL))) goto done;
     pts = strata_geo_new(STRATA_POINTS, npl);
-    if (!pts) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "scatter: out of memory for %zu instances", npl); goto done; }
+    if (!pts) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory for %zu instances", npl); goto done; }
     out_attrs oa;
     if ((s = instance_attrs(ctx, pts, &oa))) goto done;
     attr_job aj = {&m, rules, seeds, pl, oa.P, oa.N, oa.up, oa.roll, oa.orient, oa.scale, oa.asset, oa.rule, oa.id};
@@ -640,7 +648,7 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
     if ((s = name_table(ctx, pts, "asset", asset_names, nasset_names))) goto done;
     {
         const char *rn[256];
-        if (nrules > 256) { s = strata_fail(ctx, STRATA_ERR_INVALID, "scatter: at most 256 rules"); goto done; }
+        if (nrules > 256) { s = strata_fail(ctx, STRATA_ERR_INVALID, "S.scatter: at most 256 rules"); goto done; }
         for (int r = 0; r < nrules; r++) rn[r] = rules[r].name;
         if ((s = name_table(ctx, pts, "rule", rn, nrules))) goto done;
     }
@@ -685,21 +693,21 @@ static void quat_from_basis(const double x[3], const double y[3], const double z
 strata_status strata_place_along(strata_context *ctx, const strata_geo *curve, const strata_place_opts *o,
                                  const char *rule_name, const char *const *asset_names, strata_geo **out) {
     *out = NULL;
-    if (!curve || curve->kind != STRATA_CURVE) return strata_fail(ctx, STRATA_ERR_INVALID, "place: give a curve");
-    if (!(o->spacing > 0) || !isfinite(o->spacing)) return strata_fail(ctx, STRATA_ERR_INVALID, "place: spacing must be > 0");
-    if (o->nassets < 1) return strata_fail(ctx, STRATA_ERR_INVALID, "place: no asset");
+    if (!curve || curve->kind != STRATA_CURVE) return strata_fail(ctx, STRATA_ERR_INVALID, "curve:place: give a curve");
+    if (!(o->spacing > 0) || !isfinite(o->spacing)) return strata_fail(ctx, STRATA_ERR_INVALID, "curve:place: spacing must be > 0");
+    if (o->nassets < 1) return strata_fail(ctx, STRATA_ERR_INVALID, "curve:place: no asset");
     strata_status s;
     strata_geo *rc = NULL, *pts = NULL;
     double *fr = NULL;
-    if ((s = strata_curve_check(ctx, curve, "place"))) return s;
+    if ((s = strata_curve_check(ctx, curve, "curve:place"))) return s;
     if ((s = strata_curve_resample(ctx, curve, o->spacing, &rc))) return s;
     size_t n = rc->npoints;
-    if ((s = strata_check_memory(ctx, "place: instances", (double)n * 168.0, NULL))) goto done;
+    if ((s = strata_check_memory(ctx, "curve:place: instances", (double)n * 168.0, NULL))) goto done;
     fr = strata_malloc(9 * n * sizeof(double));
-    if (!fr) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "place: out of memory"); goto done; }
+    if (!fr) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "curve:place: out of memory"); goto done; }
     if ((s = strata_curve_frames(ctx, rc, fr))) goto done;
     pts = strata_geo_new(STRATA_POINTS, n);
-    if (!pts) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "place: out of memory"); goto done; }
+    if (!pts) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "curve:place: out of memory"); goto done; }
     out_attrs oa;
     if ((s = instance_attrs(ctx, pts, &oa))) goto done;
     const strata_attr *tilt = strata_geo_find(rc, STRATA_POINT, "tilt");
@@ -889,7 +897,7 @@ static void make_shape(strata_proxy_shape kind, double w, double h, shape *s) {
 strata_status strata_scatter_proxies(strata_context *ctx, const strata_geo *points, const strata_proxy_style *styles,
                                      int nstyles, strata_geo **out) {
     *out = NULL;
-    if (nstyles < 1) return strata_fail(ctx, STRATA_ERR_INVALID, "proxies: give at least one style");
+    if (nstyles < 1) return strata_fail(ctx, STRATA_ERR_INVALID, "points:proxies: give at least one style");
     const size_t n = points->npoints;
     const float *P = strata_geo_P(points);
     const strata_attr *oq = strata_geo_find(points, STRATA_POINT, "orient");
@@ -899,7 +907,7 @@ strata_status strata_scatter_proxies(strata_context *ctx, const strata_geo *poin
     if (sc && (sc->type != STRATA_FLOAT || sc->components != 1)) sc = NULL;
     if (as && (as->type != STRATA_INT || as->components != 1)) as = NULL;
     shape *sh = strata_malloc((size_t)nstyles * sizeof(shape));
-    if (!sh) return strata_fail(ctx, STRATA_ERR_NOMEM, "proxies: out of memory");
+    if (!sh) return strata_fail(ctx, STRATA_ERR_NOMEM, "points:proxies: out of memory");
     size_t np = 0, nt = 0;
     for (int k = 0; k < nstyles; k++) make_shape(styles[k].shape, styles[k].width, styles[k].height, &sh[k]);
     for (size_t i = 0; i < n; i++) {
@@ -909,12 +917,12 @@ strata_status strata_scatter_proxies(strata_context *ctx, const strata_geo *poin
     }
     strata_status s = strata_check_memory(ctx, "proxies", (double)np * 24.0 + (double)nt * 16.0, "preview fewer instances");
     if (s) { strata_free(sh); return s; }
-    if (np > UINT32_MAX) { strata_free(sh); return strata_fail(ctx, STRATA_ERR_LIMIT, "proxies: %zu points is too many", np); }
+    if (np > UINT32_MAX) { strata_free(sh); return strata_fail(ctx, STRATA_ERR_LIMIT, "points:proxies: %zu points is too many", np); }
     float *V = strata_malloc((np ? np : 1) * 3 * sizeof(float));
     float *C = strata_malloc((np ? np : 1) * 3 * sizeof(float));
     uint32_t *T = strata_malloc((nt ? nt : 1) * 3 * sizeof(uint32_t));
     strata_geo *g = NULL;
-    if (!V || !C || !T) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "proxies: out of memory"); goto done; }
+    if (!V || !C || !T) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "points:proxies: out of memory"); goto done; }
     size_t vp = 0, tp = 0;
     for (size_t i = 0; i < n; i++) {
         int a = as ? ((const int32_t *)as->data->data)[i] : 0;

@@ -12,6 +12,9 @@
  * is an error naming who and the option that gave it. */
 static int with_point_attr(lua_State *L, const strata_geo *g, const char *name, int comps, const char *who,
                            const char *option, float **data) {
+    if (comps == 1 && (!strcmp(name, "P") || !strcmp(name, "N") || !strcmp(name, "uv") || !strcmp(name, "Cd")))
+        strata_lua_error(L, "%s: option '%s': '%s' is a reserved attribute (positions, normals, uv, colours); pick another name",
+                         who, option, name);
     strata_geo **out = strata_lua_new_geo(L);
     int slot = lua_gettop(L);
     *out = strata_geo_clone(g);

@@ -6,6 +6,9 @@
 
 /* A copy of g with a new float point attribute `name`; its data in *data. */
 static strata_geo **with_point_attr(lua_State *L, strata_geo *g, const char *name, float **data) {
+    /* a scalar in P or N would break every later step that reads positions or normals */
+    if (!strcmp(name, "P") || !strcmp(name, "N") || !strcmp(name, "uv") || !strcmp(name, "Cd"))
+        strata_lua_error(L, "option 'name': '%s' is a reserved attribute (positions, normals, uv, colours); pick another name", name);
     strata_geo **out = strata_lua_new_geo(L);
     *out = strata_geo_clone(g);
     if (!*out) { strata_lua_error(L, "out of memory copying the mesh"); return NULL; }

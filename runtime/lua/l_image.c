@@ -49,6 +49,9 @@ static int l_pack_masks(lua_State *L) {
             if (lua_type(L, -1) == LUA_TSTRING) labels[c] = lua_tostring(L, -1); /* the labels table keeps it */
             lua_pop(L, 1);
         }
+        if (!labels[c])
+            return strata_lua_error(L, "%s: channel %s is an Array: give it a name in labels (labels = { %s = \"wet\" })", who,
+                                    CHANNELS[c], CHANNELS[c]);
     }
     if (!any) return strata_lua_error(L, "%s: give at least one channel (r, g, b or a): a point attribute name or an Array", who);
     for (int c = 0; c < 4; c++) {

@@ -123,8 +123,8 @@ end
 local rolled = S.scatter(square, { { name = "a", density = 0.01, roll = function(n) return n * 36 end } })
 local roll = rolled:attr("roll"):totable()
 local roll_ok = #roll > 10
-for i = 1, #roll do if math.abs(roll[i] - (i - 1) * 36) > 1e-3 then roll_ok = false end end
-T.check(roll_ok, "roll = function(n): n * 36 degrees")
+for i = 1, #roll do if math.abs(roll[i] - ((i - 1) * 36) % 360) > 1e-3 then roll_ok = false end end
+T.check(roll_ok, "roll = function(n): n * 36 degrees (kept in [0, 360))")
 local fixed = S.scatter(square, { { name = "a", density = 0.01, roll = 90, scale = { 2, 3 } } })
 local lo, hi = fixed:attr("roll"):range()
 local slo, shi = fixed:attr("scale"):range()
@@ -182,6 +182,17 @@ T.raises(function() S.scatter(square, { { name = "a", density = 1e9 } }, { max_i
   "too many candidates are refused with the estimate")
 T.raises(function() S.scatter(square, { { name = "a", density = 1, roll = function() return "x" end } }) end, "roll function",
   "a roll function returning a non-number")
+T.raises(function() S.scatter(square, { { name = "a", density = 1, asset = { "Oak", Pine = 2 } } }) end, "mixes a list and a map",
+  "an asset list mixed with a map")
+T.raises(function() S.scatter(square, { { name = "a", density = 1, mask = x / 0 * 0 } }) end, "NaN at point",
+  "a NaN mask is refused, naming the rule and point")
+T.raises(function() S.scatter(square, { { name = ("x"):rep(100), density = 1 } }) end, "longer than 57", "a long rule name")
+T.raises(function() S.scatter(square, { { name = "a", density = 1 } }, { keep = { "uv", "uv" } }) end, "twice", "keep twice")
+T.raises(function() S.scatter(square, { { name = "a", density = 1, mask = x, ramp = S.color_ramp { { 0, "#000000" } } } }) end,
+  "not an S.color_ramp", "a colour ramp as a rule's ramp")
+T.raises(function() S.scatter(square, { { name = "a", density = 1, scale = { 1e15, 1e15 } } }) end, "scale", "a huge scale")
+T.raises(function() square:ambient_occlusion { name = "N" } end, "reserved", "AO may not overwrite N")
+T.raises(function() square:ambient_occlusion { bias = 1e20 } end, "bias", "a huge AO bias")
 -- for tests/recipes/test_scatter_threads.sh: 20 000 triangles (several parallel chunks), three rules
 local big = S.grid { size = { 200, 200 }, cells = { 100, 100 } }:displace_noise { kind = "fbm", amplitude = 10, frequency = 0.02 }
 local inst = S.scatter(big, rules, { seed = 3 })

@@ -1,4 +1,5 @@
--- The canyon's instances (issue 12): every rule placed some; no tree stands on
+-- The canyon's instances (issue 12): every rule placed some; nothing in the
+-- tunnel; no rock hangs from a ceiling; no tree stands on
 -- a wall (its surface normal's y below min_ny), in the tunnel or on the arch
 -- (the face groups it was scattered from), or under anything (a vertical ray
 -- up from it hits no triangle of the level: not under the arch, not in the
@@ -65,6 +66,10 @@ for i = 1, #rule do
   local near = false
   for _, h in ipairs(hits(x, z)) do if math.abs(h - y) < 0.05 then near = true end end
   if not near and math.abs(N[3 * i - 1]) > 0.3 then fail(("instance %d at (%.2f, %.2f, %.2f) is not on the surface"):format(i - 1, x, y, z)) end
+  if tunnel[i] > 0 then fail(("instance %d (rule %s) at (%.1f, %.1f, %.1f) is in the tunnel"):format(i - 1, rules[rule[i] + 1], x, y, z)) end
+  if rule[i] == index.rocks and N[3 * i - 1] < 0.2 then
+    fail(("rock %d at (%.1f, %.1f, %.1f) hangs from a ceiling or a wall (N.y %.2f)"):format(i - 1, x, y, z, N[3 * i - 1]))
+  end
   if rule[i] == index.trees then
     trees = trees + 1
     if N[3 * i - 1] < P.min_ny then fail(("tree %d at (%.1f, %.1f, %.1f) stands on a wall (N.y %.3f)"):format(i - 1, x, y, z, N[3 * i - 1])) end
