@@ -381,3 +381,58 @@ palette. `S.preview(level, instances)` draws instances this way by itself.]],
     return core._proxies(p, styles)
   end,
 }
+
+R.op {
+  kind = "S", name = "merge_instances",
+  summary = "One instance cloud from several (a scatter and a curve placement, or two scatters): name tables merged, ids renumbered.",
+  doc = [[Keeps the point attributes every input has; `asset` and `rule` are
+remapped onto the union of the inputs' names (in order of first appearance),
+so `p:assets()` and `p:rules()` list them all, and `id` becomes 0, 1, ... in
+the order given. Rules of the same name in two inputs become one rule.]],
+  args = { { "list", "table", doc = "the strata.Points to merge, in order" } },
+  returns = { { "Points", "the merged instances" } },
+  example = "local all = S.merge_instances { vegetation, beams }",
+  lua = function(list)
+    if #list == 0 then scatter_error("S.merge_instances", "give a list of strata.Points") end
+    for i = 1, #list do
+      if core.typeof(list[i]) ~= "Points" then scatter_error("S.merge_instances", "item %d must be a strata.Points", i) end
+    end
+    return core._merge_instances(list)
+  end,
+}
+
+R.op {
+  kind = "Points", name = "keep",
+  summary = "The instances of some rules, or where a mask is not 0 (ids and name tables kept).",
+  options = {
+    { "rules", "list", doc = "rule names to keep (all when absent)" },
+    { "mask", "point_mask", doc = "an Array or attribute name, one value per instance: 0 drops it" },
+  },
+  returns = { { "Points", "the kept instances" } },
+  example = 'local trees = inst:keep { rules = { "trees" } }',
+  lua = function(p, o)
+    local who = "points:keep"
+    local n = p:point_count()
+    local keep = {}
+    for i = 1, n do keep[i] = 1 end
+    if o.rules then
+      local index = {}
+      for i, name in ipairs(p:rules()) do index[name] = i - 1 end
+      local want = {}
+      for _, name in ipairs(o.rules) do
+        if index[name] == nil then scatter_error(who, "there is no rule '%s' (rules: %s)", tostring(name), table.concat(p:rules(), ", ")) end
+        want[index[name]] = true
+      end
+      local rule = p:attr("rule"):totable()
+      for i = 1, n do if not want[rule[i]] then keep[i] = 0 end end
+    end
+    if o.mask ~= nil then
+      local m = type(o.mask) == "string" and p:attr(o.mask) or o.mask
+      if #m ~= n or m:components() ~= 1 then scatter_error(who, "mask must have one value per instance (%d)", n) end
+      local v = m:totable()
+      for i = 1, n do if v[i] == 0 then keep[i] = 0 end end
+    end
+    return core._keep_instances(p, core["S.array"](keep))
+  end,
+}
+

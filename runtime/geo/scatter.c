@@ -973,3 +973,112 @@ strata_status strata_proxy_mesh(strata_context *ctx, const strata_proxy_style *s
     strata_geo_release(one);
     return s;
 }
+
+/* ---- merging and filtering instance clouds ---- */
+/* The index of `name` in the table "<prefix>:*" of g, or -1. */
+static int table_lookup(const strata_geo *g, const char *prefix, int32_t index, const char **name) {
+    size_t nl = strlen(prefix);
+    for (size_t i = 0; i < g->nattrs; i++) {
+        const strata_attr *a = &g->attrs[i];
+        if (a->cls != STRATA_DETAIL || a->type != STRATA_INT || strncmp(a->name, prefix, nl) || a->name[nl] != ':') continue;
+        if (((const int32_t *)a->data->data)[0] == index) { *name = a->name + nl + 1; return 1; }
+    }
+    return 0;
+}
+
+strata_status strata_points_merge(strata_context *ctx, const strata_geo *const *in, size_t n, strata_geo **out) {
+    *out = NULL;
+    if (n == 0) return strata_fail(ctx, STRATA_ERR_INVALID, "S.merge_instances: give at least one point cloud");
+    size_t total = 0;
+    for (size_t k = 0; k < n; k++) {
+        if (!in[k] || in[k]->kind != STRATA_POINTS)
+            return strata_fail(ctx, STRATA_ERR_INVALID, "S.merge_instances: input %zu is not a strata.Points", k + 1);
+        total += in[k]->npoints;
+    }
+    if (total > UINT32_MAX) return strata_fail(ctx, STRATA_ERR_LIMIT, "S.merge_instances: %zu instances is too many", total);
+    strata_status s = strata_check_memory(ctx, "S.merge_instances", (double)total * 120.0, NULL);
+    if (s) return s;
+    strata_geo *g = strata_geo_new(STRATA_POINTS, total);
+    if (!g) return strata_fail(ctx, STRATA_ERR_NOMEM, "S.merge_instances: out of memory");
+    /* the name tables: union, first appearance first */
+    static const char *const tables[2] = {"asset", "rule"};
+    const char *names[2][4096];
+    int nnames[2] = {0, 0};
+    for (size_t k = 0; k < n && !s; k++)
+        for (int t = 0; t < 2 && !s; t++)
+            for (int32_t idx = 0; idx < 4096; idx++) {
+                const char *nm;
+                if (!table_lookup(in[k], tables[t], idx, &nm)) break;
+                int found = 0;
+                for (int j = 0; j < nnames[t]; j++) found |= !strcmp(names[t][j], nm);
+                if (!found) {
+                    if (nnames[t] == 4096) { s = strata_fail(ctx, STRATA_ERR_LIMIT, "S.merge_instances: more than 4096 %s names", tables[t]); break; }
+                    names[t][nnames[t]++] = nm;
+                }
+            }
+    /* the point attributes every input has */
+    const strata_geo *f = in[0];
+    for (size_t i = 0; i < f->nattrs && !s; i++) {
+        const strata_attr *a = &f->attrs[i];
+        if (a->cls != STRATA_POINT) continue;
+        int everywhere = 1;
+        for (size_t k = 1; k < n && everywhere; k++) {
+            const strata_attr *b = strata_geo_find(in[k], STRATA_POINT, a->name);
+            everywhere = b && b->type == a->type && b->components == a->components;
+        }
+        if (!everywhere) continue;
+        unsigned char *dst = strata_geo_add(ctx, g, STRATA_POINT, a->name, a->type, a->components);
+        if (!dst) { s = strata_last_status(ctx); break; }
+        size_t esz = 4 * (size_t)a->components, off = 0;
+        int t = !strcmp(a->name, "asset") ? 0 : !strcmp(a->name, "rule") ? 1 : -1;
+        for (size_t k = 0; k < n; k++) {
+            const strata_attr *b = strata_geo_find(in[k], STRATA_POINT, a->name);
+            memcpy(dst + off * esz, b->data->data, in[k]->npoints * esz);
+            if (t >= 0 && a->type == STRATA_INT && a->components == 1) {
+                int32_t *v = (int32_t *)dst + off;
+                for (size_t i2 = 0; i2 < in[k]->npoints; i2++) {
+                    const char *nm;
+                    int32_t to = -1;
+                    if (table_lookup(in[k], tables[t], v[i2], &nm))
+                        for (int j = 0; j < nnames[t]; j++) if (!strcmp(names[t][j], nm)) to = j;
+                    v[i2] = to;
+                }
+            } else if (!strcmp(a->name, "id") && a->type == STRATA_INT && a->components == 1) {
+                int32_t *v = (int32_t *)dst + off;
+                for (size_t i2 = 0; i2 < in[k]->npoints; i2++) v[i2] = (int32_t)(off + i2);
+            }
+            off += in[k]->npoints;
+        }
+    }
+    for (int t = 0; t < 2 && !s; t++) s = name_table(ctx, g, tables[t], names[t], nnames[t]);
+    if (s) { strata_geo_release(g); return s; }
+    *out = g;
+    return STRATA_OK;
+}
+
+strata_status strata_points_keep(strata_context *ctx, const strata_geo *p, const unsigned char *keep, strata_geo **out) {
+    *out = NULL;
+    size_t m = 0;
+    for (size_t i = 0; i < p->npoints; i++) m += keep[i] != 0;
+    strata_geo *g = strata_geo_new(STRATA_POINTS, m);
+    if (!g) return strata_fail(ctx, STRATA_ERR_NOMEM, "points: out of memory");
+    for (size_t i = 0; i < p->nattrs; i++) {
+        const strata_attr *a = &p->attrs[i];
+        if (a->cls == STRATA_DETAIL) {
+            strata_buffer *b = strata_buffer_retain(a->data);
+            strata_status s = strata_geo_set_buffer(ctx, g, STRATA_DETAIL, a->name, a->type, a->components, b);
+            strata_buffer_release(b);
+            if (s) { strata_geo_release(g); return s; }
+            continue;
+        }
+        if (a->cls != STRATA_POINT) continue;
+        unsigned char *dst = strata_geo_add(ctx, g, STRATA_POINT, a->name, a->type, a->components);
+        if (!dst) { strata_geo_release(g); return strata_last_status(ctx); }
+        size_t esz = 4 * (size_t)a->components, k = 0;
+        for (size_t j = 0; j < p->npoints; j++)
+            if (keep[j]) memcpy(dst + esz * k++, (const unsigned char *)a->data->data + esz * j, esz);
+    }
+    *out = g;
+    return STRATA_OK;
+}
+

@@ -134,6 +134,16 @@ typedef struct strata_proxy_style {
 strata_status strata_scatter_proxies(strata_context *ctx, const strata_geo *points, const strata_proxy_style *styles,
                                      int nstyles, strata_geo **out);
 
+/* Instances of several point clouds in one (S.merge_instances): the point
+ * attributes every input has (same type and size) are kept; the "asset" and
+ * "rule" indices are remapped onto the union of the inputs' name tables (names
+ * in order of first appearance); "id" becomes 0, 1, ... in output order. */
+strata_status strata_points_merge(strata_context *ctx, const strata_geo *const *in, size_t n, strata_geo **out);
+
+/* The instances with keep[i] != 0 (npoints entries), their attributes and
+ * name tables kept (ids too: a subset keeps its ids). */
+strata_status strata_points_keep(strata_context *ctx, const strata_geo *p, const unsigned char *keep, strata_geo **out);
+
 /* One proxy shape in an asset's own space, standing along `up` (unit),
  * coloured; what an export uses as the asset's mesh when it has no file. */
 strata_status strata_proxy_mesh(strata_context *ctx, const strata_proxy_style *style, const double up[3], strata_geo **out);

@@ -202,11 +202,44 @@ static int l_proxies(lua_State *L) {
     return 1;
 }
 
+/* _merge_instances({points...}) -> points */
+static int l_merge_instances(lua_State *L) {
+    luaL_checktype(L, 1, LUA_TTABLE);
+    int n = (int)lua_rawlen(L, 1);
+    if (n < 1 || n > 4096) return strata_lua_error(L, "S.merge_instances: give 1 to 4096 point clouds");
+    const strata_geo **in = lua_newuserdatauv(L, sizeof *in * (size_t)n, 0);
+    for (int i = 0; i < n; i++) {
+        lua_rawgeti(L, 1, i + 1);
+        in[i] = strata_lua_check_geo(L, -1);
+        lua_pop(L, 1); /* the list keeps it */
+    }
+    strata_geo **out = strata_lua_new_geo(L);
+    int slot = lua_gettop(L);
+    if (strata_points_merge(strata_lua_ctx(L), in, (size_t)n, out)) return strata_lua_raise(L);
+    strata_lua_geo_ready(L, slot);
+    return 1;
+}
+
+/* _keep_instances(points, Array of 0 / non-zero per point) -> points */
+static int l_keep_instances(lua_State *L) {
+    strata_geo *p = strata_lua_check_geo(L, 1);
+    const float *k = strata_lua_point_floats(L, 2, p, "points:keep", "mask");
+    unsigned char *keep = lua_newuserdatauv(L, p->npoints ? p->npoints : 1, 0);
+    for (size_t i = 0; i < p->npoints; i++) keep[i] = k[i] != 0;
+    strata_geo **out = strata_lua_new_geo(L);
+    int slot = lua_gettop(L);
+    if (strata_points_keep(strata_lua_ctx(L), p, keep, out)) return strata_lua_raise(L);
+    strata_lua_geo_ready(L, slot);
+    return 1;
+}
+
 void strata_lua_open_scatter(lua_State *L) {
     static const luaL_Reg fns[] = {{"_scatter", l_scatter},
                                    {"_place", l_place},
                                    {"_orient", l_orient},
                                    {"_proxies", l_proxies},
+                                   {"_merge_instances", l_merge_instances},
+                                   {"_keep_instances", l_keep_instances},
                                    {NULL, NULL}};
     strata_lua_register(L, fns);
 }

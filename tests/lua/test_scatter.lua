@@ -163,6 +163,15 @@ T.check(math.abs(bp[4] - 2) < 1e-5 and math.abs(bu[2] - 1) < 1e-6, "2 m apart, u
 T.check(math.abs(br[1] - 90) < 1e-3 and math.abs(br[2] - 126) < 1e-3, ("roll: the frame's 90 plus n * 36 (%g, %g)"):format(br[1], br[2]))
 T.check(beams:rules()[1] == "beams" and beams:assets()[1] == "Beam", "the curve's rule and asset names")
 
+-- merging a scatter with a curve placement, and keeping some rules
+local merged = S.merge_instances { veg, beams }
+local mr, mid = merged:attr("rule"):totable(), merged:attr("id"):totable()
+T.check(#merged == #veg + #beams and merged:rules()[4] == "beams" and merged:assets()[5] == "Beam" and mr[#mr] == 3
+  and mid[#mid] == #merged - 1, "merge_instances: name tables joined, indices remapped, ids renumbered")
+local only = merged:keep { rules = { "beams" } }
+T.check(#only == #beams and only:attr("id"):totable()[1] == #veg, "keep: the instances of one rule, ids kept")
+T.raises(function() merged:keep { rules = { "nope" } } end, "no rule 'nope'", "keep names a missing rule")
+
 -- proxies: one shape per instance, coloured
 local px = veg:proxies { styles = { Pine = { shape = "cone", size = { 2, 6 }, colour = "#2f5a2a" }, shrubs = { shape = "sphere" } } }
 T.check(px:face_count() > 0 and px:attr("Cd") ~= nil, "proxies make a coloured mesh")
