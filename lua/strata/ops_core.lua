@@ -104,6 +104,18 @@ R.op {
 }
 
 R.op {
+  kind = "S", name = "load_json",
+  summary = "Reads a JSON file (a manifest, scatter.json, a parameter file) into a Lua table.",
+  doc = [[Objects become tables, arrays lists (from 1), numbers integers when they
+are whole, `null` nil. A relative path is the recipe's folder's; under
+`--sandbox` only readable paths are allowed; errors name the file and the
+byte offset.]],
+  args = { { "path", "path", doc = "the .json file" } },
+  returns = { { "table", "the parsed value" } },
+  example = 'local inst = S.load_json(S.out "scatter.json").instances',
+}
+
+R.op {
   kind = "S", name = "array", raw = true,
   summary = "A new `strata.Array`: `n` elements of `components` floats filled with `fill`, or one from a list of numbers.",
   signature = "S.array(n [, components = 1 [, fill = 0]]) or S.array{numbers...}",

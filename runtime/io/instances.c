@@ -35,14 +35,15 @@ static int32_t udk_units(double deg) {
     double d = fmod(deg, 360.0);
     if (d > 180) d -= 360;
     if (d <= -180) d += 360;
-    return (int32_t)lround(d * 65536.0 / 360.0);
+    return (int32_t)floor(d * 65536.0 / 360.0 + 0.5); /* halves round up */
 }
 
 void strata_unreal_transform(const float P[3], const float q[4], double loc[3], double rot[3], int32_t rot_udk[3]) {
     loc[0] = 100.0 * P[0]; loc[1] = 100.0 * P[2]; loc[2] = 100.0 * P[1];
     double qu[4] = {-(double)q[0], -(double)q[2], -(double)q[1], (double)q[3]};
     quat_to_rotator(qu, rot);
-    for (int k = 0; k < 3; k++) rot_udk[k] = udk_units(rot[k]);
+    /* the units of the degrees as written (float32), so the two columns agree */
+    for (int k = 0; k < 3; k++) rot_udk[k] = udk_units((double)(float)rot[k]);
 }
 
 /* ---- text helpers ---- */

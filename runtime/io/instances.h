@@ -13,7 +13,7 @@
  * left-handed, Z up, centimetres: location = 100 * (x, z, y), quaternion
  * (-qx, -qz, -qy, qw), scale (sx, sz, sy); rotators from FQuat::Rotator's
  * formula, in degrees (UE4 / UE5) or in UDK's integer units, 65536 per turn,
- * round(degrees * 65536 / 360) of the signed degrees in (-180, 180] (so in
+ * floor(degrees * 65536 / 360 + 0.5) of the signed degrees in (-180, 180] (so in
  * [-32768, 32768]), as the UDK editor writes them.
  */
 #ifndef STRATA_IO_INSTANCES_H

@@ -3,6 +3,7 @@
 #define _POSIX_C_SOURCE 200809L /* getrusage */
 #include "lua/lstrata.h"
 #include "io/io.h"
+#include "io/json.h"
 #include "ray/ray.h"
 #include "geo/primitives.h"
 #include "bridge/subdiv.h"
@@ -132,6 +133,57 @@ static int l_load(lua_State *L) {
     strata_geo **out = strata_lua_new_geo(L);
     if (strata_load(strata_lua_ctx(L), path, out)) return strata_lua_error(L, "S.load: %s", strata_last_error(strata_lua_ctx(L)));
     strata_lua_geo_ready(L, -1);
+    return 1;
+}
+
+/* A JSON value as Lua: objects as tables, arrays as lists, null as nil
+ * (so an array's nulls leave holes), numbers as floats or integers. */
+static void push_json(lua_State *L, const strata_json *v, int depth) {
+    if (depth > 200) strata_lua_error(L, "S.load_json: nested deeper than 200 levels");
+    luaL_checkstack(L, 4, "S.load_json");
+    switch (v->type) {
+    case STRATA_JSON_NULL: lua_pushnil(L); break;
+    case STRATA_JSON_BOOL: lua_pushboolean(L, v->boolean); break;
+    case STRATA_JSON_NUMBER:
+        if (v->number == floor(v->number) && fabs(v->number) < 9007199254740992.0) lua_pushinteger(L, (lua_Integer)v->number);
+        else lua_pushnumber(L, v->number);
+        break;
+    case STRATA_JSON_STRING: lua_pushlstring(L, v->string, v->length); break;
+    case STRATA_JSON_ARRAY:
+        lua_createtable(L, (int)(v->length < 1u << 24 ? v->length : 0), 0);
+        for (size_t i = 0; i < v->length; i++) { push_json(L, &v->items[i], depth + 1); lua_rawseti(L, -2, (lua_Integer)i + 1); }
+        break;
+    case STRATA_JSON_OBJECT:
+        lua_createtable(L, 0, (int)(v->length < 1u << 24 ? v->length : 0));
+        for (size_t i = 0; i < v->length; i++) { push_json(L, &v->items[i], depth + 1); lua_setfield(L, -2, v->keys[i]); }
+        break;
+    }
+}
+
+typedef struct json_box { strata_json *doc; unsigned char *text; } json_box;
+static int json_box_gc(lua_State *L) {
+    json_box *b = lua_touserdata(L, 1);
+    strata_json_free(b->doc); strata_free(b->text);
+    b->doc = NULL; b->text = NULL;
+    return 0;
+}
+
+/* S.load_json(path) -> table: the file parsed; errors name the file and offset */
+static int l_load_json(lua_State *L) {
+    const char *path = luaL_checkstring(L, 1);
+    strata_lua_check_read(L, "S.load_json", path);
+    json_box *b = lua_newuserdatauv(L, sizeof *b, 0);
+    b->doc = NULL; b->text = NULL;
+    lua_createtable(L, 0, 1);
+    lua_pushcfunction(L, json_box_gc);
+    lua_setfield(L, -2, "__gc");
+    lua_setmetatable(L, -2);
+    strata_context *ctx = strata_lua_ctx(L);
+    size_t len = 0;
+    if (strata_read_file(ctx, path, (size_t)1 << 31, &b->text, &len)) return strata_lua_error(L, "S.load_json: %s", strata_last_error(ctx));
+    if (strata_json_parse(ctx, path, (const char *)b->text, len, 0, &b->doc))
+        return strata_lua_error(L, "S.load_json: %s", strata_last_error(ctx));
+    push_json(L, b->doc, 0);
     return 1;
 }
 
@@ -334,7 +386,7 @@ int luaopen_strata_core(lua_State *L) {
     /* declared in lua/strata/ops_core.lua */
     static const luaL_Reg ops[] = {
         {"S.grid", l_grid}, {"S.heightmap", l_heightmap}, {"S.mesh", l_mesh}, {"S.points", l_points},
-        {"S.curve", l_curve}, {"S.load", l_load}, {"S.array", strata_lua_array_new}, {"S.hash", l_hash},
+        {"S.curve", l_curve}, {"S.load", l_load}, {"S.load_json", l_load_json}, {"S.array", strata_lua_array_new}, {"S.hash", l_hash},
         {"S.rng", l_rng}, {"S.threads", l_threads}, {NULL, NULL}};
     strata_lua_register(L, ops);
     /* the volume bindings go into this table (S.volume.*, Volume.*) */
