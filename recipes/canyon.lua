@@ -41,6 +41,7 @@ local P = S.params {
     rock = 1.8,         -- metres of rock displacement
   },
   budget = 50000,       -- triangles of the game mesh (terrain.glb)
+  tile = 50,            -- metres per side of the tiles under tiles/
   near_track = 12,      -- the reduction's importance weight within 10 m of the track (1 farther away)
   near_shells = 12,     -- the reduction's importance weight on the tunnel and the arch
   regularize = 0.01,    -- the reductions' edge length term: even triangles, and the weight acts on flat ground
@@ -317,6 +318,29 @@ local coloured = S.stage("colour", { game }, function(gm)
   return g
 end)
 
+-- the asset table (report chapter 7): how each asset sits on the surface and
+-- what it is in an engine; every export and the preview's proxies read it.
+-- Trees and bushes are modelled Y-up, ivy as a wall prop Z-up; rocks sink a
+-- little into the ground.
+local ASSETS = {
+  Pine = { up = "+Y", unreal = "/Game/Canyon/Trees/SM_Pine.SM_Pine", udk = "Canyon.Trees.SM_Pine",
+           proxy = { shape = "cone", size = { 3.5, 9 }, colour = "#1f3d1c" } },
+  Fir = { up = "+Y", unreal = "/Game/Canyon/Trees/SM_Fir.SM_Fir", udk = "Canyon.Trees.SM_Fir",
+          proxy = { shape = "cone", size = { 3, 11 }, colour = "#274a26" } },
+  Bush = { up = "+Y", unreal = "/Game/Canyon/Shrubs/SM_Bush.SM_Bush", udk = "Canyon.Shrubs.SM_Bush",
+           proxy = { shape = "sphere", size = { 1.6, 1.2 }, colour = "#4d6b2a" } },
+  Grass = { up = "+Y", unreal = "/Game/Canyon/Grass/SM_Grass.SM_Grass", udk = "Canyon.Grass.SM_Grass",
+            proxy = { shape = "cone", size = { 0.25, 0.5 }, colour = "#7a9a3e" } },
+  Flowers = { up = "+Y", unreal = "/Game/Canyon/Grass/SM_Flowers.SM_Flowers", udk = "Canyon.Grass.SM_Flowers",
+              proxy = { shape = "cone", size = { 0.25, 0.4 }, colour = "#c9b23a" } },
+  Boulder = { up = "+Y", pivot = -0.2, scale = { 0.8, 1.2 }, unreal = "/Game/Canyon/Rocks/SM_Boulder.SM_Boulder",
+              udk = "Canyon.Rocks.SM_Boulder", proxy = { shape = "box", size = { 1.2, 0.9 }, colour = "#6e675e" } },
+  Stone = { up = "+Y", pivot = -0.08, unreal = "/Game/Canyon/Rocks/SM_Stone.SM_Stone", udk = "Canyon.Rocks.SM_Stone",
+            proxy = { shape = "box", size = { 0.5, 0.35 }, colour = "#7d766c" } },
+  Ivy = { up = "+Z", unreal = "/Game/Canyon/Props/SM_Ivy.SM_Ivy", udk = "Canyon.Props.SM_Ivy",
+          proxy = { shape = "sphere", size = { 0.8, 0.8 }, colour = "#35541f" } },
+}
+
 -- vegetation and props (report chapter 6.2): the biggest take the best
 -- places and push the smaller away; rocks in crevices, ivy only on walls
 local scattered = S.stage("scatter", { coloured }, function(g)
@@ -343,6 +367,7 @@ local scattered = S.stage("scatter", { coloured }, function(g)
 end)
 
 S.stage("export", { layout, game, coloured, scattered }, function(l, gm, g, inst)
+  if not (P.tile > 0) then S.error("parameter tile must be a number of metres > 0, got " .. tostring(P.tile)) end
   -- face sources and groups drive the later stages; the interchange formats
   -- here do not hold them. The vertex colours Cd go to COLOR_0, the four
   -- material masks to COLOR_1 (sand, moss, rock, wet) and AO to _AO.
@@ -353,7 +378,18 @@ S.stage("export", { layout, game, coloured, scattered }, function(l, gm, g, inst
   for _, a in ipairs(out:attributes()) do
     if not keep[a.name] and not a.name:match "^mask:" then out = out:remove(a.name) end
   end
-  out:save(S.out "terrain.glb")
+  -- the engine formats (report chapter 7): glTF with the instances on
+  -- GPU-instanced nodes, the instance list, Unreal T3D for UDK and UE5, USD,
+  -- and the level cut into tiles with their instances
+  local assets = S.assets(ASSETS)
+  S.export.gltf(S.out "terrain.glb", { mesh = out, instances = inst, assets = assets })
+  S.export.instances(S.out "scatter.json", inst, assets)
+  S.export.t3d(S.out "scatter_udk.t3d", inst, assets, { flavour = "udk" })
+  S.export.t3d(S.out "scatter_ue5.t3d", inst, assets, { flavour = "ue5" })
+  S.export.usda(S.out "level.usda", { mesh = out, instances = inst, assets = assets })
+  -- lines half a tile off the centre: the level's border (a triangle wide, not straight) stays inside the outer tiles
+  local tiles = out:tiles { size = P.tile, origin = { -P.tile / 2, -P.tile / 2 } }
+  S.export.tiles("tiles", tiles, { points = inst })
   -- OBJ holds positions, normals, uv (and, as the export issue adds, colours); the masks live in the glTF
   local obj = out:remove("mask"):remove("_ao")
   for _, a in ipairs(obj:attributes()) do if a.name:match "^mask:" then obj = obj:remove(a.name) end end
@@ -363,13 +399,9 @@ S.stage("export", { layout, game, coloured, scattered }, function(l, gm, g, inst
   for i, t in ipairs(l.targets) do t:save(S.out(("inputs/path_%d.obj"):format(i))) end
   l.subtract[1]:save(S.out "inputs/tunnel.obj")
   l.add[1]:save(S.out "inputs/arch.obj")
-  local proxies = inst:proxies { styles = {
-    Pine = { shape = "cone", size = { 3.5, 9 }, colour = "#1f3d1c" }, Fir = { shape = "cone", size = { 3, 11 }, colour = "#274a26" },
-    Bush = { shape = "sphere", size = { 1.6, 1.2 }, colour = "#4d6b2a" },
-    Grass = { shape = "cone", size = { 0.25, 0.5 }, colour = "#7a9a3e" }, Flowers = { shape = "cone", size = { 0.25, 0.4 }, colour = "#c9b23a" },
-    Boulder = { shape = "box", size = { 1.2, 0.9 }, colour = "#6e675e" }, Stone = { shape = "box", size = { 0.5, 0.35 }, colour = "#7d766c" },
-    Ivy = { shape = "sphere", size = { 0.8, 0.8 }, colour = "#35541f" },
-  } }
+  local styles = {}
+  for name, a in pairs(ASSETS) do styles[name] = a.proxy end
+  local proxies = inst:proxies { styles = styles }
   S.preview(g, proxies)
   -- with --preview, close-ups of the rock on the dense mesh: the arch and the
   -- plateau's edge, and the canyon where it passes the tunnel under the embankment

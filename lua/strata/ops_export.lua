@@ -107,8 +107,9 @@ local function parse_asset(name, e)
   if a.proxy_shape == nil then export_error(who, 'proxy shape must be "cone", "sphere" or "box"') end
   local size = px.size or { 1, 2 }
   if type(size) == "number" then size = { size, size } end
-  if type(size) ~= "table" or not (finite(size[1]) and finite(size[2])) or size[1] <= 0 or size[2] <= 0 then
-    export_error(who, "proxy size must be {width, height} > 0")
+  if type(size) ~= "table" or not (finite(size[1]) and finite(size[2])) or size[1] <= 0 or size[2] <= 0
+      or (size[3] ~= nil and not (finite(size[3]) and size[3] > 0)) then
+    export_error(who, "proxy size must be {width, height[, depth]} > 0")
   end
   a.proxy_size = size
   a.proxy_colour = srgb(who, px.colour or "#6b8e4e")
@@ -139,7 +140,8 @@ R.op {
   and `strata.<name>`).
 - `file`: a `.glb`, `.obj` or `.ply` of the asset (relative to the recipe) for
   glTF and USD; otherwise `proxy = {shape = "cone" | "sphere" | "box", size =
-  {w, h}, colour = "#rrggbb"}` stands in (a cone 1 x 2 m by default).
+  {w, h[, d]}, colour = "#rrggbb"}` stands in (a cone 1 x 2 m by default; `d`
+  is a box's or a sphere's depth along z).
 - `class`: place another actor class instead of a static mesh (`"PointLight"`,
   `"PlayerStart"`, `"Note"`, a Blueprint `"/Game/BP_Spawn.BP_Spawn_C"`), with
   `root` its root component's name for UE4/5 when it is not the usual one
@@ -192,7 +194,7 @@ local function asset_list(who, points, assets, want_mesh)
           if core.typeof(g) ~= "Mesh" then export_error(who, "asset '%s': %s holds no mesh", n, a.file) end
           m = g
         else
-          m = core._proxy_mesh(a.proxy_shape, a.proxy_size[1], a.proxy_size[2], a.proxy_colour, a.up)
+          m = core._proxy_mesh(a.proxy_shape, a.proxy_size[1], a.proxy_size[2], a.proxy_colour, a.up, a.proxy_size[3] or 0)
         end
         mesh_cache[key][n] = m
       end

@@ -338,7 +338,8 @@ R.op {
   kind = "Points", name = "proxies",
   summary = "A mesh of small stand-in shapes, one per instance (cones, spheres, boxes), coloured per asset: what previews draw.",
   doc = [[Each instance gets its asset's shape, `size = {width, height}` metres at
-scale 1 (standing on the instance's point, along its up), placed by `orient`,
+scale 1 (standing on the instance's point, along its up; boxes and spheres
+take a third number, their depth along z: `{2.4, 0.2, 0.3}` is a plank), placed by `orient`,
 `scale` and `P`, with the point colour `Cd`. `styles` gives a style per asset
 name: `{ Pine = { shape = "cone", size = { 2, 6 }, colour = "#2f5a2a" } }`;
 assets without one get the default shape and size and a colour from a small
@@ -375,7 +376,10 @@ palette. `S.preview(level, instances)` draws instances this way by itself.]],
       if type(size) ~= "table" or type(size[1]) ~= "number" or type(size[2]) ~= "number" or not (size[1] > 0 and size[2] > 0) then
         scatter_error(who, "styles.%s: size must be {width, height} > 0", names[i])
       end
-      styles[i] = { shape = SHAPES[shape], width = size[1], height = size[2],
+      if size[3] ~= nil and not (type(size[3]) == "number" and size[3] > 0) then
+        scatter_error(who, "styles.%s: the size's depth must be > 0", names[i])
+      end
+      styles[i] = { shape = SHAPES[shape], width = size[1], height = size[2], depth = size[3] or 0,
                     colour = col and style_colour(who, col) or PALETTE[(i - 1) % #PALETTE + 1] }
     end
     return core._proxies(p, styles)

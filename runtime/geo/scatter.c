@@ -836,9 +836,9 @@ strata_status strata_instances_resolve(strata_context *ctx, const strata_geo *po
 /* ---- proxies ---- */
 typedef struct shape { int np, nt; double p[32][3]; int t[64][3]; } shape;
 
-static void make_shape(strata_proxy_shape kind, double w, double h, shape *s) {
+static void make_shape(strata_proxy_shape kind, double w, double h, double d, shape *s) {
     memset(s, 0, sizeof *s);
-    double r = 0.5 * w;
+    double r = 0.5 * w, rz = d > 0 ? 0.5 * d : r;
     if (kind == STRATA_PROXY_CONE) { /* 8 sides, apex up, base at y = 0 */
         for (int k = 0; k < 8; k++) {
             double a = 2 * PI_D * k / 8;
@@ -861,7 +861,7 @@ static void make_shape(strata_proxy_shape kind, double w, double h, shape *s) {
                 double a = 2 * PI_D * k / lon;
                 s->p[s->np][0] = r * sin(th) * cos(a);
                 s->p[s->np][1] = 0.5 * h * (1 - cos(th));
-                s->p[s->np][2] = r * sin(th) * sin(a);
+                s->p[s->np][2] = rz * sin(th) * sin(a);
                 s->np++;
             }
         }
@@ -885,7 +885,7 @@ static void make_shape(strata_proxy_shape kind, double w, double h, shape *s) {
             for (int c = 0; c < 4; c++) {
                 s->p[s->np + c][0] = (f[q][c][0] - 0.5) * w;
                 s->p[s->np + c][1] = f[q][c][1] * h;
-                s->p[s->np + c][2] = (f[q][c][2] - 0.5) * w;
+                s->p[s->np + c][2] = (f[q][c][2] - 0.5) * 2 * rz;
             }
             s->t[s->nt][0] = s->np; s->t[s->nt][1] = s->np + 1; s->t[s->nt][2] = s->np + 2; s->nt++;
             s->t[s->nt][0] = s->np; s->t[s->nt][1] = s->np + 2; s->t[s->nt][2] = s->np + 3; s->nt++;
@@ -909,7 +909,7 @@ strata_status strata_scatter_proxies(strata_context *ctx, const strata_geo *poin
     shape *sh = strata_malloc((size_t)nstyles * sizeof(shape));
     if (!sh) return strata_fail(ctx, STRATA_ERR_NOMEM, "points:proxies: out of memory");
     size_t np = 0, nt = 0;
-    for (int k = 0; k < nstyles; k++) make_shape(styles[k].shape, styles[k].width, styles[k].height, &sh[k]);
+    for (int k = 0; k < nstyles; k++) make_shape(styles[k].shape, styles[k].width, styles[k].height, styles[k].depth, &sh[k]);
     for (size_t i = 0; i < n; i++) {
         int a = as ? ((const int32_t *)as->data->data)[i] : 0;
         if (a < 0 || a >= nstyles) a = 0;

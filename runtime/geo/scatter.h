@@ -125,6 +125,7 @@ typedef enum strata_proxy_shape { STRATA_PROXY_CONE = 0, STRATA_PROXY_SPHERE = 1
 typedef struct strata_proxy_style {
     strata_proxy_shape shape;
     float width, height;    /* metres at scale 1 */
+    float depth;            /* boxes and spheres: metres along z (0: the width) */
     float colour[3];        /* linear RGB, written to "Cd" */
 } strata_proxy_style;
 

@@ -198,12 +198,13 @@ static int l_export_gltf(lua_State *L) {
     return 0;
 }
 
-/* _proxy_mesh(shape 0|1|2, width, height, {r, g, b}, {ux, uy, uz}) -> mesh */
+/* _proxy_mesh(shape 0|1|2, width, height, {r, g, b}, {ux, uy, uz}, depth) -> mesh */
 static int l_proxy_mesh(lua_State *L) {
     strata_proxy_style st;
     st.shape = (strata_proxy_shape)luaL_checkinteger(L, 1);
     st.width = (float)luaL_checknumber(L, 2);
     st.height = (float)luaL_checknumber(L, 3);
+    st.depth = (float)luaL_optnumber(L, 6, 0);
     double up[3];
     for (int k = 0; k < 3; k++) {
         lua_rawgeti(L, 4, k + 1); st.colour[k] = (float)lua_tonumber(L, -1); lua_pop(L, 1);

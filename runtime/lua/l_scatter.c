@@ -190,6 +190,7 @@ static int l_proxies(lua_State *L) {
         st[i].shape = (strata_proxy_shape)(int)field_number(L, t, "shape");
         st[i].width = (float)field_number(L, t, "width");
         st[i].height = (float)field_number(L, t, "height");
+        st[i].depth = (float)field_number(L, t, "depth");
         double col[3];
         field_numbers(L, t, "colour", col, 3);
         for (int k = 0; k < 3; k++) st[i].colour[k] = (float)col[k];

@@ -8,7 +8,7 @@ rm -rf "$tmp"; mkdir -p "$tmp"
 
 # the default recipe at its default size, as a user runs it
 check "default run" bash -c "'$bin' run recipes/canyon.lua --out '$tmp/default' --preview > '$tmp/default.log' 2>&1"
-for f in terrain.glb terrain.obj instances.ply preview.png closeup_arch.png closeup_canyon.png vegetation.png; do check "default writes $f" test -s "$tmp/default/$f"; done
+for f in terrain.glb terrain.obj instances.ply scatter.json scatter_udk.t3d scatter_ue5.t3d level.usda tiles/tiles.json preview.png closeup_arch.png closeup_canyon.png vegetation.png; do check "default writes $f" test -s "$tmp/default/$f"; done
 check "no staging folder left" bash -c "! ls -a '$tmp/default' | grep -q staging"
 # the level is one surface: the extrusion's walls and bottom are gone (open edges
 # only along the level's border), no NaN
@@ -37,6 +37,7 @@ for f in path_1 path_2; do
 done
 if [ -f tools/node_modules/gltf-validator/package.json ]; then
   check "glTF validator: zero errors" node tools/validate-gltf.mjs "$tmp/default/terrain.glb"
+  for t in "$tmp"/default/tiles/*.glb; do check "glTF validator: $(basename "$t")" node tools/validate-gltf.mjs "$t"; done
 else
   bad "gltf-validator is not installed (run scripts/install-deps.sh)"
 fi
@@ -47,7 +48,7 @@ small=(-p size=80 -p cells=40 -p voxel=1 --preview --quiet)
 "$bin" run recipes/canyon.lua --out "$tmp/t2" -p seed=3 --threads 2 "${small[@]}"
 "$bin" run recipes/canyon.lua --out "$tmp/t2b" -p seed=3 --threads 2 "${small[@]}"
 "$bin" run recipes/canyon.lua --out "$tmp/s4" -p seed=4 --threads 2 "${small[@]}"
-for f in terrain.glb terrain.obj instances.ply preview.png; do
+for f in terrain.glb terrain.obj instances.ply scatter.json scatter_ue5.t3d level.usda tiles/tiles.json preview.png; do
   check "$f identical for --threads 1 and 2" cmp -s "$tmp/t1/$f" "$tmp/t2/$f"
   check "$f identical run to run" cmp -s "$tmp/t2/$f" "$tmp/t2b/$f"
 done
@@ -58,6 +59,16 @@ check "rocks recipe" "$bin" run recipes/rocks.lua --out "$tmp/rocks" -p levels=3
 for f in boulder slab ring; do
   check "rock $f closed" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/rocks/$f.glb" -p min_triangles=1000 -p weld=true
 done
+
+# the report's export test (issue 13): beams along a swept curve, every format
+check "beams recipe" "$bin" run recipes/beams.lua --out "$tmp/beams" --preview --quiet
+for f in scatter.json beams_udk.t3d beams_ue5.t3d beams.glb beams.usda beams.ply tiles/tiles.json preview.png; do
+  check "beams writes $f" test -s "$tmp/beams/$f"
+done
+check "beams: the UE5 T3D has a light actor" grep -q "Class=/Script/Engine.PointLight" "$tmp/beams/beams_ue5.t3d"
+if [ -f tools/node_modules/gltf-validator/package.json ]; then
+  check "glTF validator: beams.glb" node tools/validate-gltf.mjs "$tmp/beams/beams.glb"
+fi
 
 # the second example recipe runs too
 check "island recipe" "$bin" run recipes/island.lua --out "$tmp/island" -p cells=40 --quiet
