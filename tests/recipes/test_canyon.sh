@@ -70,6 +70,13 @@ if [ -f tools/node_modules/gltf-validator/package.json ]; then
   check "glTF validator: beams.glb" node tools/validate-gltf.mjs "$tmp/beams/beams.glb"
 fi
 
+# Blender, where installed, imports the instanced glTF headless
+if command -v blender > /dev/null 2>&1; then
+  check "blender imports beams.glb" blender -b --python tests/recipes/blender_import.py -- "$tmp/beams/beams.glb" 2
+else
+  echo "skip: blender is not installed; the glTF import check did not run"
+fi
+
 # the second example recipe runs too
 check "island recipe" "$bin" run recipes/island.lua --out "$tmp/island" -p cells=40 --quiet
 check "island writes ply" test -s "$tmp/island/island.ply"
