@@ -2,6 +2,7 @@
  * number formatting and parsing. */
 #define _GNU_SOURCE
 #include "io/io.h"
+#include "io/fmt.h"
 #include <errno.h>
 #include <stdarg.h>
 #include <locale.h>
@@ -202,15 +203,9 @@ static locale_t c_locale(void) {
 
 int strata_format_float(char *buf, float v) {
     if (!isfinite(v)) v = 0; /* callers check first; never write nan/inf */
-    locale_t old = uselocale(c_locale());
-    /* Short where that is exact (grid coordinates, 0.5, 1), otherwise 9
-     * significant digits, which always read back as the same float (IEEE 754
-     * binary32 needs at most 9). Two tries instead of a search keeps text
-     * writers fast. */
-    int n = snprintf(buf, 32, "%.7g", (double)v);
-    if (strtof_l(buf, NULL, c_locale()) != v) n = snprintf(buf, 32, "%.9g", (double)v);
-    uselocale(old);
-    return n;
+    /* the shortest text that reads back to v (io/fmt.h: Ryu's interval
+     * method, no locale, no snprintf): every text writer's floats */
+    return (int)strata_fmt_f32(buf, v);
 }
 
 int strata_format_double(char *buf, double v) {

@@ -83,7 +83,8 @@ for _, e in ipairs(doc.instances) do
               aue[1] * X[3] + aue[2] * Y[3] + aue[3] * Z[3] }
   worst_ue = math.max(worst_ue, angle(m, { target[1], target[3], target[2] }))
   for k = 1, 3 do
-    local d = e.unreal.rotation[k] % 360
+    -- the degrees as the file holds them: the float32 its shortest digits stand for
+    local d = string.unpack("<f", string.pack("<f", e.unreal.rotation[k])) % 360
     if d > 180 then d = d - 360 end
     if e.unreal.rotation_udk[k] ~= math.floor(d * 65536 / 360 + 0.5) then bad_udk = bad_udk + 1 end
   end
