@@ -59,6 +59,9 @@ check "rocks recipe" "$bin" run recipes/rocks.lua --out "$tmp/rocks" -p levels=3
 for f in boulder slab ring; do
   check "rock $f closed" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/rocks/$f.glb" -p min_triangles=1000 -p weld=true
 done
+if [ -f tools/node_modules/gltf-validator/package.json ]; then
+  for f in boulder slab ring; do check "glTF validator: rock $f" node tools/validate-gltf.mjs "$tmp/rocks/$f.glb"; done
+fi
 
 # the report's export test (issue 13): beams along a swept curve, every format
 check "beams recipe" "$bin" run recipes/beams.lua --out "$tmp/beams" --preview --quiet
