@@ -1,6 +1,7 @@
 /* Layered, masked displacement (displace.h). The noises are pure functions of
  * position and the chunks fixed, so the result is the same for any thread
  * count; per-chunk statistics are reduced in chunk order for the same reason. */
+#define STRATA_NOISE_INTERNAL /* strata_noise_eval_serial_ */
 #include "geo/displace.h"
 #include <math.h>
 #include <stdio.h>
@@ -20,43 +21,67 @@ typedef struct displace_job {
     chunk_stats *stats;
 } displace_job;
 
+/* Points are taken SUB at a time: first each point's direction (and whether
+ * it moves), then every layer over the moving points of the sub-block at once
+ * (strata_noise_eval_serial_: octaves and warps in vector batches), then the
+ * outputs and statistics in point order. Per point the same operations in the
+ * same order as one point at a time, so the same bits. */
+#define SUB 256
+
 static strata_status displace_range(void *user, size_t b, size_t e) {
     const displace_job *j = user;
     const strata_displace_opts *o = j->o;
     chunk_stats cs = {0, 0, 0};
-    for (size_t i = b; i < e; i++) {
-        float px = j->P[3 * i], py = j->P[3 * i + 1], pz = j->P[3 * i + 2];
-        float m = j->mask ? j->mask[i] : 1.0f;
-        float d = 0;
-        float ux = 0, uy = 0, uz = 0;
-        int moves = m != 0;
-        if (moves) {
-            if (j->use_dir) { ux = j->dir[0]; uy = j->dir[1]; uz = j->dir[2]; }
-            else {
-                float nx = j->N[3 * i], ny = j->N[3 * i + 1], nz = j->N[3 * i + 2];
-                float len = sqrtf(nx * nx + ny * ny + nz * nz);
-                if (len > 0 && isfinite(len)) { ux = nx / len; uy = ny / len; uz = nz / len; }
-                else moves = 0;
+    float U[3 * SUB], Pm[3 * SUB], D[SUB], V[SUB];
+    uint8_t moves[SUB];
+    for (size_t s0 = b; s0 < e; s0 += SUB) {
+        const size_t ns = e - s0 < SUB ? e - s0 : SUB;
+        size_t nm = 0; /* moving points, gathered into Pm */
+        for (size_t t = 0; t < ns; t++) {
+            const size_t i = s0 + t;
+            float m = j->mask ? j->mask[i] : 1.0f;
+            float ux = 0, uy = 0, uz = 0;
+            int mv = m != 0;
+            if (mv) {
+                if (j->use_dir) { ux = j->dir[0]; uy = j->dir[1]; uz = j->dir[2]; }
+                else {
+                    float nx = j->N[3 * i], ny = j->N[3 * i + 1], nz = j->N[3 * i + 2];
+                    float len = sqrtf(nx * nx + ny * ny + nz * nz);
+                    if (len > 0 && isfinite(len)) { ux = nx / len; uy = ny / len; uz = nz / len; }
+                    else mv = 0;
+                }
+            }
+            moves[t] = (uint8_t)mv;
+            if (mv) {
+                U[3 * t] = ux; U[3 * t + 1] = uy; U[3 * t + 2] = uz;
+                memcpy(Pm + 3 * nm, j->P + 3 * i, 3 * sizeof(float));
+                D[nm++] = 0;
             }
         }
-        if (moves) {
-            for (size_t l = 0; l < o->nlayers; l++) {
-                const strata_displace_layer *ly = &o->layers[l];
-                float v = strata_noise_eval1(ly->noise, px, py, pz);
-                d += ly->amplitude * (ly->invert ? -v : v) + ly->offset;
+        for (size_t l = 0; l < o->nlayers && nm; l++) {
+            const strata_displace_layer *ly = &o->layers[l];
+            strata_noise_eval_serial_(ly->noise, Pm, nm, V);
+            for (size_t k = 0; k < nm; k++) D[k] += ly->amplitude * (ly->invert ? -V[k] : V[k]) + ly->offset;
+        }
+        size_t k = 0;
+        for (size_t t = 0; t < ns; t++) {
+            const size_t i = s0 + t;
+            float d = 0;
+            if (moves[t]) {
+                float m = j->mask ? j->mask[i] : 1.0f;
+                d = D[k] * m;
+                const float px = Pm[3 * k], py = Pm[3 * k + 1], pz = Pm[3 * k + 2];
+                k++;
+                float qx = px + d * U[3 * t], qy = py + d * U[3 * t + 1], qz = pz + d * U[3 * t + 2];
+                if (qx != px || qy != py || qz != pz) cs.moved++;
+                j->out[3 * i] = qx; j->out[3 * i + 1] = qy; j->out[3 * i + 2] = qz;
+            } else if (j->out != j->P) {
+                /* masked out (or no direction): copied bit for bit */
+                memcpy(j->out + 3 * i, j->P + 3 * i, 3 * sizeof(float));
             }
-            d *= m;
+            if (i == b || d < cs.min) cs.min = d;
+            if (i == b || d > cs.max) cs.max = d;
         }
-        if (moves) {
-            float qx = px + d * ux, qy = py + d * uy, qz = pz + d * uz;
-            if (qx != px || qy != py || qz != pz) cs.moved++;
-            j->out[3 * i] = qx; j->out[3 * i + 1] = qy; j->out[3 * i + 2] = qz;
-        } else if (j->out != j->P) {
-            /* masked out (or no direction): copied bit for bit */
-            memcpy(j->out + 3 * i, j->P + 3 * i, 3 * sizeof(float));
-        }
-        if (i == b || d < cs.min) cs.min = d;
-        if (i == b || d > cs.max) cs.max = d;
     }
     j->stats[b / GRAIN] = cs;
     return STRATA_OK;

@@ -53,9 +53,36 @@ float strata_noise_fbm(const strata_fbm_opts *o, float x, float y, float z) {
 
 typedef struct fbm_job { const strata_fbm_opts *o; const float *P; float *out; } fbm_job;
 
+/* strata_noise_fbm over blocks of points, octave by octave, so each octave is
+ * one batched perlin call (noise_bulk.c); per point the same operations in
+ * the same order, so the same bits. */
+#define FBM_BLOCK 256
 static strata_status fbm_range(void *user, size_t b, size_t e) {
     fbm_job *j = user;
-    for (size_t i = b; i < e; i++) j->out[i] = strata_noise_fbm(j->o, j->P[3 * i], j->P[3 * i + 1], j->P[3 * i + 2]);
+    const strata_fbm_opts *o = j->o;
+    int oct = o->octaves > 0 ? (o->octaves > 16 ? 16 : o->octaves) : 5;
+    float lac = o->lacunarity > 0 ? o->lacunarity : 2.0f, gain = o->gain > 0 ? o->gain : 0.5f;
+    float qx[FBM_BLOCK], qy[FBM_BLOCK], qz[FBM_BLOCK], v[FBM_BLOCK], sum[FBM_BLOCK];
+    for (size_t i0 = b; i0 < e; i0 += FBM_BLOCK) {
+        const size_t n = e - i0 < FBM_BLOCK ? e - i0 : FBM_BLOCK;
+        const float *P = j->P + 3 * i0;
+        float fx = o->frequency[0], fy = o->frequency[1], fz = o->frequency[2];
+        float amp = 1, norm = 0;
+        for (size_t i = 0; i < n; i++) sum[i] = 0;
+        for (int k = 0; k < oct; k++) {
+            for (size_t i = 0; i < n; i++) {
+                qx[i] = P[3 * i] * fx;
+                qy[i] = P[3 * i + 1] * fy;
+                qz[i] = P[3 * i + 2] * fz;
+            }
+            strata_noise_perlin_soa_(strata_noise_octave_seed(o->seed, k), qx, qy, qz, n, v);
+            for (size_t i = 0; i < n; i++) sum[i] += amp * v[i];
+            norm += amp;
+            amp *= gain;
+            fx *= lac; fy *= lac; fz *= lac;
+        }
+        for (size_t i = 0; i < n; i++) j->out[i0 + i] = sum[i] / norm;
+    }
     return STRATA_OK;
 }
 

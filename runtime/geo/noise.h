@@ -198,8 +198,37 @@ typedef struct strata_worley_batch_ {
 int strata_noise_worley_batch_(const strata_worley_batch_ *a, const float *P, size_t b, size_t e, float *out);
 /* The vector path in use: 0 none (per-sample search), 1 SSE2, 2 AVX2, 3 AVX-512F, the
  * widest the CPU has up to the cap; cap >= 0 sets the cap (tests compare the paths),
- * -1 only queries. Not thread-safe: set it while no evaluation runs. */
+ * -1 only queries. The cap applies to noise_bulk.c's perlin and simplex batches too
+ * (0: the scalar functions). Not thread-safe: set it while no evaluation runs. */
 int strata_noise_worley_simd_level_(int cap);
+
+/* noise_bulk.c: out[i] = strata_noise_perlin (strata_noise_simplex)(seed, x[i], y[i], z[i])
+ * for i < n, bit for bit, in vector batches (the worley path level and cap
+ * below apply; AVX-512 needs DQ too), noise-space coordinates in arrays. */
+void strata_noise_perlin_soa_(uint64_t seed, const float *x, const float *y, const float *z, size_t n, float *out);
+void strata_noise_simplex_soa_(uint64_t seed, const float *x, const float *y, const float *z, size_t n, float *out);
+
+/* noise_worley.c: a worley or cellular veins spec's base noise (no fractal,
+ * no warp) with the given seed and frequency (an fBm octave's): out[i] for
+ * the n points P[3i..3i+2], batched where a vector path is in use. */
+void strata_noise_cellular_block_(const strata_noise_spec *s, uint64_t seed, const float freq[3], const float *P, size_t n,
+                                  float *out);
+
+/* noise_spec.c: strata_noise_eval without the check and on the calling thread
+ * (the spec must pass strata_noise_spec_check): evaluates blocks of points
+ * octave by octave and warp component by warp component, equal to
+ * strata_noise_eval1 bit for bit. displace.c evaluates its layers with it. */
+void strata_noise_eval_serial_(const strata_noise_spec *s, const float *P, size_t n, float *out);
+
+/* 1 at d = 0, smoothstep down to 0 at d = width (Perlin & Hoffert's
+ * "Hypertexture" ridges, Musgrave's ridged multifractal use 1 - |n| the same
+ * way; the smoothstep keeps the crack's shoulders free of a crease). */
+static inline float strata_noise_ridge_(float d, float width) {
+    float t = d / width;
+    if (!(t < 1)) return 0;
+    float s = 1 - t;
+    return strata_noise_clampf(s * s * (3 - 2 * s), 0, 1);
+}
 
 /* Seed of octave i (the constant noise.c's fBm has always used). */
 static inline uint64_t strata_noise_octave_seed(uint64_t seed, int i) {

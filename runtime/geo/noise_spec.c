@@ -145,21 +145,101 @@ static float eval_seeded(const strata_noise_spec *s, uint64_t seed, float x, flo
 
 float strata_noise_eval1(const strata_noise_spec *s, float x, float y, float z) { return eval_seeded(s, s->seed, x, y, z); }
 
+/* ---- blocks: the same arithmetic as eval_seeded, a block of points at a time ----
+ * Each octave (and each warp component) is evaluated over the whole block
+ * before the next, so the base noises run in their vector batches
+ * (noise_bulk.c, noise_worley_simd.c); per point the operations and their
+ * order are eval_seeded's, so the bits are the same. */
+#define BLOCK 256
+
+/* base_eval over a block: q = P * freq + offset, lo where q is out of range */
+static void base_block(const strata_noise_spec *s, uint64_t seed, float lo, const float freq[3], const float *P, size_t n,
+                       float *out) {
+    if (s->type == STRATA_NOISE_WORLEY || (s->type == STRATA_NOISE_VEINS && s->veins_base == STRATA_VEINS_CELLULAR)) {
+        strata_noise_cellular_block_(s, seed, freq, P, n, out); /* its own q and range test (lo is 0) */
+        return;
+    }
+    float qx[BLOCK], qy[BLOCK], qz[BLOCK];
+    const float fx = freq[0], fy = freq[1], fz = freq[2], ox = s->offset[0], oy = s->offset[1], oz = s->offset[2];
+    for (size_t i = 0; i < n; i++) {
+        qx[i] = P[3 * i] * fx + ox;
+        qy[i] = P[3 * i + 1] * fy + oy;
+        qz[i] = P[3 * i + 2] * fz + oz;
+    }
+    if (s->type == STRATA_NOISE_SIMPLEX) strata_noise_simplex_soa_(seed, qx, qy, qz, n, out);
+    else strata_noise_perlin_soa_(seed, qx, qy, qz, n, out);
+    if (s->type == STRATA_NOISE_VEINS) /* gradient veins: ridge(|perlin|) */
+        for (size_t i = 0; i < n; i++) out[i] = strata_noise_ridge_(fabsf(out[i]), s->veins_width);
+    for (size_t i = 0; i < n; i++)
+        if (!(fabsf(qx[i]) <= QMAX && fabsf(qy[i]) <= QMAX && fabsf(qz[i]) <= QMAX)) out[i] = lo;
+}
+
+/* out[i] = eval_seeded(s, seed, P[3i..3i+2]) for i < n <= BLOCK */
+static void eval_block(const strata_noise_spec *s, uint64_t seed, const float *P, size_t n, float *out) {
+    float Pw[3 * BLOCK];
+    if (s->warp) {
+        const strata_noise_spec *w = s->warp;
+        float wlo, whi;
+        strata_noise_range(w, &wlo, &whi);
+        float mid = 0.5f * (wlo + whi), inv = 2 / (whi - wlo);
+        float v[BLOCK];
+        for (int k = 0; k < 3; k++) {
+            const float a = s->warp_amplitude[k];
+            /* eval_seeded adds d = 0 on such an axis: kept, as x + 0 turns -0 into +0 */
+            if (a == 0) {
+                for (size_t i = 0; i < n; i++) Pw[3 * i + k] = P[3 * i + k] + 0.0f;
+                continue;
+            }
+            eval_block(w, w->seed + (uint64_t)k, P, n, v);
+            for (size_t i = 0; i < n; i++) Pw[3 * i + k] = P[3 * i + k] + a * strata_noise_clampf((v[i] - mid) * inv, -1, 1);
+        }
+        P = Pw;
+    }
+    float lo, hi;
+    base_range(s, &lo, &hi);
+    float f[3] = {s->frequency[0], s->frequency[1], s->frequency[2]};
+    if (s->fractal == STRATA_FRACTAL_NONE) {
+        base_block(s, seed, lo, f, P, n, out);
+        return;
+    }
+    const int turb = s->fractal == STRATA_FRACTAL_TURBULENCE;
+    const float mid = 0.5f * (lo + hi), inv_half = 2 / (hi - lo);
+    float sum[BLOCK], v[BLOCK];
+    for (size_t i = 0; i < n; i++) sum[i] = 0;
+    float amp = 1, norm = 0;
+    for (int o = 0; o < s->octaves; o++) {
+        base_block(s, strata_noise_octave_seed(seed, o), lo, f, P, n, v);
+        if (turb)
+            for (size_t i = 0; i < n; i++) v[i] = fabsf(v[i] - mid) * inv_half;
+        for (size_t i = 0; i < n; i++) sum[i] += amp * v[i];
+        norm += amp;
+        amp *= s->gain;
+        for (int k = 0; k < 3; k++) f[k] *= s->lacunarity;
+    }
+    for (size_t i = 0; i < n; i++) {
+        float r = sum[i] / norm;
+        out[i] = turb ? strata_noise_clampf(r, 0, 1) : strata_noise_clampf(r, lo, hi);
+    }
+}
+
+void strata_noise_eval_serial_(const strata_noise_spec *s, const float *P, size_t n, float *out) {
+    if (s->type == STRATA_NOISE_WORLEY && s->fractal == STRATA_FRACTAL_NONE && !s->warp) {
+        strata_noise_worley_bulk_(s, P, 0, n, out); /* the hot case, specialised */
+        return;
+    }
+    if (s->type == STRATA_NOISE_VEINS && s->veins_base == STRATA_VEINS_CELLULAR && s->fractal == STRATA_FRACTAL_NONE &&
+        !s->warp) {
+        strata_noise_veins_bulk_(s, P, 0, n, out); /* the same batched search */
+        return;
+    }
+    for (size_t i = 0; i < n; i += BLOCK) eval_block(s, s->seed, P + 3 * i, n - i < BLOCK ? n - i : BLOCK, out + i);
+}
+
 typedef struct eval_job { const strata_noise_spec *s; const float *P; float *out; } eval_job;
 
 static strata_status eval_range(void *user, size_t b, size_t e) {
     const eval_job *j = user;
-    const strata_noise_spec *s = j->s;
-    if (s->type == STRATA_NOISE_WORLEY && s->fractal == STRATA_FRACTAL_NONE && !s->warp) {
-        strata_noise_worley_bulk_(s, j->P, b, e, j->out); /* the hot case, specialised */
-        return STRATA_OK;
-    }
-    if (s->type == STRATA_NOISE_VEINS && s->veins_base == STRATA_VEINS_CELLULAR && s->fractal == STRATA_FRACTAL_NONE &&
-        !s->warp) {
-        strata_noise_veins_bulk_(s, j->P, b, e, j->out); /* the same batched search */
-        return STRATA_OK;
-    }
-    for (size_t i = b; i < e; i++) j->out[i] = eval_seeded(s, s->seed, j->P[3 * i], j->P[3 * i + 1], j->P[3 * i + 2]);
+    strata_noise_eval_serial_(j->s, j->P + 3 * b, e - b, j->out + b);
     return STRATA_OK;
 }
 

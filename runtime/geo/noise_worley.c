@@ -301,15 +301,7 @@ float strata_noise_worley(uint64_t seed, float jitter, strata_worley_feature fea
     return worley_s(worley_seed(seed), jitter, feature, metric, x, y, z);
 }
 
-/* 1 at d = 0, smoothstep down to 0 at d = width (Perlin & Hoffert's
- * "Hypertexture" ridges, Musgrave's ridged multifractal use 1 - |n| the same
- * way; the smoothstep keeps the crack's shoulders free of a crease). */
-static inline float ridge(float d, float width) {
-    float t = d / width;
-    if (!(t < 1)) return 0;
-    float s = 1 - t;
-    return strata_noise_clampf(s * s * (3 - 2 * s), 0, 1);
-}
+#define ridge strata_noise_ridge_ /* noise.h */
 
 float strata_noise_veins(uint64_t seed, strata_veins_base base, float width, float jitter,
                          strata_worley_metric metric, float x, float y, float z) {
@@ -380,5 +372,26 @@ void strata_noise_veins_bulk_(const strata_noise_spec *s, const float *P, size_t
         float x = P[3 * i] * fx + ox, y = P[3 * i + 1] * fy + oy, z = P[3 * i + 2] * fz + oz;
         if (!(fabsf(x) <= QMAX && fabsf(y) <= QMAX && fabsf(z) <= QMAX)) { out[i] = 0; continue; }
         out[i] = strata_noise_veins(s->seed, STRATA_VEINS_CELLULAR, s->veins_width, s->jitter, s->metric, x, y, z);
+    }
+}
+
+/* One fBm octave (or a warp component) of a worley / cellular veins spec over
+ * a block: the batched search with the octave's seed and frequency, else the
+ * per-sample functions, as noise_spec.c's base_eval (0 where there is no cell). */
+void strata_noise_cellular_block_(const strata_noise_spec *s, uint64_t seed, const float freq[3], const float *P, size_t n,
+                                  float *out) {
+    const int veins = s->type == STRATA_NOISE_VEINS;
+    strata_worley_batch_ a;
+    batch_args(s, veins ? STRATA_WORLEY_F2_F1 : s->feature, veins ? s->veins_width : 0, &a);
+    a.seed = worley_seed(seed);
+    for (int k = 0; k < 3; k++) a.freq[k] = freq[k];
+    if (strata_noise_worley_batch_(&a, P, 0, n, out)) return;
+    const float fx = freq[0], fy = freq[1], fz = freq[2];
+    const float ox = s->offset[0], oy = s->offset[1], oz = s->offset[2];
+    for (size_t i = 0; i < n; i++) {
+        float x = P[3 * i] * fx + ox, y = P[3 * i + 1] * fy + oy, z = P[3 * i + 2] * fz + oz;
+        if (!(fabsf(x) <= QMAX && fabsf(y) <= QMAX && fabsf(z) <= QMAX)) { out[i] = 0; continue; }
+        out[i] = veins ? strata_noise_veins(seed, STRATA_VEINS_CELLULAR, s->veins_width, s->jitter, s->metric, x, y, z)
+                       : strata_noise_worley(seed, s->jitter, s->feature, s->metric, x, y, z);
     }
 }
