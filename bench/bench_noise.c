@@ -10,8 +10,19 @@
  * and a mask that is 0 on a third of the points. Each stage runs REPEATS times,
  * the median is reported; one JSON object on stdout. "worley_paths" times
  * worley F1 and F2 - F1 on 1 thread per vector path of runtime/geo/noise_worley_simd.c
- * (0 = the per-sample search, 1 SSE2, 2 AVX2, 3 AVX-512F; up to the widest the CPU has). */
-/* internal: the worley vector-path cap, to time each path */
+ * (0 = the per-sample search, 1 SSE2, 2 AVX2, 3 AVX-512F; up to the widest the CPU has).
+ * "gradient_paths" does the same for perlin, simplex, 5-octave perlin fBm and
+ * warped worley through the batches of runtime/geo/noise_bulk.c and
+ * noise_spec.c's blocks (0 = the scalar functions inside the blocks), on N / 4
+ * points; "per_point" times strata_noise_eval1 called point by point (how
+ * displace evaluated its layers before the blocks), on N / 8 points.
+ * "displace_canyon": the canyon's detail layer stack (recipes/canyon.lua: warped
+ * worley F1 fBm 3 octaves, perlin bands, inverted cellular veins, rock 1.8 m)
+ * on a 1 km grid of 1,000,000 points with a mask that is 0 on a tenth of them:
+ * wall and CPU seconds on 1 and 2 threads (median of 3), and the same formula
+ * one point at a time with strata_noise_eval1 on 1 thread (the old way). */
+#define _POSIX_C_SOURCE 200809L /* bench_util.h's CPU clock */
+/* internal: the vector-path cap, to time each path */
 #define STRATA_NOISE_INTERNAL
 #include "geo/displace.h"
 #include "geo/geo.h"
@@ -130,6 +141,35 @@ int main(int argc, char **argv) {
         printf("}");
     }
 
+    /* perlin, simplex, fBm and warped worley per vector path (0 = scalar) */
+    {
+        const int widest = strata_noise_worley_simd_level_(-1);
+        const size_t m = n / 4;
+        static const int pc[4] = {0, 1, 5, 6};
+        strata_context_set_threads(ctx, 1);
+        printf(",\"gradient_paths\":{\"widest\":%d,\"points\":%zu", widest, m);
+        for (int c = 0; c < 4; c++) {
+            printf(",\"%s_1t\":[", cases[pc[c]].name);
+            for (int l = 0; l <= widest; l++) {
+                strata_noise_worley_simd_level_(l);
+                printf("%s%.0f", l ? "," : "", (double)m / time_eval(ctx, &cases[pc[c]].spec, P, m, out));
+                fflush(stdout);
+            }
+            printf("]");
+        }
+        strata_noise_worley_simd_level_(3);
+        printf("}");
+        /* one point at a time (the path displace took before the blocks) */
+        const size_t q = n / 8;
+        printf(",\"per_point\":{\"points\":%zu", q);
+        for (int c = 0; c < 4; c++) {
+            double t0 = strata_now();
+            for (size_t i = 0; i < q; i++) out[i] = strata_noise_eval1(&cases[pc[c]].spec, P[3 * i], P[3 * i + 1], P[3 * i + 2]);
+            printf(",\"%s_1t\":%.0f", cases[pc[c]].name, (double)q / (strata_now() - t0));
+        }
+        printf("}");
+    }
+
     /* displacement of a dense grid */
     strata_grid_opts go = {{200.0f, 200.0f}, {cells, cells}, {0, 0, 0}};
     strata_geo *grid = NULL;
@@ -169,8 +209,87 @@ int main(int argc, char **argv) {
         }
         printf(",\"points_per_s_%dt\":%.0f", th, (double)np / bench_median(t, REPEATS));
     }
-    printf("}}\n");
+    printf("}");
     strata_geo_release(grid);
+
+    /* the canyon's detail layers on a 1 M-point, 1 km mesh */
+    {
+        strata_grid_opts cg = {{1000.0f, 1000.0f}, {999, 999}, {0, 0, 0}};
+        strata_geo *cgrid = NULL;
+        if (strata_grid(ctx, &cg, &cgrid) != STRATA_OK) { fprintf(stderr, "bench_noise: %s\n", strata_last_error(ctx)); return 1; }
+        const size_t cn = cgrid->npoints;
+        const float *CP = strata_geo_P(cgrid);
+        const strata_attr *cna = strata_geo_find(cgrid, STRATA_POINT, "N");
+        const float *CN = cna ? cna->data->data : NULL;
+        float *cmask = malloc(cn * sizeof *cmask), *cout = malloc(cn * 3 * sizeof *cout);
+        if (!cmask || !cout || !CN) return 1;
+        /* 0 on a 100 m band (a path), easing to 1 over 20 m either side, 0.3 to 1 elsewhere */
+        for (size_t i = 0; i < cn; i++) {
+            float dz = fabsf(CP[3 * i + 2] - 0.3f * CP[3 * i]), t = dz < 50 ? 0 : (dz < 70 ? (dz - 50) / 20 : 1);
+            cmask[i] = t * (0.3f + 0.7f * strata_rng_float(5, 0, i));
+        }
+        const float rock = 1.8f;
+        strata_noise_spec cwarp, lumps, bands, veins;
+        strata_noise_spec_default(&cwarp);
+        cwarp.type = STRATA_NOISE_SIMPLEX;
+        for (int k = 0; k < 3; k++) cwarp.frequency[k] = 0.1f;
+        cwarp.seed = 2;
+        strata_noise_spec_default(&lumps);
+        lumps.type = STRATA_NOISE_WORLEY;
+        for (int k = 0; k < 3; k++) lumps.frequency[k] = 0.25f;
+        lumps.seed = 1;
+        lumps.fractal = STRATA_FRACTAL_FBM;
+        lumps.octaves = 3;
+        lumps.warp = &cwarp;
+        for (int k = 0; k < 3; k++) lumps.warp_amplitude[k] = 1.5f;
+        strata_noise_spec_default(&bands);
+        bands.frequency[0] = 0.08f; bands.frequency[1] = 0.9f; bands.frequency[2] = 0.08f;
+        bands.seed = 3;
+        strata_noise_spec_default(&veins);
+        veins.type = STRATA_NOISE_VEINS;
+        for (int k = 0; k < 3; k++) veins.frequency[k] = 0.15f;
+        veins.veins_width = 0.06f;
+        veins.seed = 4;
+        strata_displace_layer cl[3] = {{&lumps, rock, 0, -0.5f * rock}, {&bands, 0.3f * rock, 0, 0}, {&veins, 0.4f * rock, 1, 0}};
+        strata_displace_opts co = {cl, 3, cmask, NULL};
+        size_t masked = 0;
+        for (size_t i = 0; i < cn; i++) masked += cmask[i] == 0;
+        printf(",\"displace_canyon\":{\"points\":%zu,\"masked_out\":%zu,\"layers\":3", cn, masked);
+        for (int th = 1; th <= 2; th++) {
+            strata_context_set_threads(ctx, th);
+            double tw[3], tc[3];
+            for (int r = 0; r < 3; r++) {
+                double w0 = bench_wall_now(), c0 = bench_cpu_now();
+                if (strata_displace(ctx, CP, CN, cn, &co, cout, NULL) != STRATA_OK) {
+                    fprintf(stderr, "bench_noise: %s\n", strata_last_error(ctx));
+                    return 1;
+                }
+                tw[r] = bench_wall_now() - w0;
+                tc[r] = bench_cpu_now() - c0;
+            }
+            double w = bench_median(tw, 3), c = bench_median(tc, 3);
+            printf(",\"wall_s_%dt\":%.4f,\"cpu_s_%dt\":%.4f,\"points_per_s_%dt\":%.0f", th, w, th, c, th, (double)cn / w);
+            fflush(stdout);
+        }
+        /* the old way: every layer point by point with strata_noise_eval1 */
+        double w0 = bench_wall_now(), c0 = bench_cpu_now();
+        for (size_t i = 0; i < cn; i++) {
+            const float *p = CP + 3 * i;
+            float d = 0;
+            if (cmask[i] != 0) {
+                for (int l = 0; l < 3; l++) {
+                    float v = strata_noise_eval1(cl[l].noise, p[0], p[1], p[2]);
+                    d += cl[l].amplitude * (cl[l].invert ? -v : v) + cl[l].offset;
+                }
+                d *= cmask[i];
+            }
+            cout[3 * i] = p[0]; cout[3 * i + 1] = p[1] + d; cout[3 * i + 2] = p[2];
+        }
+        printf(",\"per_point_wall_s_1t\":%.4f,\"per_point_cpu_s_1t\":%.4f}", bench_wall_now() - w0, bench_cpu_now() - c0);
+        strata_geo_release(cgrid);
+        free(cmask); free(cout);
+    }
+    printf("}\n");
     free(mask); free(Pout); free(P); free(out);
     strata_context_release(ctx);
     return 0;

@@ -5,6 +5,9 @@
  *   noise_simplex.c  3D simplex noise
  *   noise_worley.c   cellular (Worley) noise and cellular veins
  *   noise_spec.c     the spec (type, frequency, fractal, warp), range, bulk eval
+ *                    (blocks of points, octave by octave)
+ *   noise_bulk.c     perlin and simplex in vector batches (SSE2 / AVX2 / AVX-512)
+ *   noise_worley_simd.c  worley in vector batches
  *
  * Every noise is a pure function of (seed, world position): lattice / cell
  * coordinates are hashed with the seed (no permutation tables, so no period and

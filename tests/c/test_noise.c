@@ -8,7 +8,11 @@
  * amount along N). Worley and cellular veins pinned by golden hashes (taken
  * with the per-sample search, before the batched vector paths), and every
  * vector path this CPU has (SSE2, AVX2, AVX-512F) bit for bit equal to the
- * per-sample search on 10^6 samples per spec. */
+ * per-sample search on 10^6 samples per spec. The batched perlin and simplex
+ * of noise_bulk.c, every spec's block evaluation (fractal, warp, nested warp,
+ * offsets) and strata_noise_fbm_bulk equal to the scalar functions bit for
+ * bit on every path, 1 and 2 threads; displace with the canyon's layer stack
+ * equal to the one-point-at-a-time formula. */
 /* internal: the worley vector-path cap (strata_noise_worley_simd_level_) */
 #define STRATA_NOISE_INTERNAL
 #include "testutil.h"
@@ -460,6 +464,235 @@ static void test_displace(strata_context *ctx) {
     strata_geo_release(g);
 }
 
+/* Points where batched and scalar paths could part: random in a 60 m cube
+ * (both signs), far from the origin (~1e5), on lattice corners, faces and
+ * halves (where floor, the fade and the simplex ranking tie), signed zeros,
+ * and a few the vector form hands to the scalar function (past 2^29, past
+ * 2^30, infinite, NaN). */
+static float *bulk_points(size_t n) {
+    float *P = malloc(n * 3 * sizeof *P);
+    for (size_t i = 0; i < n; i++)
+        for (int k = 0; k < 3; k++) {
+            float u = 2 * strata_rng_float(33, (uint64_t)k, i) - 1;
+            float v;
+            switch (i % 6) {
+            case 0: case 1: v = 30 * u; break;
+            case 2: v = 1e5f * u; break;
+            case 3: v = floorf(40 * u); break;                    /* lattice corners */
+            case 4: v = floorf(40 * u) + 0.5f * (float)(k & 1); break; /* faces and halves */
+            default: v = (float)(((int)(i / 6) % 5) - 2) / 3.0f; break; /* near the origin, simplex's skewed ties */
+            }
+            P[3 * i + k] = v;
+        }
+    P[0] = -0.0f; P[1] = 0.0f; P[2] = -0.0f;
+    P[3] = 0.0f; P[4] = -0.0f; P[5] = -0.0f;
+    P[3 * 10] = 6e8f; P[3 * 11 + 1] = -1.5e9f; P[3 * 12 + 2] = 3e9f;
+    P[3 * 13] = INFINITY; P[3 * 14 + 1] = NAN; P[3 * 15 + 2] = -INFINITY;
+    P[3 * 16] = -1e-30f; P[3 * 16 + 1] = 1e-30f;
+    return P;
+}
+
+/* Every batched path equal bit for bit to the scalar one: the perlin and
+ * simplex batches per vector path (and the scalar fallback, level 0) against
+ * strata_noise_perlin / strata_noise_simplex; strata_noise_eval of every spec
+ * (fractal and warp options included) against strata_noise_eval1 at every
+ * point, per path and on 1 and 2 threads; strata_noise_fbm_bulk against
+ * strata_noise_fbm. */
+static void test_bulk_paths(strata_context *ctx) {
+    const size_t n = 12007; /* odd: partial batches at the end */
+    float *P = bulk_points(n);
+    float *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z);
+    float *ref = malloc(n * sizeof *ref), *out = malloc(n * sizeof *out), *out2 = malloc(n * sizeof *out2);
+    /* noise-space coordinates as they are (no frequency): the lattice points stay exact */
+    for (size_t i = 0; i < n; i++) { x[i] = P[3 * i]; y[i] = P[3 * i + 1]; z[i] = P[3 * i + 2]; }
+    const int widest = strata_noise_worley_simd_level_(-1);
+    int kernels_same = 1;
+    for (int t = 0; t < 2; t++)
+        for (uint64_t seed = 0; seed < 3; seed++) {
+            for (size_t i = 0; i < n; i++)
+                ref[i] = t ? strata_noise_simplex(seed * 977, x[i], y[i], z[i]) : strata_noise_perlin(seed * 977, x[i], y[i], z[i]);
+            for (int l = 0; l <= widest; l++) {
+                strata_noise_worley_simd_level_(l);
+                /* from an odd start too: unaligned loads */
+                for (size_t off = 0; off < 2; off++) {
+                    if (t) strata_noise_simplex_soa_(seed * 977, x + off, y + off, z + off, n - off, out);
+                    else strata_noise_perlin_soa_(seed * 977, x + off, y + off, z + off, n - off, out);
+                    if (memcmp(ref + off, out, (n - off) * sizeof *out)) {
+                        kernels_same = 0;
+                        for (size_t i = 0; i < n - off; i++)
+                            if (memcmp(ref + off + i, out + i, sizeof *out)) {
+                                fprintf(stderr, "%s path %d: point %zu (%g, %g, %g): %a != %a\n", t ? "simplex" : "perlin", l,
+                                        i + off, x[i + off], y[i + off], z[i + off], out[i], ref[i + off]);
+                                break;
+                            }
+                    }
+                }
+            }
+        }
+    CHECK(kernels_same);
+
+    /* every spec, and options the default set leaves out */
+    named_spec *specs = malloc(80 * sizeof *specs);
+    int ns = all_specs(specs);
+    static strata_noise_spec warp2, inner;
+    strata_noise_spec_default(&inner);
+    inner.type = STRATA_NOISE_PERLIN;
+    inner.frequency[0] = inner.frequency[1] = inner.frequency[2] = 0.05f;
+    inner.fractal = STRATA_FRACTAL_FBM;
+    inner.octaves = 2;
+    strata_noise_spec_default(&warp2);
+    warp2.type = STRATA_NOISE_WORLEY;
+    warp2.frequency[0] = 0.2f; warp2.frequency[1] = 0.1f; warp2.frequency[2] = 0.3f;
+    warp2.warp = &inner; /* nested */
+    warp2.warp_amplitude[0] = warp2.warp_amplitude[2] = 2;
+    for (int t = 0; t < 4; t++) {
+        strata_noise_spec *s = &specs[ns].s;
+        snprintf(specs[ns].name, sizeof specs[ns].name, "type %d: offset, lacunarity, gain, nested warp", t);
+        ns++;
+        strata_noise_spec_default(s);
+        s->type = (strata_noise_type)t;
+        s->veins_base = t == 3 ? STRATA_VEINS_GRADIENT : STRATA_VEINS_CELLULAR;
+        s->frequency[0] = 0.31f; s->frequency[1] = 0; s->frequency[2] = 1.7f;
+        s->offset[0] = -3.25f; s->offset[1] = 0.5f; s->offset[2] = 1e4f;
+        s->fractal = t == 1 ? STRATA_FRACTAL_TURBULENCE : STRATA_FRACTAL_FBM;
+        s->octaves = 6;
+        s->lacunarity = 2.37f;
+        s->gain = 0.61f;
+        s->seed = 123456789ULL * (uint64_t)(t + 1);
+        s->warp = &warp2;
+        s->warp_amplitude[0] = 0.7f; s->warp_amplitude[1] = 0; s->warp_amplitude[2] = 3.5f; /* y: no warp sample */
+    }
+    /* the canyon's rock lumps: worley F1 fBm 3 octaves warped by simplex */
+    static strata_noise_spec cw;
+    strata_noise_spec_default(&cw);
+    cw.type = STRATA_NOISE_SIMPLEX;
+    cw.frequency[0] = cw.frequency[1] = cw.frequency[2] = 0.1f;
+    cw.seed = 8;
+    {
+        strata_noise_spec *s = &specs[ns].s;
+        snprintf(specs[ns].name, sizeof specs[ns].name, "canyon rock lumps");
+        ns++;
+        strata_noise_spec_default(s);
+        s->type = STRATA_NOISE_WORLEY;
+        s->frequency[0] = s->frequency[1] = s->frequency[2] = 0.25f;
+        s->seed = 7;
+        s->fractal = STRATA_FRACTAL_FBM;
+        s->octaves = 3;
+        s->warp = &cw;
+        s->warp_amplitude[0] = s->warp_amplitude[1] = s->warp_amplitude[2] = 1.5f;
+    }
+    int specs_same = 1, threads_same = 1;
+    for (int c = 0; c < ns; c++) {
+        const strata_noise_spec *s = &specs[c].s;
+        CHECK_OK(ctx, strata_noise_spec_check(ctx, s));
+        for (size_t i = 0; i < n; i++) ref[i] = strata_noise_eval1(s, P[3 * i], P[3 * i + 1], P[3 * i + 2]);
+        for (int l = 0; l <= widest; l++) {
+            strata_noise_worley_simd_level_(l);
+            strata_context_set_threads(ctx, 1);
+            CHECK_OK(ctx, strata_noise_eval(ctx, s, P, n, out));
+            if (memcmp(ref, out, n * sizeof *out)) {
+                specs_same = 0;
+                size_t i = 0;
+                while (!memcmp(ref + i, out + i, sizeof *out)) i++;
+                fprintf(stderr, "%s, path %d: point %zu (%g, %g, %g): %a != %a\n", specs[c].name, l, i, P[3 * i], P[3 * i + 1],
+                        P[3 * i + 2], out[i], ref[i]);
+            }
+            strata_context_set_threads(ctx, 2);
+            CHECK_OK(ctx, strata_noise_eval(ctx, s, P, n, out2));
+            if (memcmp(out, out2, n * sizeof *out)) { threads_same = 0; fprintf(stderr, "%s: 1 and 2 threads differ\n", specs[c].name); }
+        }
+    }
+    strata_context_set_threads(ctx, 0);
+    CHECK(specs_same);
+    CHECK(threads_same);
+
+    /* the terrain's fBm (strata_noise_fbm_bulk), unguarded inputs included */
+    int fbm_same = 1;
+    for (int l = 0; l <= widest; l++) {
+        strata_noise_worley_simd_level_(l);
+        for (int oc = 0; oc <= 7; oc += 7) {
+            strata_fbm_opts o = {oc, 2.1f, 0.45f, {0.012f, 0.3f, 0.012f}, 99};
+            CHECK_OK(ctx, strata_noise_fbm_bulk(ctx, &o, P, n, out));
+            for (size_t i = 0; i < n; i++) {
+                float v = strata_noise_fbm(&o, P[3 * i], P[3 * i + 1], P[3 * i + 2]);
+                if (memcmp(&v, out + i, sizeof v)) { fbm_same = 0; fprintf(stderr, "fbm_bulk path %d: point %zu\n", l, i); break; }
+            }
+        }
+    }
+    strata_noise_worley_simd_level_(3);
+    CHECK(strata_noise_worley_simd_level_(-1) == widest);
+    CHECK(fbm_same);
+    printf("  bulk paths 0..%d: perlin, simplex, %d specs and fbm_bulk equal to the scalar functions on %zu points\n", widest,
+           ns, n);
+    free(specs); free(P); free(x); free(y); free(z); free(ref); free(out); free(out2);
+}
+
+/* displace with the canyon's layer stack (warped worley fBm, layered perlin,
+ * inverted veins with an offset) equal bit for bit to the one-point-at-a-time
+ * formula of displace.h, mask zeros and bad normals included, on 1 and 2 threads */
+static void test_displace_layers(strata_context *ctx) {
+    const size_t n = 30011;
+    float *P = random_points(n, 41, 60), *N = random_points(n, 42, 1), *mask = malloc(n * sizeof *mask);
+    float *ref = malloc(3 * n * sizeof *ref), *out = malloc(3 * n * sizeof *out), *out2 = malloc(3 * n * sizeof *out2);
+    for (size_t i = 0; i < n; i++) mask[i] = i % 3 == 0 ? 0.0f : strata_rng_float(43, 0, i);
+    N[3 * 5] = N[3 * 5 + 1] = N[3 * 5 + 2] = 0; /* no direction: stays */
+    strata_noise_spec warp, lumps, bands, veins;
+    strata_noise_spec_default(&warp);
+    warp.type = STRATA_NOISE_SIMPLEX;
+    warp.frequency[0] = warp.frequency[1] = warp.frequency[2] = 0.1f;
+    warp.seed = 2;
+    strata_noise_spec_default(&lumps);
+    lumps.type = STRATA_NOISE_WORLEY;
+    lumps.frequency[0] = lumps.frequency[1] = lumps.frequency[2] = 0.25f;
+    lumps.seed = 1;
+    lumps.fractal = STRATA_FRACTAL_FBM;
+    lumps.octaves = 3;
+    lumps.warp = &warp;
+    lumps.warp_amplitude[0] = lumps.warp_amplitude[1] = lumps.warp_amplitude[2] = 1.5f;
+    strata_noise_spec_default(&bands);
+    bands.frequency[0] = 0.08f; bands.frequency[1] = 0.9f; bands.frequency[2] = 0.08f;
+    bands.seed = 3;
+    strata_noise_spec_default(&veins);
+    veins.type = STRATA_NOISE_VEINS;
+    veins.frequency[0] = veins.frequency[1] = veins.frequency[2] = 0.15f;
+    veins.veins_width = 0.06f;
+    veins.seed = 4;
+    strata_displace_layer layers[3] = {{&lumps, 1.8f, 0, -0.9f}, {&bands, 0.54f, 0, 0}, {&veins, 0.72f, 1, 0}};
+    strata_displace_opts o = {layers, 3, mask, NULL};
+    float dmin = 0, dmax = 0;
+    size_t moved = 0;
+    for (size_t i = 0; i < n; i++) {
+        const float *p = P + 3 * i, *nn = N + 3 * i;
+        float len = sqrtf(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2]);
+        float d = 0;
+        if (mask[i] != 0 && len > 0) {
+            for (int l = 0; l < 3; l++) {
+                float v = strata_noise_eval1(layers[l].noise, p[0], p[1], p[2]);
+                d += layers[l].amplitude * (layers[l].invert ? -v : v) + layers[l].offset;
+            }
+            d *= mask[i];
+            for (int k = 0; k < 3; k++) ref[3 * i + k] = p[k] + d * (nn[k] / len);
+            moved += ref[3 * i] != p[0] || ref[3 * i + 1] != p[1] || ref[3 * i + 2] != p[2];
+        } else {
+            memcpy(ref + 3 * i, p, 3 * sizeof *p);
+        }
+        if (i == 0 || d < dmin) dmin = d;
+        if (i == 0 || d > dmax) dmax = d;
+    }
+    strata_displace_stats st;
+    strata_context_set_threads(ctx, 1);
+    CHECK_OK(ctx, strata_displace(ctx, P, N, n, &o, out, &st));
+    CHECK(memcmp(ref, out, 3 * n * sizeof *out) == 0);
+    CHECK(st.min == dmin && st.max == dmax && st.moved == moved);
+    strata_context_set_threads(ctx, 2);
+    memcpy(out2, P, 3 * n * sizeof *out2);
+    CHECK_OK(ctx, strata_displace(ctx, out2, N, n, &o, out2, &st)); /* in place */
+    CHECK(memcmp(ref, out2, 3 * n * sizeof *out2) == 0);
+    CHECK(st.min == dmin && st.max == dmax && st.moved == moved);
+    strata_context_set_threads(ctx, 0);
+    free(P); free(N); free(mask); free(ref); free(out); free(out2);
+}
+
 int main(void) {
     strata_context *ctx = strata_context_new();
     test_golden();
@@ -469,6 +702,8 @@ int main(void) {
     test_check(ctx);
     test_determinism(ctx);
     test_displace(ctx);
+    test_bulk_paths(ctx);
+    test_displace_layers(ctx);
     test_ranges(ctx);
     strata_context_release(ctx);
     return test_finish();
