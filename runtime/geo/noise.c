@@ -3,7 +3,11 @@
  * fade 6t^5-15t^4+10t^3 and the 12 cube-edge gradients. Instead of a 256-entry
  * permutation table, the gradient of a lattice corner is chosen by hashing its
  * integer coordinates with the seed, so the noise has no 256-cell period and is a
- * pure function of world position and seed (tiles agree on their halo). */
+ * pure function of world position and seed (tiles agree on their halo).
+ * Bulk evaluation (strata_noise_eval, strata_noise_fbm_bulk) runs the batched
+ * copy of strata_noise_perlin in noise_bulk.c, which gives the same bits: any
+ * change to the hash, the fade or the gradients here must be made there too
+ * (tests/c/test_noise.c compares them on every vector path). */
 #define STRATA_NOISE_INTERNAL
 #include "geo/noise.h"
 #include <math.h>

@@ -14,7 +14,9 @@
  *  - local coordinates are taken in the skewed frame first (xs - floor(xs) is
  *    exact), which keeps precision far from the origin.
  * The scale brings the extremes to about +-1 (measured by a dense search, see
- * tests/c/test_noise.c); the result is clamped so [-1, 1] holds exactly. */
+ * tests/c/test_noise.c); the result is clamped so [-1, 1] holds exactly.
+ * Bulk evaluation runs the batched copy in noise_bulk.c (the same bits, the
+ * ranking as masks): change both together. */
 #define STRATA_NOISE_INTERNAL
 #include "geo/noise.h"
 #include <math.h>
