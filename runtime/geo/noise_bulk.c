@@ -75,6 +75,7 @@ static int gb_level(void) {
 #define GB_HAVE_VECTOR 0
 #endif
 
+#if GB_HAVE_VECTOR
 /* the lanes the vector form does not take: the scalar function there */
 static void gb_fix(float (*fn)(uint64_t, float, float, float), uint64_t seed, const float *x, const float *y,
                    const float *z, size_t n, float *out) {
@@ -82,6 +83,7 @@ static void gb_fix(float (*fn)(uint64_t, float, float, float), uint64_t seed, co
         if (!(fabsf(x[i]) <= GB_VMAX && fabsf(y[i]) <= GB_VMAX && fabsf(z[i]) <= GB_VMAX))
             out[i] = fn(seed, x[i], y[i], z[i]);
 }
+#endif
 
 void strata_noise_perlin_soa_(uint64_t seed, const float *x, const float *y, const float *z, size_t n, float *out) {
 #if GB_HAVE_VECTOR
