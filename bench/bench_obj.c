@@ -17,7 +17,7 @@
  *           which no formatter can beat.
  * MB/s is bytes / wall seconds; cpu_s counts every thread. One JSON object
  * on stdout; scratch files go to DIR and are removed. */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE /* strtof_l for the old writer's formatter */
 #include "bench_util.h"
 #include "geo/geo.h"
 #include "io/io.h"
@@ -31,8 +31,24 @@
 #define MAX_REPEATS 9
 
 /* ---- the old writer (runtime/io/obj.c before the fast formatter), kept
- * verbatim in behaviour: strata_format_float ("%.7g", else "%.9g") for every
- * float and snprintf for every face index, through stdio ---- */
+ * verbatim in behaviour: the old strata_format_float ("%.7g", else "%.9g",
+ * under the C locale; copied here because the library's now calls
+ * strata_fmt_f32) for every float and snprintf for every face index, through
+ * stdio ---- */
+#include <locale.h>
+static locale_t old_c_locale(void) {
+    static locale_t l;
+    if (!l) l = newlocale(LC_ALL_MASK, "C", (locale_t)0);
+    return l;
+}
+static int old_format_float(char *buf, float v) {
+    if (!isfinite(v)) v = 0;
+    locale_t old = uselocale(old_c_locale());
+    int n = snprintf(buf, 32, "%.7g", (double)v);
+    if (strtof_l(buf, NULL, old_c_locale()) != v) n = snprintf(buf, 32, "%.9g", (double)v);
+    uselocale(old);
+    return n;
+}
 
 #define OLD_MAX_GROUPS 64
 
@@ -42,7 +58,7 @@ static void old_put_floats(strata_outfile *f, const char *prefix, const float *v
     memcpy(line, prefix, k);
     for (int j = 0; j < n; j++) {
         line[k++] = ' ';
-        k += (size_t)strata_format_float(line + k, v[j]);
+        k += (size_t)old_format_float(line + k, v[j]);
     }
     line[k++] = '\n';
     strata_outfile_write(f, line, k);

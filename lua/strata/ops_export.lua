@@ -169,6 +169,10 @@ R.op {
 -- the asset table as the C side wants it: one entry per asset of the points, in their index order
 local mesh_cache = setmetatable({}, { __mode = "k" })
 local function asset_list(who, points, assets, want_mesh)
+  if type(assets) == "table" and assets.order and assets.rules and assets.placed then
+    -- S.export.instances(path, S.scatter(...)): Lua passed the scatter's report along
+    export_error(who, "the assets argument is a scatter's report (S.scatter returns two values: wrap the call in parentheses, or pass the asset table)")
+  end
   if assets ~= nil and getmetatable(assets) ~= ASSETS_MT then assets = require("strata").assets(assets) end
   local names = points:assets()
   if #names == 0 then export_error(who, "the points have no asset names (make them with S.scatter or curve:place)") end
@@ -194,7 +198,14 @@ local function asset_list(who, points, assets, want_mesh)
           if core.typeof(g) ~= "Mesh" then export_error(who, "asset '%s': %s holds no mesh", n, a.file) end
           m = g
         else
-          m = core._proxy_mesh(a.proxy_shape, a.proxy_size[1], a.proxy_size[2], a.proxy_colour, a.up, a.proxy_size[3] or 0)
+          -- the proxy stands in for the model before its rotation offset: along
+          -- offset^-1 (up), so that the orientation (which applies the offset
+          -- first) stands it on the instance's up
+          local q, v = a.offset, a.up
+          local x, y, z, w = -q[1], -q[2], -q[3], q[4]
+          local tx, ty, tz = 2 * (y * v[3] - z * v[2]), 2 * (z * v[1] - x * v[3]), 2 * (x * v[2] - y * v[1])
+          local axis = { v[1] + w * tx + (y * tz - z * ty), v[2] + w * ty + (z * tx - x * tz), v[3] + w * tz + (x * ty - y * tx) }
+          m = core._proxy_mesh(a.proxy_shape, a.proxy_size[1], a.proxy_size[2], a.proxy_colour, axis, a.proxy_size[3] or 0)
         end
         mesh_cache[key][n] = m
       end
@@ -324,10 +335,15 @@ that are not USD identifiers get '_' for the other characters.]],
 }
 
 R.op {
-  kind = "S", name = "unreal_transform", raw = true,
+  kind = "S", name = "unreal_transform",
   summary = "Unreal's location (cm), rotator (degrees) and UDK rotator of a position and orientation, as the exports write them.",
-  args = { { "position", "vec3", doc = "{x, y, z} metres" }, { "orientation", "vec4", doc = "{x, y, z, w}" } },
+  args = { { "position", "vec3", no_scalar = true, doc = "{x, y, z} metres" },
+           { "orientation", "vec4", no_scalar = true, doc = "{x, y, z, w}, a unit quaternion (it is normalised)" } },
   returns = { { "table", "location {X, Y, Z}" }, { "table", "rotation {pitch, yaw, roll}" }, { "table", "UDK units {pitch, yaw, roll}" } },
   example = "local loc, rot, udk = S.unreal_transform({ 1, 2, 3 }, { 0, 0, 0, 1 })",
-  lua = function(p, q) return core._unreal(p[1], p[2], p[3], q[1], q[2], q[3], q[4]) end,
+  lua = function(p, q)
+    local l = math.sqrt(q[1] ^ 2 + q[2] ^ 2 + q[3] ^ 2 + q[4] ^ 2)
+    if l < 1e-12 then export_error("S.unreal_transform", "the orientation must not be the zero quaternion") end
+    return core._unreal(p[1], p[2], p[3], q[1] / l, q[2] / l, q[3] / l, q[4] / l)
+  end,
 }

@@ -431,7 +431,11 @@ R.op {
       for i = 1, n do if not want[rule[i]] then keep[i] = 0 end end
     end
     if o.mask ~= nil then
-      local m = type(o.mask) == "string" and p:attr(o.mask) or o.mask
+      local m = o.mask
+      if type(m) == "string" then
+        if not p:has(m) then scatter_error(who, "mask: the instances have no attribute '%s'", m) end
+        m = p:attr(m)
+      end
       if #m ~= n or m:components() ~= 1 then scatter_error(who, "mask must have one value per instance (%d)", n) end
       local v = m:totable()
       for i = 1, n do if v[i] == 0 then keep[i] = 0 end end

@@ -4,6 +4,7 @@
 #include "io/json.h"
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define RAD2DEG (180.0 / 3.14159265358979323846)
@@ -28,7 +29,7 @@ static void quat_to_rotator(const double q[4], double rot[3]) {
     roll = fmod(roll, 360.0);
     if (roll > 180) roll -= 360;
     if (roll <= -180) roll += 360;
-    rot[0] = pitch; rot[1] = yaw; rot[2] = roll;
+    rot[0] = pitch + 0.0; rot[1] = yaw + 0.0; rot[2] = roll + 0.0; /* no -0 in the files */
 }
 
 static int32_t udk_units(double deg) {
@@ -76,15 +77,45 @@ static strata_status write_buffer(strata_context *ctx, const char *path, strata_
     return strata_outfile_commit(ctx, &f);
 }
 
+static int cmp_i32(const void *a, const void *b) {
+    int32_t x = *(const int32_t *)a, y = *(const int32_t *)b;
+    return (x > y) - (x < y);
+}
+
 static strata_status check_table(strata_context *ctx, const char *path, const strata_instance_table *t, double per) {
+    strata_status s_check;
     for (size_t i = 0; i < t->n; i++) {
         if (t->asset[i] < 0 || t->asset[i] >= t->nassets)
             return strata_fail(ctx, STRATA_ERR_INVALID, "%s: instance %zu has asset %d, not in the asset table", path, i, t->asset[i]);
         if (t->rule[i] < 0 || t->rule[i] >= t->nrules)
             return strata_fail(ctx, STRATA_ERR_INVALID, "%s: instance %zu has rule %d, not among the rule names", path, i, t->rule[i]);
-        for (int k = 0; k < 3; k++)
+        for (int k = 0; k < 3; k++) {
             if (!isfinite(t->P[3 * i + k]) || !isfinite(t->N[3 * i + k]))
                 return strata_fail(ctx, STRATA_ERR_INVALID, "%s: instance %zu has a NaN or Inf; not written", path, i);
+            /* Unreal's centimetres are 100 x the metres: they must still be a float */
+            if (fabs((double)t->P[3 * i + k]) > 1e36)
+                return strata_fail(ctx, STRATA_ERR_INVALID,
+                                   "%s: instance %zu lies at %g m, beyond what Unreal's centimetres can hold as a float; not written",
+                                   path, i, (double)t->P[3 * i + k]);
+        }
+        if (!isfinite(t->scale[i]) || t->scale[i] <= 0)
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: instance %zu has scale %g (a number > 0 is needed)", path, i, (double)t->scale[i]);
+    }
+    /* ids name actors and must be unique: a sorted copy finds a repeat */
+    if (t->n > 1) {
+        if ((s_check = strata_check_memory(ctx, path, (double)t->n * 4, NULL))) return s_check;
+        int32_t *ids = strata_malloc(t->n * sizeof *ids);
+        if (!ids) return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path);
+        memcpy(ids, t->id, t->n * sizeof *ids);
+        qsort(ids, t->n, sizeof *ids, cmp_i32);
+        for (size_t i = 1; i < t->n; i++)
+            if (ids[i] == ids[i - 1]) {
+                int32_t d = ids[i];
+                strata_free(ids);
+                return strata_fail(ctx, STRATA_ERR_INVALID, "%s: two instances have id %d (ids name the actors; "
+                                   "S.merge_instances renumbers them)", path, (int)d);
+            }
+        strata_free(ids);
     }
     return strata_check_memory(ctx, path, (double)t->n * per + 65536, NULL);
 }
@@ -107,6 +138,13 @@ strata_status strata_write_instances_json(strata_context *ctx, const char *path,
         if (x->unreal) { strata_strbuf_puts(&b, ", \"unreal\": "); strata_strbuf_json_string(&b, x->unreal); }
         if (x->udk) { strata_strbuf_puts(&b, ", \"udk\": "); strata_strbuf_json_string(&b, x->udk); }
         if (x->actor_class) { strata_strbuf_puts(&b, ", \"class\": "); strata_strbuf_json_string(&b, x->actor_class); }
+        /* what turns the model into the asset whose `up` the instances align */
+        if (x->offset[0] || x->offset[1] || x->offset[2] || x->offset[3] != 1) put_vec(&b, ", \"rotate\": [", x->offset, 4, "]");
+        if (x->pivot) { strata_strbuf_puts(&b, ", \"pivot\": "); put_f(&b, x->pivot); }
+        if (x->scale_min != 1 || x->scale_max != 1) {
+            double sc[2] = {x->scale_min, x->scale_max};
+            put_vec(&b, ", \"scale\": [", sc, 2, "]");
+        }
         strata_strbuf_puts(&b, "}");
     }
     strata_strbuf_puts(&b, "},\n \"instances\": [");
@@ -233,6 +271,28 @@ done:
 }
 
 /* ---- USD ---- */
+/* Unique names within one scope: a name already taken gets _2, _3, ... */
+typedef struct name_set { char (*names)[128]; int n, cap; } name_set;
+static int unique_name(name_set *ns, char *name, size_t cap) {
+    char base[128];
+    snprintf(base, sizeof base, "%s", name);
+    for (int k = 1;; k++) {
+        if (k > 1) snprintf(name, cap, "%.100s_%d", base, k);
+        int taken = 0;
+        for (int i = 0; i < ns->n && !taken; i++) taken = !strcmp(ns->names[i], name);
+        if (taken) continue;
+        if (ns->n == ns->cap) {
+            int nc = ns->cap ? 2 * ns->cap : 16;
+            void *p = strata_realloc(ns->names, (size_t)nc * sizeof *ns->names);
+            if (!p) return -1;
+            ns->names = p;
+            ns->cap = nc;
+        }
+        snprintf(ns->names[ns->n++], 128, "%s", name);
+        return 0;
+    }
+}
+
 /* A USD prim name (an identifier: [A-Za-z_][A-Za-z0-9_]*). */
 static void usd_name(char *out, size_t cap, const char *s) {
     size_t k = 0, o = 0;
@@ -298,9 +358,12 @@ strata_status strata_write_usda(strata_context *ctx, const char *path, const str
     strata_strbuf_puts(&b, "#usda 1.0\n(\n    defaultPrim = \"World\"\n    metersPerUnit = 1\n    upAxis = \"Y\"\n"
                            "    doc = \"strata\"\n)\n\ndef Xform \"World\"\n{\n");
     if (terrain) usd_mesh(&b, "    ", "Terrain", terrain);
+    name_set world = {NULL, 0, 0};
     char *used = strata_calloc((size_t)t->nassets ? (size_t)t->nassets : 1, 1);
     int *proto_index = strata_malloc(((size_t)t->nassets ? (size_t)t->nassets : 1) * sizeof(int));
-    if (!used || !proto_index) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path); goto done; }
+    char (*proto_names)[128] = strata_malloc(((size_t)t->nassets ? (size_t)t->nassets : 1) * sizeof *proto_names);
+    if (!used || !proto_index || !proto_names) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path); goto done; }
+    if (terrain) { char tn[128] = "Terrain"; if (unique_name(&world, tn, sizeof tn)) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path); goto done; } }
     for (int r = 0; r < t->nrules; r++) {
         size_t count = 0;
         memset(used, 0, (size_t)t->nassets);
@@ -308,15 +371,22 @@ strata_status strata_write_usda(strata_context *ctx, const char *path, const str
         if (!count) continue;
         char rn[128];
         usd_name(rn, sizeof rn, t->rules[r]);
+        name_set protos_set = {NULL, 0, 0};
+        if (unique_name(&world, rn, sizeof rn)) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path); goto done; }
         strata_strbuf_printf(&b, "\n    def PointInstancer \"%s\"\n    {\n        rel prototypes = [", rn);
         int np = 0;
         for (int a = 0; a < t->nassets; a++) {
             if (!used[a]) continue;
-            char an[128];
-            usd_name(an, sizeof an, t->assets[a].name);
-            strata_strbuf_printf(&b, "%s</World/%s/Protos/%s>", np ? ", " : "", rn, an);
+            usd_name(proto_names[a], sizeof proto_names[a], t->assets[a].name);
+            if (unique_name(&protos_set, proto_names[a], sizeof proto_names[a])) {
+                strata_free(protos_set.names);
+                s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", path);
+                goto done;
+            }
+            strata_strbuf_printf(&b, "%s</World/%s/Protos/%s>", np ? ", " : "", rn, proto_names[a]);
             proto_index[a] = np++;
         }
+        strata_free(protos_set.names);
         strata_strbuf_puts(&b, "]\n        int[] protoIndices = [");
         size_t k = 0;
         for (size_t i = 0; i < t->n; i++)
@@ -359,9 +429,7 @@ strata_status strata_write_usda(strata_context *ctx, const char *path, const str
         strata_strbuf_puts(&b, "]\n\n        def Scope \"Protos\"\n        {\n");
         for (int a = 0; a < t->nassets; a++) {
             if (!used[a]) continue;
-            char an[128];
-            usd_name(an, sizeof an, t->assets[a].name);
-            strata_strbuf_printf(&b, "            def Xform \"%s\"\n            {\n", an);
+            strata_strbuf_printf(&b, "            def Xform \"%s\"\n            {\n", proto_names[a]);
             if (protos && protos[a] && protos[a]->kind == STRATA_MESH && protos[a]->nfaces) {
                 strata_strbuf b2;
                 strata_strbuf_init(&b2);
@@ -381,6 +449,8 @@ strata_status strata_write_usda(strata_context *ctx, const char *path, const str
     strata_strbuf_puts(&b, "}\n");
     s = write_buffer(ctx, path, &b);
 done:
+    strata_free(world.names);
+    strata_free(proto_names);
     strata_free(used);
     strata_free(proto_index);
     strata_strbuf_free(&b);

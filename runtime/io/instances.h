@@ -35,6 +35,8 @@ typedef struct strata_export_asset {
     const char *actor_class;  /* NULL: a static mesh actor; else an actor class ("PointLight", "PlayerStart",
                                  a Blueprint "/Game/BP_Spawn.BP_Spawn_C") placed without a mesh */
     const char *root;         /* UE4/5 root component name, NULL: the class's usual one */
+    double offset[4];         /* the rotation offset (x, y, z, w), for the list */
+    double pivot, scale_min, scale_max;
 } strata_export_asset;
 
 typedef struct strata_instance_table {

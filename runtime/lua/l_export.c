@@ -65,6 +65,10 @@ static void resolve(lua_State *L, strata_geo *p, int ai, uint64_t seed, resolved
         specs[a].pivot = get_num(L, t, "pivot");
         specs[a].scale_min = get_num(L, t, "scale_min");
         specs[a].scale_max = get_num(L, t, "scale_max");
+        memcpy(x->offset, specs[a].offset, sizeof x->offset);
+        x->pivot = specs[a].pivot;
+        x->scale_min = specs[a].scale_min;
+        x->scale_max = specs[a].scale_max;
         lua_getfield(L, t, "mesh");
         r->meshes[a] = lua_isnil(L, -1) ? NULL : strata_lua_check_mesh(L, -1);
         lua_pop(L, 1);
@@ -80,7 +84,7 @@ static void resolve(lua_State *L, strata_geo *p, int ai, uint64_t seed, resolved
     const strata_attr *id = strata_geo_find(p, STRATA_POINT, "id"), *as = strata_geo_find(p, STRATA_POINT, "asset");
     if (!N || N->type != STRATA_FLOAT || N->components != 3 || !rule || rule->type != STRATA_INT || !id ||
         id->type != STRATA_INT)
-        strata_lua_error(L, "export: the points need N, rule and id attributes, as S.scatter and curve:place make them");
+        strata_lua_error(L, "S.export: the instances need N, rule and id attributes, as S.scatter and curve:place make them");
     r->t.n = n;
     r->t.P = r->pos;
     r->t.N = N->data->data;
@@ -116,6 +120,7 @@ static int l_export_instances(lua_State *L) {
     luaL_checktype(L, 4, LUA_TTABLE);
     uint64_t seed = (uint64_t)luaL_checkinteger(L, 5);
     const char *format = luaL_checkstring(L, 6);
+    strata_lua_check_write(L, !strcmp(format, "json") ? "S.export.instances" : "S.export.t3d", path);
     resolved r;
     resolve(L, p, 3, seed, &r);
     rules(L, 4, &r);
@@ -134,6 +139,7 @@ static int l_export_instances(lua_State *L) {
 static int l_export_usda(lua_State *L) {
     const char *path = luaL_checkstring(L, 1);
     strata_geo *terrain = lua_isnil(L, 2) ? NULL : strata_lua_check_mesh(L, 2);
+    strata_lua_check_write(L, "S.export.usda", path);
     strata_context *ctx = strata_lua_ctx(L);
     resolved r;
     memset(&r, 0, sizeof r);
@@ -153,6 +159,10 @@ static int l_export_usda(lua_State *L) {
 static int l_export_gltf(lua_State *L) {
     const char *path = luaL_checkstring(L, 1);
     strata_geo *terrain = lua_isnil(L, 2) ? NULL : strata_lua_check_mesh(L, 2);
+    strata_lua_check_write(L, "S.export.gltf", path);
+    size_t plen = strlen(path);
+    if (plen < 4 || strcmp(path + plen - 4, ".glb") != 0)
+        return strata_lua_error(L, "S.export.gltf: %s: the file must end in .glb (binary glTF; a .gltf would need its buffer beside it)", path);
     strata_context *ctx = strata_lua_ctx(L);
     resolved r;
     memset(&r, 0, sizeof r);

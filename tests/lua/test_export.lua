@@ -184,6 +184,39 @@ T.check(nodes == 5 and js:find('"extensionsUsed":["EXT_mesh_gpu_instancing"]', 1
 local back = S.load(S.out "level.glb")
 T.check(back:face_count() >= ball:face_count(), "reading the glTF back gives the terrain (the first mesh)")
 
+-- a proxy stands along the model's up before the rotation offset, so the
+-- offset and the orientation together stand it on the instance's up
+local flat = S.grid { size = { 4, 4 }, cells = { 1, 1 } }
+local one = S.scatter(flat, { { name = "t", density = 0.3, asset = "Tilted", roll = 0 } })
+S.export.gltf("tilted.glb", { instances = one, assets = { Tilted = { up = "+Y", rotate = { 0, 0, 90 }, proxy = { shape = "cone" } } } })
+local tb = assert(io.open(S.out "tilted.glb", "rb")):read "a"
+local tj = tb:sub(21, 20 + string.unpack("<I4", tb, 13))
+T.check(tj:find('"EXT_mesh_gpu_instancing"', 1, true) ~= nil, "a tilted asset exports")
+local tdoc
+S.export.instances("tilted.json", one, { Tilted = { up = "+Y", rotate = { 0, 0, 90 } } })
+tdoc = S.load_json(S.out "tilted.json")
+local e1 = tdoc.instances[1]
+-- the model's up axis is rotate^-1 (+Y) = +X; the orientation maps it onto +Y (flat ground)
+local m_up = rot(e1.orientation, { 1, 0, 0 })
+T.check(#tdoc.instances > 0 and angle(m_up, { 0, 1, 0 }) < 0.1, ("the modelled axis (+X before a 90 degree turn about Z) stands up (%.3f)"):format(angle(m_up, { 0, 1, 0 })))
+T.check(tdoc.assets.Tilted.rotate ~= nil, "scatter.json's asset list carries the rotation offset")
+
+-- USD names stay unique when rules or assets differ only by characters USD cannot hold
+local clash = S.scatter(flat, { { name = "big-trees", density = 0.5, asset = { "Pine-a", "Pine.a" } },
+                                { name = "big.trees", density = 0.5, asset = "Pine_a" },
+                                { name = "Terrain", density = 0.5, asset = "x" } })
+S.export.usda("clash.usda", { mesh = flat, instances = clash })
+local cu = assert(io.open(S.out "clash.usda")):read "a"
+local seen, dup = {}, false
+for kind, name in cu:gmatch 'def (%a+) "([%w_]+)"' do
+  if kind == "PointInstancer" or kind == "Mesh" and name == "Terrain" then
+    if seen[name] then dup = true end
+    seen[name] = true
+  end
+end
+T.check(not dup and seen.big_trees and seen.big_trees_2 and seen.Terrain and seen.Terrain_2, "USD prim names are unique (_2 for a clash)")
+T.check(cu:find('def Xform "Pine_a_2"', 1, true) ~= nil, "and prototype names too")
+
 -- bad input
 T.raises(function() S.assets { X = { up = "up" } } end, "up must be", "a bad up axis")
 T.raises(function() S.assets { X = { rotate = { 1, 2 } } } end, "rotate must be", "a bad rotation")
@@ -191,4 +224,9 @@ T.raises(function() S.assets { X = { colour = 1 } } end, "unknown key 'colour'",
 T.raises(function() S.assets { X = { unreal = "a'b" } } end, "without quotes", "a quote in a mesh path")
 T.raises(function() S.export.instances("x.json", box) end, "must be a strata.Points", "a mesh instead of instances")
 T.raises(function() S.export.gltf("x.glb", {}) end, "give mesh, instances or both", "an empty glTF export")
+T.raises(function() S.export.gltf("x.gltf", { mesh = flat }) end, "must end in .glb", "a .gltf name for binary glTF")
+T.raises(function() S.export.instances("r.json", S.scatter(flat, { { name = "a", density = 1 } })) end, "scatter's report",
+  "the scatter's second value passed as the asset table")
+T.raises(function() S.unreal_transform(5, 1) end, "must be", "unreal_transform checks its arguments")
+T.raises(function() S.unreal_transform({ 0, 0, 0 }, { 0, 0, 0, 0 }) end, "zero quaternion", "a zero quaternion")
 T.done()

@@ -51,11 +51,17 @@ hostile write_out    'S.grid { size = {1, 1}, cells = {1, 1} }:save("/tmp/strata
 hostile mkdirs_out   'require("strata.core").mkdirs("/tmp/strata-pwned")' "sandbox: writing"
 hostile vol_save     'S.volume.from_mesh(S.sphere { radius = 1 }, { voxel = 0.25 }):save("/tmp/strata-pwned.vdb")' "sandbox: writing"
 hostile vol_load     'S.volume.load("/etc/hostname.vdb")'              "sandbox: reading"
+hostile export_json  'S.export.instances("/tmp/strata-pwned.json", (S.scatter(S.grid { size = {2, 2}, cells = {1, 1} }, { { name = "a", density = 1 } })))' "sandbox: writing"
+hostile export_t3d   'S.export.t3d("/tmp/strata-pwned.t3d", (S.scatter(S.grid { size = {2, 2}, cells = {1, 1} }, { { name = "a", density = 1 } })))' "sandbox: writing"
+hostile export_glb   'S.export.gltf("/tmp/strata-pwned.glb", { mesh = S.grid { size = {1, 1}, cells = {1, 1} } })' "sandbox: writing"
+hostile export_usda  'S.export.usda("/tmp/strata-pwned.usda", { mesh = S.grid { size = {1, 1}, cells = {1, 1} } })' "sandbox: writing"
+hostile read_json    'S.load_json("/etc/hostname")'                    "sandbox: reading"
 hostile gc_stop      'collectgarbage("stop")'                         "option 'stop' is not allowed"
 hostile gc_final     'setmetatable({}, { __gc = function() end })'   "__gc finalizers are not allowed"
 hostile bytecode     'assert(load("\27Lua\84\0\25\147\r\n\26\n\4\8\8xV\0\0\0\0\0\0\0\0\0\0\0(w@\1\128\128\128\0\1\2\133Q\0\0\0"))' "binary chunks are refused"
 hostile bytecode_b   'assert(load("return 1", "x", "b"))'             "mode 'b' is refused"
-check "no file escaped the sandbox" test ! -e /tmp/strata-pwned -a ! -e /tmp/strata-pwned.obj -a ! -e /tmp/strata-pwned.vdb
+check "no file escaped the sandbox" test ! -e /tmp/strata-pwned -a ! -e /tmp/strata-pwned.obj -a ! -e /tmp/strata-pwned.vdb \
+  -a ! -e /tmp/strata-pwned.json -a ! -e /tmp/strata-pwned.t3d -a ! -e /tmp/strata-pwned.glb -a ! -e /tmp/strata-pwned.usda
 
 # endless loops: inside pcall, inside a coroutine; the timeout stops them with the line
 printf 'local S = require "strata"\nwhile true do\n  pcall(function() while true do end end)\nend\n' > "$tmp/r/loop_pcall.lua"
