@@ -589,6 +589,11 @@ strata_status strata_mesh_tiles(strata_context *ctx, const strata_geo *mesh, con
     size_t ncells = 0;
     for (size_t f = 0; f < nf; f++)
         if (f == 0 || keys[f].iz != keys[f - 1].iz || keys[f].ix != keys[f - 1].ix) ncells++;
+    /* each tile is a geometry of its own (buffers, attribute headers) and, in
+     * Lua, a userdata and a table: about 2 KiB before its triangles, which
+     * the estimate above does not count; millions of tiny tiles add up */
+    if ((s = strata_check_memory(ctx, "tiles: one geometry per tile", (double)ncells * 2048.0,
+                                 "use larger tiles"))) goto done;
     tiles = strata_calloc(ncells ? ncells : 1, sizeof *tiles);
     if (!tiles) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "tiles: out of memory"); goto done; }
     const uint32_t *cp = strata_geo_corners(g);
