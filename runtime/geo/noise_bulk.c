@@ -139,11 +139,13 @@ typedef uint32_t VU __attribute__((vector_size(4 * W)));
 typedef uint64_t VQ __attribute__((vector_size(8 * W)));
 typedef int64_t VS __attribute__((vector_size(8 * W)));
 
-/* masks are all-ones / zero lanes */
+/* masks are all-ones / zero lanes. 64-bit lane vectors go by pointer: with
+ * AVX-512 they are 128-byte aligned, and GCC notes a psABI change for every
+ * such argument even of an inlined function */
 static inline GB_INLINE VF GB(gb_self)(VI m, VF a, VF b) { return (VF)(((VI)a & m) | ((VI)b & ~m)); }
-static inline GB_INLINE VQ GB(gb_selq)(VI m, VQ a, VQ b) {
+static inline GB_INLINE VQ GB(gb_selq)(VI m, const VQ *a, const VQ *b) {
     VQ mq = (VQ)__builtin_convertvector(m, VS); /* sign-extended: all-ones 64-bit lanes */
-    return (a & mq) | (b & ~mq);
+    return (*a & mq) | (*b & ~mq);
 }
 static inline GB_INLINE VQ GB(gb_widen)(VI v) { return __builtin_convertvector((VU)v, VQ); } /* (uint64_t)(uint32_t) */
 
@@ -157,16 +159,16 @@ static inline GB_INLINE void GB(gb_floor)(VF x, VI *ix, VF *fx) {
 }
 
 /* the hash's stages (strata_noise_corner_hash) */
-static inline GB_INLINE VQ GB(gb_hx)(VQ h0, VQ px) {
-    VQ h = h0 ^ px;
+static inline GB_INLINE VQ GB(gb_hx)(const VQ *h0, const VQ *px) {
+    VQ h = *h0 ^ *px;
     return (h ^ (h >> 29)) * GB_M1;
 }
-static inline GB_INLINE VQ GB(gb_hy)(VQ h, VQ py) {
-    h ^= py;
+static inline GB_INLINE VQ GB(gb_hy)(const VQ *hp, const VQ *py) {
+    VQ h = *hp ^ *py;
     return (h ^ (h >> 32)) * GB_M2;
 }
-static inline GB_INLINE VU GB(gb_hz)(VQ h, VQ pz) {
-    h ^= pz;
+static inline GB_INLINE VU GB(gb_hz)(const VQ *hp, const VQ *pz) {
+    VQ h = *hp ^ *pz;
     h = (h ^ (h >> 29)) * GB_M1;
     return __builtin_convertvector(h >> 32, VU);
 }
@@ -186,7 +188,8 @@ static inline GB_INLINE VF GB(gb_fade)(VF t) { return t * t * t * (t * (t * 6.0f
 static inline GB_INLINE VF GB(gb_lerp)(VF t, VF a, VF b) { return a + t * (b - a); }
 
 /* strata_noise_perlin for W samples */
-static inline GB_INLINE VF GB(gb_perlin1)(VQ h0, VF x, VF y, VF z) {
+static inline GB_INLINE VF GB(gb_perlin1)(uint64_t seed0, VF x, VF y, VF z) {
+    const VQ h0 = (VQ){0} + seed0;
     VI X, Y, Z;
     VF fx, fy, fz;
     GB(gb_floor)(x, &X, &fx);
@@ -194,19 +197,20 @@ static inline GB_INLINE VF GB(gb_perlin1)(VQ h0, VF x, VF y, VF z) {
     GB(gb_floor)(z, &Z, &fz);
     x -= fx; y -= fy; z -= fz;
     VF u = GB(gb_fade)(x), v = GB(gb_fade)(y), w = GB(gb_fade)(z);
-    VQ hx0 = GB(gb_hx)(h0, GB(gb_widen)(X) * GB_KX), hx1 = GB(gb_hx)(h0, GB(gb_widen)(X + 1) * GB_KX);
+    VQ px0 = GB(gb_widen)(X) * GB_KX, px1 = GB(gb_widen)(X + 1) * GB_KX;
     VQ py0 = GB(gb_widen)(Y) * GB_KY, py1 = GB(gb_widen)(Y + 1) * GB_KY;
     VQ pz0 = GB(gb_widen)(Z) * GB_KZ, pz1 = GB(gb_widen)(Z + 1) * GB_KZ;
-    VQ h00 = GB(gb_hy)(hx0, py0), h10 = GB(gb_hy)(hx1, py0), h01 = GB(gb_hy)(hx0, py1), h11 = GB(gb_hy)(hx1, py1);
+    VQ hx0 = GB(gb_hx)(&h0, &px0), hx1 = GB(gb_hx)(&h0, &px1);
+    VQ h00 = GB(gb_hy)(&hx0, &py0), h10 = GB(gb_hy)(&hx1, &py0), h01 = GB(gb_hy)(&hx0, &py1), h11 = GB(gb_hy)(&hx1, &py1);
     VF x1 = x - 1.0f, y1 = y - 1.0f, z1 = z - 1.0f;
-    VF n000 = GB(gb_grad)(GB(gb_hz)(h00, pz0), x, y, z);
-    VF n100 = GB(gb_grad)(GB(gb_hz)(h10, pz0), x1, y, z);
-    VF n010 = GB(gb_grad)(GB(gb_hz)(h01, pz0), x, y1, z);
-    VF n110 = GB(gb_grad)(GB(gb_hz)(h11, pz0), x1, y1, z);
-    VF n001 = GB(gb_grad)(GB(gb_hz)(h00, pz1), x, y, z1);
-    VF n101 = GB(gb_grad)(GB(gb_hz)(h10, pz1), x1, y, z1);
-    VF n011 = GB(gb_grad)(GB(gb_hz)(h01, pz1), x, y1, z1);
-    VF n111 = GB(gb_grad)(GB(gb_hz)(h11, pz1), x1, y1, z1);
+    VF n000 = GB(gb_grad)(GB(gb_hz)(&h00, &pz0), x, y, z);
+    VF n100 = GB(gb_grad)(GB(gb_hz)(&h10, &pz0), x1, y, z);
+    VF n010 = GB(gb_grad)(GB(gb_hz)(&h01, &pz0), x, y1, z);
+    VF n110 = GB(gb_grad)(GB(gb_hz)(&h11, &pz0), x1, y1, z);
+    VF n001 = GB(gb_grad)(GB(gb_hz)(&h00, &pz1), x, y, z1);
+    VF n101 = GB(gb_grad)(GB(gb_hz)(&h10, &pz1), x1, y, z1);
+    VF n011 = GB(gb_grad)(GB(gb_hz)(&h01, &pz1), x, y1, z1);
+    VF n111 = GB(gb_grad)(GB(gb_hz)(&h11, &pz1), x1, y1, z1);
     VF r = GB(gb_lerp)(w, GB(gb_lerp)(v, GB(gb_lerp)(u, n000, n100), GB(gb_lerp)(u, n010, n110)),
                        GB(gb_lerp)(v, GB(gb_lerp)(u, n001, n101), GB(gb_lerp)(u, n011, n111)));
     const VF one = (VF){0} + 1.0f;
@@ -223,7 +227,8 @@ static inline GB_INLINE VF GB(gb_corner)(VU h, VF x, VF y, VF z) {
 }
 
 /* strata_noise_simplex for W samples */
-static inline GB_INLINE VF GB(gb_simplex1)(VQ h0, VF x, VF y, VF z) {
+static inline GB_INLINE VF GB(gb_simplex1)(uint64_t seed0, VF x, VF y, VF z) {
+    const VQ h0 = (VQ){0} + seed0;
     const float F3 = 1.0f / 3.0f, G3 = 1.0f / 6.0f;
     VF s = (x + y + z) * F3;
     VF xs = x + s, ys = y + s, zs = z + s;
@@ -245,13 +250,20 @@ static inline GB_INLINE VF GB(gb_simplex1)(VQ h0, VF x, VF y, VF z) {
     VF x3 = x0 - 1.0f + 3 * G3, y3 = y0 - 1.0f + 3 * G3, z3 = z0 - 1.0f + 3 * G3;
     /* the corners' hashes: (i, j, k), (i + i1, ...), (i + i2, ...), (i + 1, j + 1, k + 1);
      * the masks are -1 where the step is 1 */
-    VQ hx0 = GB(gb_hx)(h0, GB(gb_widen)(i) * GB_KX), hx1 = GB(gb_hx)(h0, GB(gb_widen)(i + 1) * GB_KX);
+    VQ px0 = GB(gb_widen)(i) * GB_KX, px1 = GB(gb_widen)(i + 1) * GB_KX;
     VQ py0 = GB(gb_widen)(j) * GB_KY, py1 = GB(gb_widen)(j + 1) * GB_KY;
     VQ pz0 = GB(gb_widen)(k) * GB_KZ, pz1 = GB(gb_widen)(k + 1) * GB_KZ;
-    VU c0 = GB(gb_hz)(GB(gb_hy)(hx0, py0), pz0);
-    VU c1 = GB(gb_hz)(GB(gb_hy)(GB(gb_selq)(i1, hx1, hx0), GB(gb_selq)(j1, py1, py0)), GB(gb_selq)(k1, pz1, pz0));
-    VU c2 = GB(gb_hz)(GB(gb_hy)(GB(gb_selq)(i2, hx1, hx0), GB(gb_selq)(j2, py1, py0)), GB(gb_selq)(k2, pz1, pz0));
-    VU c3 = GB(gb_hz)(GB(gb_hy)(hx1, py1), pz1);
+    VQ hx0 = GB(gb_hx)(&h0, &px0), hx1 = GB(gb_hx)(&h0, &px1);
+    VQ h = GB(gb_hy)(&hx0, &py0);
+    VU c0 = GB(gb_hz)(&h, &pz0);
+    VQ sx = GB(gb_selq)(i1, &hx1, &hx0), sy = GB(gb_selq)(j1, &py1, &py0), sz = GB(gb_selq)(k1, &pz1, &pz0);
+    h = GB(gb_hy)(&sx, &sy);
+    VU c1 = GB(gb_hz)(&h, &sz);
+    sx = GB(gb_selq)(i2, &hx1, &hx0); sy = GB(gb_selq)(j2, &py1, &py0); sz = GB(gb_selq)(k2, &pz1, &pz0);
+    h = GB(gb_hy)(&sx, &sy);
+    VU c2 = GB(gb_hz)(&h, &sz);
+    h = GB(gb_hy)(&hx1, &py1);
+    VU c3 = GB(gb_hz)(&h, &pz1);
     VF n = GB(gb_corner)(c0, x0, y0, z0) + GB(gb_corner)(c1, x1, y1, z1) + GB(gb_corner)(c2, x2, y2, z2) +
            GB(gb_corner)(c3, x3, y3, z3);
     VF v = 76.0f * n; /* noise_simplex.c's SIMPLEX_SCALE */
@@ -264,7 +276,7 @@ static inline GB_INLINE VF GB(gb_simplex1)(VQ h0, VF x, VF y, VF z) {
 #define GB_DRIVER(NAME, KERNEL)                                                                                        \
     static GB_TARGET void GB(NAME)(uint64_t seed, const float *x, const float *y, const float *z, size_t n,          \
                                    float *out) {                                                                       \
-        const VQ h0 = (VQ){0} + (seed ^ GB_K0);                                                                        \
+        const uint64_t h0 = seed ^ GB_K0;                                                                              \
         size_t i = 0;                                                                                                  \
         for (; i + W <= n; i += W) {                                                                                   \
             VF vx, vy, vz;                                                                                             \
