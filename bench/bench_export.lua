@@ -26,15 +26,15 @@ local function size_of(path)
   return n
 end
 local function run(label, file, fn)
-  local best_w, best_c = math.huge, math.huge
+  local best_w, best_c, written = math.huge, math.huge, nil
   for _ = 1, 3 do
     collectgarbage()
     local w0, c0 = core.now(), os.clock()
-    fn(S.out(file))
+    written = fn(S.out(file))
     local w, c = core.now() - w0, os.clock() - c0
     if w < best_w then best_w, best_c = w, c end
   end
-  local bytes = file:match "/$" and 0 or size_of(S.out(file))
+  local bytes = type(written) == "number" and written or size_of(S.out(file))
   rows[#rows + 1] = string.format('{"format": "%s", "instances": %d, "bytes": %d, "wall_s": %.4f, "cpu_s": %.4f, "instances_per_s": %.0f, "mb_per_s": %.1f}',
     label, #inst, bytes, best_w, best_c, #inst / best_w, bytes / 1e6 / best_w)
 end
@@ -45,5 +45,12 @@ run("glb (instances only)", "inst.glb", function(p) S.export.gltf(p, { instances
 run("glb (terrain + instances)", "level.glb", function(p) S.export.gltf(p, { mesh = ground, instances = inst, assets = assets }) end)
 run("usda (instances only)", "inst.usda", function(p) S.export.usda(p, { instances = inst, assets = assets }) end)
 run("ply (points:save)", "inst.ply", function(p) inst:save(p) end)
-run("tiles (50 m, terrain + instances)", "tiles/", function() S.export.tiles("tiles", ground:tiles { size = 50 }, { points = inst }) end)
+run("tiles (50 m, terrain + instances)", "tiles/", function()
+  local manifest = S.export.tiles("tiles", ground:tiles { size = 50 }, { points = inst })
+  local bytes = size_of(S.out "tiles/tiles.json")
+  for _, t in ipairs(manifest.tiles) do
+    for _, f in pairs(t.files) do bytes = bytes + size_of(S.out("tiles/" .. f)) end
+  end
+  return bytes
+end)
 io.write("[", table.concat(rows, ",\n "), "]\n")
