@@ -56,20 +56,28 @@ local MODES = { constant = 0, linear = 1, smooth = 2 }
 
 local function ramp_error(who, fmt, ...) core.error(who .. ": " .. string.format(fmt, ...)) end
 
+-- "#rrggbb" as linear {r, g, b}, or nil when it is not six hex digits: hex
+-- colours are sRGB, as every colour picker writes them; vertex colours are
+-- linear (glTF 2.0, 3.7.2.1: COLOR_0 is linear), so the digits go through the
+-- sRGB decoding of IEC 61966-2-1:1999
+local function srgb_hex(v)
+  local hex = type(v) == "string" and v:match "^#(%x%x%x%x%x%x)$"
+  if not hex then return nil end
+  local c = {}
+  for k = 1, 6, 2 do
+    local x = tonumber(hex:sub(k, k + 1), 16) / 255
+    c[#c + 1] = x <= 0.04045 and x / 12.92 or ((x + 0.055) / 1.055) ^ 2.4
+  end
+  return c
+end
+
 -- "#rrggbb" / "#rrggbbaa" or {r, g, b[, a]} (0..1) into a list of numbers
 local function colour(who, i, v)
   if type(v) == "string" then
     local hex = v:match "^#(%x+)$"
     if not hex or (#hex ~= 6 and #hex ~= 8) then ramp_error(who, 'key %d: colour %q is not "#rrggbb" or "#rrggbbaa"', i, v) end
-    local c = {}
-    -- hex colours are sRGB, as every colour picker writes them; vertex colours
-    -- are linear (glTF 2.0, 3.7.2.1: COLOR_0 is linear), so the RGB digits go
-    -- through the sRGB decoding of IEC 61966-2-1:1999; alpha is linear already
-    for k = 1, #hex, 2 do
-      local x = tonumber(hex:sub(k, k + 1), 16) / 255
-      if k <= 5 then x = x <= 0.04045 and x / 12.92 or ((x + 0.055) / 1.055) ^ 2.4 end
-      c[#c + 1] = x
-    end
+    local c = srgb_hex(v:sub(1, 7)) -- alpha, when given, is linear already
+    if #hex == 8 then c[4] = tonumber(hex:sub(7, 8), 16) / 255 end
     return c
   end
   if type(v) == "table" and #v >= 3 and #v <= 4 then
@@ -174,3 +182,5 @@ makes vertex colours.]],
   example = 'local cd = S.color_ramp { { 0, "#3b2f2f" }, { 0.5, { 0.2, 0.5, 0.1 } }, { 1, "#e8e0d0" } }(m:attr "ao")',
   lua = function(spec) return make_ramp("S.color_ramp", spec, true) end,
 }
+
+return { srgb_hex = srgb_hex }

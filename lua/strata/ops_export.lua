@@ -31,16 +31,10 @@ local function euler_quat(e)
   return mul(axis(3, e[3]), mul(axis(2, e[2]), axis(1, e[1])))
 end
 
+local srgb_hex = require("strata.ops_color").srgb_hex
 local function srgb(who, v)
   if type(v) == "string" then
-    local hex = v:match "^#(%x%x%x%x%x%x)$"
-    if not hex then export_error(who, 'colour %q is not "#rrggbb"', v) end
-    local c = {}
-    for k = 1, 6, 2 do
-      local s = tonumber(hex:sub(k, k + 1), 16) / 255
-      c[#c + 1] = s <= 0.04045 and s / 12.92 or ((s + 0.055) / 1.055) ^ 2.4 -- IEC 61966-2-1
-    end
-    return c
+    return srgb_hex(v) or export_error(who, 'colour %q is not "#rrggbb"', v)
   end
   if type(v) == "table" and #v == 3 and finite(v[1]) and finite(v[2]) and finite(v[3]) then return { v[1], v[2], v[3] } end
   export_error(who, 'colour must be "#rrggbb" or linear {r, g, b}')
@@ -224,6 +218,13 @@ local function check_points(who, p)
 end
 
 local seed_opt = { "seed", "integer", 0, min = 0, doc = "the seed of the asset scale ranges" }
+-- what a scene export (glTF, USD) takes: the terrain, the instances, their assets
+local scene_options = {
+  { "mesh", "Mesh", doc = "the terrain" },
+  { "instances", "Points", doc = "the instances" },
+  { "assets", "any", doc = "the asset table (S.assets or its entries)" },
+  seed_opt,
+}
 
 R.op {
   kind = "S.export", name = "instances",
@@ -285,12 +286,7 @@ listed as used, not required, so viewers without it still open the file.
 three.js and Babylon.js draw the instances; Blender 4 imports them as objects
 sharing a mesh.]],
   args = { { "path", "outpath", doc = "the .glb file (relative: in the run's output folder)" } },
-  options = {
-    { "mesh", "Mesh", doc = "the terrain" },
-    { "instances", "Points", doc = "the instances" },
-    { "assets", "any", doc = "the asset table (S.assets or its entries)" },
-    seed_opt,
-  },
+  options = scene_options,
   returns = {},
   example = 'S.export.gltf("level.glb", { mesh = terrain, instances = inst, assets = assets })',
   lua = function(path, o)
@@ -314,12 +310,7 @@ face-varying where the UVs are split at seams). Each rule becomes
 `positions`, `orientations` (quath, written w, x, y, z) and `scales`. Names
 that are not USD identifiers get '_' for the other characters.]],
   args = { { "path", "outpath", doc = "the .usda file (relative: in the run's output folder)" } },
-  options = {
-    { "mesh", "Mesh", doc = "the terrain" },
-    { "instances", "Points", doc = "the instances" },
-    { "assets", "any", doc = "the asset table (S.assets or its entries)" },
-    seed_opt,
-  },
+  options = scene_options,
   returns = {},
   example = 'S.export.usda("level.usda", { mesh = terrain, instances = inst, assets = assets })',
   lua = function(path, o)

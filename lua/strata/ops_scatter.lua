@@ -319,16 +319,10 @@ local SHAPES = { cone = 0, sphere = 1, box = 2 }
 local PALETTE = { { 0.10, 0.30, 0.08 }, { 0.30, 0.45, 0.10 }, { 0.55, 0.60, 0.20 }, { 0.35, 0.33, 0.30 },
                   { 0.20, 0.40, 0.30 }, { 0.50, 0.35, 0.15 } }
 
+local srgb_hex = require("strata.ops_color").srgb_hex
 local function style_colour(who, v)
   if type(v) == "string" then
-    local hex = v:match "^#(%x%x%x%x%x%x)$"
-    if not hex then scatter_error(who, 'colour %q is not "#rrggbb"', v) end
-    local c = {}
-    for k = 1, 6, 2 do
-      local s = tonumber(hex:sub(k, k + 1), 16) / 255 -- sRGB to linear (IEC 61966-2-1)
-      c[#c + 1] = s <= 0.04045 and s / 12.92 or ((s + 0.055) / 1.055) ^ 2.4
-    end
-    return c
+    return srgb_hex(v) or scatter_error(who, 'colour %q is not "#rrggbb"', v)
   end
   if type(v) == "table" and #v == 3 then return { v[1], v[2], v[3] } end
   scatter_error(who, 'colour must be "#rrggbb" or linear {r, g, b}')
