@@ -258,21 +258,18 @@ static void uf_union(uint32_t *parent, uint32_t a, uint32_t b) {
 
 typedef struct fuse_edge { uint32_t a, b; } fuse_edge;
 
-static int cmp_fuse_edge(const void *x, const void *y) {
-    const fuse_edge *p = x, *q = y;
-    if (p->a != q->a) return p->a < q->a ? -1 : 1;
-    return p->b < q->b ? -1 : p->b > q->b;
-}
-
 /* The edges of the kept faces (each face's consecutive corner pairs, after
  * map when map is not NULL and only kept corners), as sorted (low, high)
  * pairs into e; returns how many. Edges whose two ends map to one point are
  * left out (the face drops that corner). */
-static size_t collect_edges(const strata_geo *mesh, const uint32_t *map, const unsigned char *keep_face,
-                            const unsigned char *keep_corner, fuse_edge *e) {
+static strata_status collect_edges(strata_context *ctx, const strata_geo *mesh, const uint32_t *map,
+                                   const unsigned char *keep_face, const unsigned char *keep_corner, fuse_edge *e,
+                                   size_t *count) {
     const uint32_t *fs = strata_geo_face_start(mesh), *cp = strata_geo_corners(mesh);
     size_t n = 0;
+    strata_status s;
     for (size_t f = 0; f < mesh->nfaces; f++) {
+        if ((f & 0x3ffff) == 0x3ffff && (s = strata_check_stop(ctx, "fuse"))) return s;
         if (keep_face && !keep_face[f]) continue;
         uint32_t first = UINT32_MAX, prev = UINT32_MAX;
         for (uint32_t c = fs[f]; c < fs[f + 1]; c++) {
@@ -286,8 +283,38 @@ static size_t collect_edges(const strata_geo *mesh, const uint32_t *map, const u
             e[n].a = first < prev ? first : prev; e[n].b = first < prev ? prev : first; n++;
         }
     }
-    qsort(e, n, sizeof *e, cmp_fuse_edge);
-    return n;
+    *count = n; /* sort_edges orders them */
+    return STRATA_OK;
+}
+
+/* Sorts the edges by (a, b): an LSD radix sort of the 64-bit keys a << 32 | b,
+ * 8 bits a pass, polling for a stop during every pass (a qsort of the 6 M
+ * edges of a 2 M-triangle mesh takes about half a second without a chance to
+ * stop). Equal keys are equal edges, so the order is qsort's. */
+static strata_status sort_edges(strata_context *ctx, fuse_edge *e, size_t n) {
+    if (n < 2) return STRATA_OK;
+    strata_status s = strata_check_memory(ctx, "fuse: sorting the edges", (double)n * 16.0, NULL);
+    if (s) return s;
+    uint64_t *k = strata_malloc(n * sizeof *k), *t = strata_malloc(n * sizeof *t);
+    if (!k || !t) { strata_free(k); strata_free(t); return strata_fail(ctx, STRATA_ERR_NOMEM, "fuse: out of memory for %zu edges", n); }
+    for (size_t i = 0; i < n; i++) k[i] = (uint64_t)e[i].a << 32 | e[i].b;
+    for (int shift = 0; shift < 64 && !s; shift += 8) {
+        size_t count[257] = {0};
+        if ((s = strata_check_stop(ctx, "fuse"))) break;
+        for (size_t i = 0; i < n; i++) count[((k[i] >> shift) & 0xff) + 1]++;
+        if (count[((k[0] >> shift) & 0xff) + 1] == n) continue; /* one digit everywhere */
+        for (int b = 0; b < 256; b++) count[b + 1] += count[b];
+        for (size_t i = 0; i < n; i++) {
+            if ((i & 0x3ffff) == 0x3ffff && (s = strata_check_stop(ctx, "fuse"))) break;
+            t[count[(k[i] >> shift) & 0xff]++] = k[i];
+        }
+        uint64_t *x = k; k = t; t = x;
+    }
+    if (!s)
+        for (size_t i = 0; i < n; i++) { e[i].a = (uint32_t)(k[i] >> 32); e[i].b = (uint32_t)k[i]; }
+    strata_free(k);
+    strata_free(t);
+    return s;
 }
 
 /* Faces and corners that survive a point map (see strata_mesh_fuse). */
@@ -390,7 +417,8 @@ strata_status strata_mesh_fuse(strata_context *ctx, const strata_geo *mesh, floa
     /* The input's edges: a point on an edge used by one face lies on an open
      * boundary; non-manifold input edges are counted so fusing is judged only
      * by the ones it would add. */
-    size_t ne = collect_edges(mesh, NULL, NULL, NULL, edges), input_nonmanifold = 0;
+    size_t ne = 0, input_nonmanifold = 0;
+    if ((s = collect_edges(ctx, mesh, NULL, NULL, NULL, edges, &ne)) || (s = sort_edges(ctx, edges, ne))) goto done;
     for (size_t i = 0; i < ne;) {
         size_t j = i;
         while (j < ne && edges[j].a == edges[i].a && edges[j].b == edges[i].b) j++;
@@ -458,7 +486,9 @@ strata_status strata_mesh_fuse(strata_context *ctx, const strata_geo *mesh, floa
         /* 3. the manifold check: an edge of the fused mesh used by more than
          * two faces (where the input had none) blocks the clusters at its
          * ends, and the round runs again without them */
-        size_t nfe = collect_edges(mesh, map, keep_face, keep_corner, edges + 0), bad = 0, blocked = 0;
+        size_t nfe = 0, bad = 0, blocked = 0;
+        if ((s = collect_edges(ctx, mesh, map, keep_face, keep_corner, edges, &nfe)) || (s = sort_edges(ctx, edges, nfe)))
+            goto done;
         for (size_t i = 0; i < nfe;) {
             size_t j = i;
             while (j < nfe && edges[j].a == edges[i].a && edges[j].b == edges[i].b) j++;
@@ -480,7 +510,7 @@ strata_status strata_mesh_fuse(strata_context *ctx, const strata_geo *mesh, floa
         for (size_t i = 0; i < np; i++)
             if (cluster_size[map[i]] == 0) flags[i] |= 2;
         /* the edge list held the fused edges: rebuild the input's */
-        ne = collect_edges(mesh, NULL, NULL, NULL, edges);
+        if ((s = collect_edges(ctx, mesh, NULL, NULL, NULL, edges, &ne)) || (s = sort_edges(ctx, edges, ne))) goto done;
     }
     s = strata_mesh_remap(ctx, mesh, map, nout, keep_face, keep_corner, out);
     if (s == STRATA_OK && report) {
