@@ -161,6 +161,7 @@ R.op {
 }
 
 -- the asset table as the C side wants it: one entry per asset of the points, in their index order
+-- asset meshes (a file read, a proxy built) once per asset table
 local mesh_cache = setmetatable({}, { __mode = "k" })
 local function asset_list(who, points, assets, want_mesh)
   if type(assets) == "table" and assets.order and assets.rules and assets.placed then
@@ -182,9 +183,9 @@ local function asset_list(who, points, assets, want_mesh)
     e.unreal = e.unreal or ("/Game/strata/%s.%s"):format(n, n)
     e.udk = e.udk or ("strata.%s"):format(n)
     if want_mesh then
-      local key = assets or names
-      mesh_cache[key] = mesh_cache[key] or {}
-      local m = mesh_cache[key][n]
+      local cache = assets and (mesh_cache[assets] or {}) or {}
+      if assets then mesh_cache[assets] = cache end
+      local m = cache[n]
       if not m then
         if a.file then
           local ok, g = pcall(require("strata").load, a.file)
@@ -201,7 +202,7 @@ local function asset_list(who, points, assets, want_mesh)
           local axis = { v[1] + w * tx + (y * tz - z * ty), v[2] + w * ty + (z * tx - x * tz), v[3] + w * tz + (x * ty - y * tx) }
           m = core._proxy_mesh(a.proxy_shape, a.proxy_size[1], a.proxy_size[2], a.proxy_colour, axis, a.proxy_size[3] or 0)
         end
-        mesh_cache[key][n] = m
+        cache[n] = m
       end
       e.mesh = m
     end

@@ -287,14 +287,8 @@ strata_status strata_mean_curvature(strata_context *ctx, const strata_geo *mesh,
         t = tris;
     }
     const float *N = NULL;
-    const strata_attr *na = strata_geo_find(mesh, STRATA_POINT, "N");
-    if (na && na->type == STRATA_FLOAT && na->components == 3) N = na->data->data;
-    else {
-        with_normals = strata_geo_clone(t);
-        if (!with_normals) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", who); goto done; }
-        if ((s = strata_geo_compute_normals(ctx, with_normals))) goto done;
-        N = strata_geo_find(with_normals, STRATA_POINT, "N")->data->data;
-    }
+    /* the triangulated copy keeps the mesh's own N when it has one */
+    if ((s = strata_geo_point_normals(ctx, t, &with_normals, &N))) goto done;
     /* neighbours of the mesh as given: open edges for the boundary, and the
      * polygons' sides (not the fan's diagonals) for the smoothing */
     if ((s = neighbours_build(ctx, mesh, who, &nb))) goto done;
@@ -363,14 +357,7 @@ strata_status strata_slope_deg(strata_context *ctx, const strata_geo *mesh, floa
     if (s) return s;
     strata_geo *tmp = NULL;
     const float *N;
-    const strata_attr *na = strata_geo_find(mesh, STRATA_POINT, "N");
-    if (na && na->type == STRATA_FLOAT && na->components == 3) N = na->data->data;
-    else {
-        tmp = strata_geo_clone(mesh);
-        if (!tmp) return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory", who);
-        if ((s = strata_geo_compute_normals(ctx, tmp))) { strata_geo_release(tmp); return s; }
-        N = strata_geo_find(tmp, STRATA_POINT, "N")->data->data;
-    }
+    if ((s = strata_geo_point_normals(ctx, mesh, &tmp, &N))) return s;
     for (size_t i = 0; i < mesh->npoints; i++) {
         const float *n = N + 3 * i;
         double l = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);

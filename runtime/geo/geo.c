@@ -482,3 +482,16 @@ void strata_closest_on_triangle_d(const double p[3], const double a[3], const do
     double v = vb / denom, w = vc / denom;
     for (int k = 0; k < 3; k++) out[k] = a[k] + ab[k] * v + ac[k] * w;
 }
+
+strata_status strata_geo_point_normals(strata_context *ctx, const strata_geo *g, strata_geo **tmp, const float **N) {
+    *tmp = NULL;
+    const strata_attr *a = strata_geo_find(g, STRATA_POINT, "N");
+    if (a && a->type == STRATA_FLOAT && a->components == 3) { *N = a->data->data; return STRATA_OK; }
+    strata_geo *c = strata_geo_clone(g);
+    if (!c) return strata_fail(ctx, STRATA_ERR_NOMEM, "normals: out of memory");
+    strata_status s = strata_geo_compute_normals(ctx, c);
+    if (s) { strata_geo_release(c); return s; }
+    *tmp = c;
+    *N = strata_geo_find(c, STRATA_POINT, "N")->data->data;
+    return STRATA_OK;
+}

@@ -124,6 +124,10 @@ int strata_attr_class_parse(const char *s, strata_attr_class *out);
 /* ---- derived data ---- */
 /* Area-weighted point normals into point attribute "N" (float x3). */
 strata_status strata_geo_compute_normals(strata_context *ctx, strata_geo *g);
+/* The point normals of g: its float x3 "N" when it has one, else normals
+ * computed on a copy, which *tmp holds (release it after use; NULL when
+ * g's own were used). */
+strata_status strata_geo_point_normals(strata_context *ctx, const strata_geo *g, strata_geo **tmp, const float **N);
 /* Axis-aligned bounds of P. Empty geometry: min > max. */
 void strata_geo_bounds(const strata_geo *g, float min[3], float max[3]);
 /* 1 when any P (or any float attribute when all_attrs) is NaN or Inf. */

@@ -113,16 +113,17 @@ static void blend_up(const double n[3], double t, double up[3]) {
 
 static inline double u01(uint32_t v) { return (double)(v >> 8) * (1.0 / 16777216.0); }
 
-static int pick_asset(const strata_scatter_rule *r, uint32_t u) {
-    if (r->nassets <= 1) return r->assets[0];
+/* An index in [0, n) drawn by the weights, from the random bits u. */
+static int pick_weighted(const double *weights, int n, uint32_t u) {
+    if (n <= 1) return 0;
     double total = 0;
-    for (int k = 0; k < r->nassets; k++) total += r->weights[k];
+    for (int k = 0; k < n; k++) total += weights[k];
     double x = u01(u) * total, acc = 0;
-    for (int k = 0; k < r->nassets; k++) {
-        acc += r->weights[k];
-        if (x < acc) return r->assets[k];
+    for (int k = 0; k < n; k++) {
+        acc += weights[k];
+        if (x < acc) return k;
     }
-    return r->assets[r->nassets - 1];
+    return n - 1;
 }
 
 /* ---- spatial hash grid over accepted instances: (x, z) columns ---- */
@@ -388,7 +389,7 @@ static strata_status attr_range(void *user, size_t begin, size_t end) {
         j->roll[i] = (float)roll;
         j->scale[i] = (float)sc;
         orient_of(up, roll, j->orient + 4 * i);
-        j->asset[i] = pick_asset(r, w.v[3]);
+        j->asset[i] = r->assets[pick_weighted(r->weights, r->nassets, w.v[3])];
         j->rule[i] = q->rule;
         j->id[i] = (int32_t)i;
     }
@@ -513,12 +514,11 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
     size_t npl = 0, cap_pl = 0;
     uint64_t *seeds = NULL;
     hgrid *grids = NULL; /* per rule: its instances, for later rules' avoid */
+    float **pos = NULL;  /* per rule: its instances' positions (the grids point into them) */
 
     if ((s = strata_geo_triangulate(ctx, mesh, &tm))) goto done;
-    if (!strata_geo_find(tm, STRATA_POINT, "N") || strata_geo_find(tm, STRATA_POINT, "N")->components != 3 ||
-        strata_geo_find(tm, STRATA_POINT, "N")->type != STRATA_FLOAT) {
-        if ((s = strata_geo_compute_normals(ctx, tm))) goto done;
-    }
+    const strata_attr *na = strata_geo_find(tm, STRATA_POINT, "N");
+    if ((!na || na->components != 3 || na->type != STRATA_FLOAT) && (s = strata_geo_compute_normals(ctx, tm))) goto done;
     m.P = strata_geo_P(tm);
     m.N = strata_geo_find(tm, STRATA_POINT, "N")->data->data;
     m.tri = strata_geo_corners(tm);
@@ -533,7 +533,8 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
     offset = strata_malloc((m.ntris + 1) * sizeof(size_t));
     seeds = strata_malloc((size_t)nrules * sizeof(uint64_t));
     grids = strata_malloc((size_t)nrules * sizeof(hgrid));
-    if (!m.key || !m.perm || !count || !expected || !area || !offset || !seeds || !grids) {
+    pos = strata_calloc((size_t)nrules, sizeof *pos);
+    if (!m.key || !m.perm || !count || !expected || !area || !offset || !seeds || !grids || !pos) {
         s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory");
         goto done;
     }
@@ -575,12 +576,12 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
             if (cands[i].keep) { pairs[kept].k = cands[i].prio; pairs[kept].v = (uint32_t)i; pairs[kept].pad = 0; kept++; }
         if (kept) radix_sort(pairs, tmp, kept);
         /* greedy acceptance; the accepted positions go into a scratch array the grid points into */
-        float *mine = strata_malloc((kept ? kept : 1) * 3 * sizeof(float));
+        float *mine = pos[r] = strata_malloc((kept ? kept : 1) * 3 * sizeof(float));
         uint32_t *mine_idx = strata_malloc((kept ? kept : 1) * sizeof(uint32_t));
         hgrid own;
         memset(&own, 0, sizeof own);
         if (!mine || !mine_idx || (R->radius > 0 && hgrid_init(&own, 2 * R->radius, kept, mine))) {
-            strata_free(mine); strata_free(mine_idx);
+            strata_free(mine_idx);
             s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory");
             goto done;
         }
@@ -602,30 +603,27 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
             nmine++;
         }
         hgrid_free(&own);
-        if (s) { strata_free(mine); strata_free(mine_idx); goto done; }
+        if (s) { strata_free(mine_idx); goto done; }
         /* the rule's grid for the later rules' avoid: cell = the largest distance they ask */
         double cell = 0;
         for (int q = r + 1; q < nrules; q++) if (rules[q].avoid && rules[q].avoid[r] > cell) cell = rules[q].avoid[r];
         if (cell > 0) {
-            if (hgrid_init(&grids[r], 2 * cell, nmine, mine)) {
-                strata_free(mine); strata_free(mine_idx);
+            int failed = hgrid_init(&grids[r], 2 * cell, nmine, mine);
+            for (size_t i = 0; i < nmine && !failed; i++) failed = hgrid_insert(&grids[r], (uint32_t)i);
+            if (failed) {
+                strata_free(mine_idx);
                 s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory");
                 goto done;
             }
-            for (size_t i = 0; i < nmine; i++)
-                if (hgrid_insert(&grids[r], (uint32_t)i)) { s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory"); break; }
-            if (s) { strata_free(mine_idx); goto done; }
-            /* the grid keeps `mine` (freed with the grids below) */
         }
         if (npl + nmine > cap_pl) {
             size_t nc2 = cap_pl ? cap_pl : 1024;
             while (nc2 < npl + nmine) nc2 *= 2;
             placed *np = strata_realloc(pl, nc2 * sizeof(placed));
-            if (!np) { if (cell <= 0) strata_free(mine); strata_free(mine_idx); s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory"); goto done; }
+            if (!np) { strata_free(mine_idx); s = strata_fail(ctx, STRATA_ERR_NOMEM, "S.scatter: out of memory"); goto done; }
             pl = np; cap_pl = nc2;
         }
         for (size_t i = 0; i < nmine; i++) { pl[npl].c = cands[mine_idx[i]]; pl[npl].rule = r; npl++; }
-        if (cell <= 0) strata_free(mine);
         strata_free(mine_idx);
         if (stats) {
             stats[r].area = total_area;
@@ -656,8 +654,12 @@ strata_status strata_scatter(strata_context *ctx, const strata_geo *mesh, const 
     pts = NULL;
 done:
     if (grids) {
-        for (int r = 0; r < nrules; r++) { if (grids[r].pts) strata_free((void *)grids[r].pts); hgrid_free(&grids[r]); }
+        for (int r = 0; r < nrules; r++) hgrid_free(&grids[r]);
         strata_free(grids);
+    }
+    if (pos) {
+        for (int r = 0; r < nrules; r++) strata_free(pos[r]);
+        strata_free(pos);
     }
     strata_free(seeds);
     strata_free(pl);
@@ -752,15 +754,7 @@ strata_status strata_place_along(strata_context *ctx, const strata_geo *curve, c
         oa.roll[i] = (float)roll;
         orient_of(U, roll, oa.orient + 4 * i);
         oa.scale[i] = (float)(o->scale_min + (o->scale_max - o->scale_min) * u01(w.v[1]));
-        oa.asset[i] = 0;
-        if (o->nassets > 1) {
-            double total = 0, acc = 0, x;
-            for (int k = 0; k < o->nassets; k++) total += o->weights[k];
-            x = u01(w.v[3]) * total;
-            int pick = o->nassets - 1;
-            for (int k = 0; k < o->nassets; k++) { acc += o->weights[k]; if (x < acc) { pick = k; break; } }
-            oa.asset[i] = pick;
-        }
+        oa.asset[i] = pick_weighted(o->weights, o->nassets, w.v[3]);
         oa.rule[i] = 0;
         oa.id[i] = (int32_t)i;
     }

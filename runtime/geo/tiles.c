@@ -428,11 +428,12 @@ static strata_status cut_pass(strata_context *ctx, const strata_geo *in, int axi
         if (!dst) { s = strata_last_status(ctx); goto done; }
         size_t es = (size_t)a->components * 4;
         const unsigned char *src = a->data->data;
+        const int normal = is_normal(a); /* once per attribute, not per element */
         if (a->cls == STRATA_POINT) {
             memcpy(dst, src, n * es);
-            for (size_t j = 0; j < nnew; j++) lerp_elem(a, dst + (n + j) * es, newA[j], newB[j], newT[j], is_normal(a));
+            for (size_t j = 0; j < nnew; j++) lerp_elem(a, dst + (n + j) * es, newA[j], newB[j], newT[j], normal);
         } else if (a->cls == STRATA_VERTEX) {
-            for (size_t k = 0; k < of * 3; k++) lerp_elem(a, dst + k * es, oca[k], ocb[k], oct[k], is_normal(a));
+            for (size_t k = 0; k < of * 3; k++) lerp_elem(a, dst + k * es, oca[k], ocb[k], oct[k], normal);
         } else {
             for (size_t k = 0; k < of; k++) memcpy(dst + k * es, src + (size_t)osrc[k] * es, es);
         }

@@ -321,8 +321,7 @@ static void usd_floats(strata_strbuf *b, const char *decl, const float *v, size_
 }
 
 /* A mesh prim: faces, points, and normals / colours / st when present. */
-static void usd_mesh(strata_strbuf *b, const char *indent, const char *name, const strata_geo *g) {
-    (void)indent;
+static void usd_mesh(strata_strbuf *b, const char *name, const strata_geo *g) {
     strata_strbuf_printf(b, "    def Mesh \"%s\"\n    {\n", name);
     const uint32_t *fs = strata_geo_face_start(g), *cp = strata_geo_corners(g);
     strata_strbuf_puts(b, "        int[] faceVertexCounts = [");
@@ -337,7 +336,7 @@ static void usd_mesh(strata_strbuf *b, const char *indent, const char *name, con
     if (cd && cd->type == STRATA_FLOAT && cd->components == 3)
         usd_floats(b, "color3f[] primvars:displayColor", cd->data->data, g->npoints, 3, "vertex");
     const strata_attr *uvp = strata_geo_find(g, STRATA_POINT, "uv"), *uvv = strata_geo_find(g, STRATA_VERTEX, "uv");
-    if (uvp && uvp->type == STRATA_FLOAT && uvp->components >= 2 && uvp->components == 2)
+    if (uvp && uvp->type == STRATA_FLOAT && uvp->components == 2)
         usd_floats(b, "texCoord2f[] primvars:st", uvp->data->data, g->npoints, 2, "vertex");
     else if (uvv && uvv->type == STRATA_FLOAT && uvv->components == 2)
         usd_floats(b, "texCoord2f[] primvars:st", uvv->data->data, g->ncorners, 2, "faceVarying");
@@ -357,7 +356,7 @@ strata_status strata_write_usda(strata_context *ctx, const char *path, const str
     /* USD's layer metadata: Y up, metres (FORMATS.md) */
     strata_strbuf_puts(&b, "#usda 1.0\n(\n    defaultPrim = \"World\"\n    metersPerUnit = 1\n    upAxis = \"Y\"\n"
                            "    doc = \"strata\"\n)\n\ndef Xform \"World\"\n{\n");
-    if (terrain) usd_mesh(&b, "    ", "Terrain", terrain);
+    if (terrain) usd_mesh(&b, "Terrain", terrain);
     name_set world = {NULL, 0, 0};
     char *used = strata_calloc((size_t)t->nassets ? (size_t)t->nassets : 1, 1);
     int *proto_index = strata_malloc(((size_t)t->nassets ? (size_t)t->nassets : 1) * sizeof(int));
@@ -433,7 +432,7 @@ strata_status strata_write_usda(strata_context *ctx, const char *path, const str
             if (protos && protos[a] && protos[a]->kind == STRATA_MESH && protos[a]->nfaces) {
                 strata_strbuf b2;
                 strata_strbuf_init(&b2);
-                usd_mesh(&b2, "", "mesh", protos[a]);
+                usd_mesh(&b2, "mesh", protos[a]);
                 /* indent the prototype's mesh by three more levels */
                 for (size_t c = 0; c < b2.len; c++) {
                     if (c == 0 || b2.data[c - 1] == '\n') strata_strbuf_puts(&b, "            ");

@@ -48,8 +48,9 @@ static int stored(const strata_geo *g, const strata_attr *a, int obj, int ply) {
     if (!obj && strata_glb_writes(g, a)) return 1;
     if (a->cls == STRATA_DETAIL) return 0;
     if (!strcmp(n, "P")) return 1;
-    if (!strcmp(n, "N") || !strcmp(n, "uv")) return a->cls == STRATA_POINT || (!ply && a->cls == STRATA_VERTEX);
-    if (!strcmp(n, "Cd")) return obj ? a->cls == STRATA_POINT : (ply ? a->cls == STRATA_POINT : a->cls != STRATA_DETAIL);
+    /* OBJ and glTF from here on (PLY answered above) */
+    if (!strcmp(n, "N") || !strcmp(n, "uv")) return a->cls == STRATA_POINT || a->cls == STRATA_VERTEX;
+    if (!strcmp(n, "Cd")) return obj ? a->cls == STRATA_POINT : a->cls != STRATA_DETAIL;
     if (!strcmp(n, "Alpha")) return !obj && a->cls == STRATA_POINT;
     if (!strncmp(n, "group:", 6)) return obj && a->cls == STRATA_FACE;
     return 0;

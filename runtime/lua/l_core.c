@@ -138,8 +138,8 @@ static int l_load(lua_State *L) {
 
 /* A JSON value as Lua: objects as tables, arrays as lists, null as nil
  * (so an array's nulls leave holes), numbers as floats or integers. */
-static void push_json(lua_State *L, const strata_json *v, int depth) {
-    if (depth > 200) strata_lua_error(L, "S.load_json: nested deeper than 200 levels");
+static void push_json(lua_State *L, const strata_json *v) {
+    /* depth is bounded by the parser (STRATA_JSON_MAX_DEPTH) */
     luaL_checkstack(L, 4, "S.load_json");
     switch (v->type) {
     case STRATA_JSON_NULL: lua_pushnil(L); break;
@@ -151,11 +151,11 @@ static void push_json(lua_State *L, const strata_json *v, int depth) {
     case STRATA_JSON_STRING: lua_pushlstring(L, v->string, v->length); break;
     case STRATA_JSON_ARRAY:
         lua_createtable(L, (int)(v->length < 1u << 24 ? v->length : 0), 0);
-        for (size_t i = 0; i < v->length; i++) { push_json(L, &v->items[i], depth + 1); lua_rawseti(L, -2, (lua_Integer)i + 1); }
+        for (size_t i = 0; i < v->length; i++) { push_json(L, &v->items[i]); lua_rawseti(L, -2, (lua_Integer)i + 1); }
         break;
     case STRATA_JSON_OBJECT:
         lua_createtable(L, 0, (int)(v->length < 1u << 24 ? v->length : 0));
-        for (size_t i = 0; i < v->length; i++) { push_json(L, &v->items[i], depth + 1); lua_setfield(L, -2, v->keys[i]); }
+        for (size_t i = 0; i < v->length; i++) { push_json(L, &v->items[i]); lua_setfield(L, -2, v->keys[i]); }
         break;
     }
 }
@@ -183,7 +183,7 @@ static int l_load_json(lua_State *L) {
     if (strata_read_file(ctx, path, (size_t)1 << 31, &b->text, &len)) return strata_lua_error(L, "S.load_json: %s", strata_last_error(ctx));
     if (strata_json_parse(ctx, path, (const char *)b->text, len, 0, &b->doc))
         return strata_lua_error(L, "S.load_json: %s", strata_last_error(ctx));
-    push_json(L, b->doc, 0);
+    push_json(L, b->doc);
     return 1;
 }
 

@@ -12,26 +12,6 @@
 
 #define MAX_ASSETS 4096
 
-static const char *opt_string(lua_State *L, int t, const char *k) {
-    lua_getfield(L, t, k);
-    const char *s = lua_isstring(L, -1) ? lua_tostring(L, -1) : NULL;
-    lua_pop(L, 1); /* the table keeps the string */
-    return s;
-}
-static double get_num(lua_State *L, int t, const char *k) {
-    lua_getfield(L, t, k);
-    if (!lua_isnumber(L, -1)) strata_lua_error(L, "internal: export asset field %s", k);
-    double v = lua_tonumber(L, -1);
-    lua_pop(L, 1);
-    return v;
-}
-static void get_nums(lua_State *L, int t, const char *k, double *out, int n) {
-    lua_getfield(L, t, k);
-    if (!lua_istable(L, -1)) strata_lua_error(L, "internal: export asset field %s", k);
-    for (int i = 0; i < n; i++) { lua_rawgeti(L, -1, i + 1); out[i] = lua_tonumber(L, -1); lua_pop(L, 1); }
-    lua_pop(L, 1);
-}
-
 /* The instances of `points` resolved with the assets table at index `ai`;
  * every array lives in userdata pushed on the stack (freed by the GC). */
 typedef struct resolved {
@@ -52,19 +32,19 @@ static void resolve(lua_State *L, strata_geo *p, int ai, uint64_t seed, resolved
         lua_rawgeti(L, ai, a + 1);
         int t = lua_gettop(L);
         strata_export_asset *x = r->assets + a;
-        x->name = opt_string(L, t, "name");
-        x->up_label = opt_string(L, t, "up_label");
-        x->align = opt_string(L, t, "align");
-        x->unreal = opt_string(L, t, "unreal");
-        x->udk = opt_string(L, t, "udk");
-        x->actor_class = opt_string(L, t, "class");
-        x->root = opt_string(L, t, "root");
+        x->name = strata_lua_get_string(L, t, "name");
+        x->up_label = strata_lua_get_string(L, t, "up_label");
+        x->align = strata_lua_get_string(L, t, "align");
+        x->unreal = strata_lua_get_string(L, t, "unreal");
+        x->udk = strata_lua_get_string(L, t, "udk");
+        x->actor_class = strata_lua_get_string(L, t, "class");
+        x->root = strata_lua_get_string(L, t, "root");
         if (!x->name) strata_lua_error(L, "internal: export asset %d has no name", a + 1);
-        get_nums(L, t, "up", specs[a].up, 3);
-        get_nums(L, t, "offset", specs[a].offset, 4);
-        specs[a].pivot = get_num(L, t, "pivot");
-        specs[a].scale_min = get_num(L, t, "scale_min");
-        specs[a].scale_max = get_num(L, t, "scale_max");
+        strata_lua_get_vec(L, t, "up", specs[a].up, 3);
+        strata_lua_get_vec(L, t, "offset", specs[a].offset, 4);
+        specs[a].pivot = strata_lua_get_number(L, t, "pivot");
+        specs[a].scale_min = strata_lua_get_number(L, t, "scale_min");
+        specs[a].scale_max = strata_lua_get_number(L, t, "scale_max");
         memcpy(x->offset, specs[a].offset, sizeof x->offset);
         x->pivot = specs[a].pivot;
         x->scale_min = specs[a].scale_min;

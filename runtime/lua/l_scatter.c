@@ -10,32 +10,9 @@
 #define MAX_RULES 256
 #define MAX_ASSETS 4096
 
-static double field_number(lua_State *L, int t, const char *k) {
-    lua_getfield(L, t, k);
-    if (!lua_isnumber(L, -1)) strata_lua_error(L, "internal: scatter rule field %s", k);
-    double v = lua_tonumber(L, -1);
-    lua_pop(L, 1);
-    return v;
-}
-
-/* A list of numbers at field k of table t into out (n entries expected). */
-static void field_numbers(lua_State *L, int t, const char *k, double *out, int n) {
-    lua_getfield(L, t, k);
-    if (!lua_istable(L, -1) || (int)lua_rawlen(L, -1) != n) strata_lua_error(L, "internal: scatter rule field %s", k);
-    for (int i = 0; i < n; i++) {
-        lua_rawgeti(L, -1, i + 1);
-        out[i] = lua_tonumber(L, -1);
-        lua_pop(L, 1);
-    }
-    lua_pop(L, 1);
-}
-
 static strata_roll_mode roll_mode(lua_State *L, int t) {
-    lua_getfield(L, t, "roll_mode");
-    const char *m = lua_tostring(L, -1);
-    strata_roll_mode r = m && strcmp(m, "fixed") == 0 ? STRATA_ROLL_FIXED : STRATA_ROLL_RANDOM;
-    lua_pop(L, 1);
-    return r;
+    const char *m = strata_lua_get_string(L, t, "roll_mode");
+    return m && strcmp(m, "fixed") == 0 ? STRATA_ROLL_FIXED : STRATA_ROLL_RANDOM;
 }
 
 static void push_stats(lua_State *L, const strata_scatter_stats *s) {
@@ -93,14 +70,14 @@ static int l_scatter(lua_State *L) {
         lua_getfield(L, t, "density");
         if (lua_isnumber(L, -1)) { x->density_const = (float)lua_tonumber(L, -1); lua_pop(L, 1); }
         else x->density = strata_lua_point_floats(L, lua_gettop(L), g, "S.scatter", "mask"); /* may push a copy: kept */
-        x->radius = field_number(L, t, "radius");
-        x->seed = (uint64_t)(lua_Integer)field_number(L, t, "seed");
-        x->scale_min = (float)field_number(L, t, "scale_min");
-        x->scale_max = (float)field_number(L, t, "scale_max");
-        x->align = (float)field_number(L, t, "align");
+        x->radius = strata_lua_get_number(L, t, "radius");
+        x->seed = (uint64_t)strata_lua_get_integer(L, t, "seed");
+        x->scale_min = (float)strata_lua_get_number(L, t, "scale_min");
+        x->scale_max = (float)strata_lua_get_number(L, t, "scale_max");
+        x->align = (float)strata_lua_get_number(L, t, "align");
         x->roll_mode = roll_mode(L, t);
-        x->roll_deg = (float)field_number(L, t, "roll_deg");
-        if (r > 0) field_numbers(L, t, "avoid", avoid + (size_t)r * (size_t)nrules, r);
+        x->roll_deg = (float)strata_lua_get_number(L, t, "roll_deg");
+        if (r > 0) strata_lua_get_vec(L, t, "avoid", avoid + (size_t)r * (size_t)nrules, r);
         x->avoid = avoid + (size_t)r * (size_t)nrules;
         lua_getfield(L, t, "assets");
         int na = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
@@ -109,9 +86,9 @@ static int l_scatter(lua_State *L) {
         int *assets = lua_newuserdatauv(L, sizeof(int) * (size_t)na, 0);
         double *weights = lua_newuserdatauv(L, sizeof(double) * (size_t)na, 0);
         double tmp[64], *ta = na <= 64 ? tmp : lua_newuserdatauv(L, sizeof(double) * (size_t)na, 0);
-        field_numbers(L, t, "assets", ta, na);
+        strata_lua_get_vec(L, t, "assets", ta, na);
         for (int k = 0; k < na; k++) assets[k] = (int)ta[k];
-        field_numbers(L, t, "weights", weights, na);
+        strata_lua_get_vec(L, t, "weights", weights, na);
         x->nassets = na; x->assets = assets; x->weights = weights;
     }
     strata_geo **out = strata_lua_new_geo(L);
@@ -130,18 +107,16 @@ static int l_place(lua_State *L) {
     luaL_checktype(L, 2, LUA_TTABLE);
     strata_place_opts o;
     memset(&o, 0, sizeof o);
-    o.spacing = field_number(L, 2, "spacing");
-    lua_getfield(L, 2, "offset");
-    for (int k = 0; k < 3; k++) { lua_rawgeti(L, -1, k + 1); o.offset[k] = lua_tonumber(L, -1); lua_pop(L, 1); }
-    lua_pop(L, 1);
+    o.spacing = strata_lua_get_number(L, 2, "spacing");
+    strata_lua_get_vec(L, 2, "offset", o.offset, 3);
     lua_getfield(L, 2, "align");
     o.align_world = lua_tostring(L, -1) && strcmp(lua_tostring(L, -1), "world") == 0;
     lua_pop(L, 1);
-    o.seed = (uint64_t)(lua_Integer)field_number(L, 2, "seed");
-    o.scale_min = (float)field_number(L, 2, "scale_min");
-    o.scale_max = (float)field_number(L, 2, "scale_max");
+    o.seed = (uint64_t)strata_lua_get_integer(L, 2, "seed");
+    o.scale_min = (float)strata_lua_get_number(L, 2, "scale_min");
+    o.scale_max = (float)strata_lua_get_number(L, 2, "scale_max");
     o.roll_mode = roll_mode(L, 2);
-    o.roll_deg = (float)field_number(L, 2, "roll_deg");
+    o.roll_deg = (float)strata_lua_get_number(L, 2, "roll_deg");
     lua_getfield(L, 2, "assets");
     int na = lua_istable(L, -1) ? (int)lua_rawlen(L, -1) : 0;
     if (na < 1 || na > MAX_ASSETS) return strata_lua_error(L, "internal: curve:place assets");
@@ -153,7 +128,7 @@ static int l_place(lua_State *L) {
         if (!names[k]) return strata_lua_error(L, "internal: curve:place asset %d", k + 1);
     }
     double *weights = lua_newuserdatauv(L, sizeof(double) * (size_t)na, 0);
-    field_numbers(L, 2, "weights", weights, na);
+    strata_lua_get_vec(L, 2, "weights", weights, na);
     o.nassets = na; o.weights = weights;
     lua_getfield(L, 2, "name");
     const char *rule = lua_tostring(L, -1);
@@ -187,12 +162,12 @@ static int l_proxies(lua_State *L) {
     for (int i = 0; i < n; i++) {
         lua_rawgeti(L, 2, i + 1);
         int t = lua_gettop(L);
-        st[i].shape = (strata_proxy_shape)(int)field_number(L, t, "shape");
-        st[i].width = (float)field_number(L, t, "width");
-        st[i].height = (float)field_number(L, t, "height");
-        st[i].depth = (float)field_number(L, t, "depth");
+        st[i].shape = (strata_proxy_shape)(int)strata_lua_get_number(L, t, "shape");
+        st[i].width = (float)strata_lua_get_number(L, t, "width");
+        st[i].height = (float)strata_lua_get_number(L, t, "height");
+        st[i].depth = (float)strata_lua_get_number(L, t, "depth");
         double col[3];
-        field_numbers(L, t, "colour", col, 3);
+        strata_lua_get_vec(L, t, "colour", col, 3);
         for (int k = 0; k < 3; k++) st[i].colour[k] = (float)col[k];
         lua_pop(L, 1);
     }

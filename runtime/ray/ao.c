@@ -53,20 +53,6 @@ static strata_status ao_range(void *user, size_t begin, size_t end) {
     return STRATA_OK;
 }
 
-/* The mesh's point normals: "N" when it has them, else computed on a copy. */
-static strata_status normals_of(strata_context *ctx, const strata_geo *mesh, strata_geo **tmp, const float **N) {
-    *tmp = NULL;
-    const strata_attr *a = strata_geo_find(mesh, STRATA_POINT, "N");
-    if (a && a->type == STRATA_FLOAT && a->components == 3) { *N = a->data->data; return STRATA_OK; }
-    strata_geo *c = strata_geo_clone(mesh);
-    if (!c) return strata_fail(ctx, STRATA_ERR_NOMEM, "ambient occlusion: out of memory");
-    strata_status s = strata_geo_compute_normals(ctx, c);
-    if (s) { strata_geo_release(c); return s; }
-    *tmp = c;
-    *N = strata_geo_find(c, STRATA_POINT, "N")->data->data;
-    return STRATA_OK;
-}
-
 static strata_status make_scene(strata_context *ctx, const strata_geo *mesh, const strata_geo *const *others,
                                 size_t nothers, const char *who, strata_ray_scene **out) {
     const strata_geo *list[65];
@@ -85,7 +71,7 @@ strata_status strata_ambient_occlusion(strata_context *ctx, const strata_geo *me
         return strata_fail(ctx, STRATA_ERR_INVALID, "mesh:ambient_occlusion: rays >= 1, distance > 0, bias >= 0");
     strata_geo *tmp = NULL;
     const float *N = NULL;
-    strata_status s = normals_of(ctx, mesh, &tmp, &N);
+    strata_status s = strata_geo_point_normals(ctx, mesh, &tmp, &N);
     if (s) return s;
     strata_ray_scene *scene = NULL;
     if ((s = make_scene(ctx, mesh, others, nothers, "mesh:ambient_occlusion", &scene))) { strata_geo_release(tmp); return s; }
@@ -132,7 +118,7 @@ strata_status strata_sun_light(strata_context *ctx, const strata_geo *mesh, cons
     if (!(l > 0) || !isfinite(l)) return strata_fail(ctx, STRATA_ERR_INVALID, "mesh:light: sun must be a non-zero direction");
     strata_geo *tmp = NULL;
     const float *N = NULL;
-    strata_status s = normals_of(ctx, mesh, &tmp, &N);
+    strata_status s = strata_geo_point_normals(ctx, mesh, &tmp, &N);
     if (s) return s;
     strata_ray_scene *scene = NULL;
     if (shadows && (s = make_scene(ctx, mesh, others, nothers, "mesh:light", &scene))) {

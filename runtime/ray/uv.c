@@ -1385,7 +1385,6 @@ strata_status strata_relax_uvs(strata_context *ctx, const strata_geo *mesh, int 
             if (pinned[i]) { xp[2 * i] = x[2 * i]; xp[2 * i + 1] = x[2 * i + 1]; }
         if ((s = lscm_apply(ctx, &op, xp, none, b))) goto done;
         for (size_t i = 0; i < 2 * nv; i++) b[i] = pinned[i / 2] ? 0 : -b[i];
-        if ((s = lscm_apply(ctx, &op, x, pinned, Ap))) goto done;
         /* Jacobi preconditioner: the diagonal of J^T J (the same for a chart
          * vertex's u and v rows), so small and large triangles converge alike */
         double *dinv = xp; /* xp is done with */
@@ -1396,7 +1395,7 @@ strata_status strata_relax_uvs(strata_context *ctx, const strata_geo *mesh, int 
             double d = dinv[2 * i];
             dinv[2 * i] = dinv[2 * i + 1] = d > 0 ? 1.0 / d : 0;
         }
-        double *z = sign == NULL ? NULL : strata_malloc(2 * nv * sizeof *z);
+        double *z = strata_malloc(2 * nv * sizeof *z);
         double *Aq = strata_malloc(2 * nv * sizeof *Aq);
         if (!z || !Aq) {
             strata_free(z);

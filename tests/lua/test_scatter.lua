@@ -202,7 +202,7 @@ T.raises(function() S.scatter(square, { { name = "a", density = 1, mask = x, ram
 T.raises(function() S.scatter(square, { { name = "a", density = 1, scale = { 1e15, 1e15 } } }) end, "scale", "a huge scale")
 T.raises(function() square:ambient_occlusion { name = "N" } end, "reserved", "AO may not overwrite N")
 T.raises(function() square:ambient_occlusion { bias = 1e20 } end, "bias", "a huge AO bias")
--- for tests/recipes/test_scatter_threads.sh: 20 000 triangles (several parallel chunks), three rules
+-- for tests/recipes/test_lua_threads.sh: 20 000 triangles (several parallel chunks), three rules
 local big = S.grid { size = { 200, 200 }, cells = { 100, 100 } }:displace_noise { kind = "fbm", amplitude = 10, frequency = 0.02 }
 local inst = S.scatter(big, rules, { seed = 3 })
 T.check(#inst > 10000, ("a larger scatter (%d instances)"):format(#inst))

@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Ambient occlusion and scatter give the same values for 1 and 2 threads
+# (issue 12): each Lua test prints a hash line ("ao hash ...", "scatter hash
+# ..." over a three-rule scatter on 20 000 triangles) for the two runs to agree on.
+set -uo pipefail
+bin=$1; tmp=$2
+. "$(dirname "$0")/lib.sh"
+rm -rf "$tmp"; mkdir -p "$tmp"
+for pair in "test_ao:ao hash" "test_scatter:scatter hash"; do
+  t=${pair%%:*}; what=${pair#*:}
+  "$bin" run "tests/lua/$t.lua" --out "$tmp/$t.1" --threads 1 | grep "^$what" > "$tmp/$t.h1"
+  "$bin" run "tests/lua/$t.lua" --out "$tmp/$t.2" --threads 2 | grep "^$what" > "$tmp/$t.h2"
+  check "$what printed" test -s "$tmp/$t.h1"
+  check "$what identical for --threads 1 and 2" cmp -s "$tmp/$t.h1" "$tmp/$t.h2"
+done
+finish
