@@ -34,6 +34,7 @@ local P = S.params {
   arch_blend = 2,       -- metres of smooth blend where the arch meets the ground (0: a sharp join)
   tunnel_blend = 0,     -- metres of smooth blend at the tunnel mouths
   tunnel_radius = 3.5,  -- metres
+  tunnel_floor = 1.5,   -- metres from the tunnel's centre down to its flat floor
   retopo = 35000,       -- triangles of the even surface the detail stage subdivides (0: the meshed surface as it is)
   detail = {
     levels = 2,         -- loop subdivision levels (each x4 triangles; 0: none)
@@ -137,12 +138,19 @@ local layout = S.stage("layout", function()
   local ground_y = py - P.track.embankment
   local tunnel_points = {}
   for k, s in ipairs { -32, -16, 0, 16, 32 } do tunnel_points[k] = { px + sx * s, ground_y, pz + sz * s } end
-  local tunnel = S.curve(tunnel_points):resample { spacing = 1 }
-    :sweep(S.profile.circle { radius = P.tunnel_radius, segments = 24 }, { caps = true })
+  local tunnel_line = S.curve(tunnel_points):resample { spacing = 1 }
+  local tunnel = tunnel_line:sweep(S.profile.circle { radius = P.tunnel_radius, segments = 24 }, { caps = true })
+  -- the tunnel's floor: a flat path through it, P.tunnel_floor metres below its
+  -- centre, that the carving keeps (the report's "no smooth terrain on the
+  -- bottom of tunnels", fixed); a little longer than the tube
+  local floor_points = {}
+  for k, s in ipairs { -36, 0, 36 } do floor_points[k] = { px + sx * s, ground_y - P.tunnel_floor, pz + sz * s } end
+  local floor = S.curve(floor_points):resample { spacing = 1 }
+    :sweep(S.profile.flat { width = 3 * P.tunnel_radius, segments = 6 })
   local arch = S.curve { {-40, 0, -5}, {-40, 0, 5} }:resample { spacing = 1 }
     :project(terrain, { offset = -3 })
     :sweep(S.profile.arch { width = 22, height = 12, thickness = 3, segments = 24 }, { caps = true })
-  return { terrain = terrain, targets = { track_surface, plateau }, subtract = { tunnel }, add = { arch } }
+  return { terrain = terrain, targets = { track_surface, plateau }, subtract = { tunnel }, add = { arch }, floor = floor }
 end)
 
 local stamped = S.stage("stamp", { layout }, function(l)
@@ -151,24 +159,21 @@ local stamped = S.stage("stamp", { layout }, function(l)
   return ground
 end)
 
--- volume and surface (report 3.2 to 3.4): extrude the stamped ground into a
--- solid, carve the tunnel and add the arch in the volume, mesh, fuse, and keep
--- only faces that belong to a source (the extrusion's walls and bottom go,
--- tunnel ceilings and the arch's underside stay)
+-- volume and surface (report 3.2 to 3.4): only around the tunnel and the arch
+-- does the ground become a signed distance volume (S.carve): there it is
+-- carved by the tunnel, joined smoothly to the arch, meshed, fused and sorted
+-- into its sources, and stitched back into the ground's own triangles, which
+-- stay as they are everywhere else. The tunnel keeps a walkable floor.
 local surface = S.stage("shape", { layout, stamped }, function(l, ground)
-  local solid = ground:extrude { depth = P.depth }
-  local v = S.volume.from_mesh(solid, { voxel = P.voxel })
-  local tunnel = S.volume.from_mesh(l.subtract[1], { voxel = P.voxel })
-  local arch = S.volume.from_mesh(l.add[1], { voxel = P.voxel })
-  v = v:subtract(tunnel, { smooth = P.tunnel_blend }):union(arch, { smooth = P.arch_blend })
-  S.log("volume: %s", tostring(v))
-  local mesh = v:to_mesh {}:fuse { distance = P.voxel / 2 }
-  local kept, report = mesh:keep_sourced({ { "terrain", ground }, { "tunnel", l.subtract }, { "arch", l.add } },
-                                         { tolerance = P.voxel * 1.5 })
-  S.log("keep_sourced: %d faces kept, %d deleted", report.kept, report.deleted)
-  return kept:crop { min = { -P.size / 2, -P.size / 2 }, max = { P.size / 2, P.size / 2 } }
+  local carved, report = S.carve(ground, {
+    voxel = P.voxel, depth = P.depth,
+    subtract = { { mesh = l.subtract[1], name = "tunnel", smooth = P.tunnel_blend, floor = l.floor } },
+    add = { { mesh = l.add[1], name = "arch", smooth = P.arch_blend } },
+  })
+  S.log("carve: %s, %d region(s) covering %.1f%% of the ground, %d voxels", report.mode, #report.regions,
+        100 * (report.coverage or 1), report.voxels)
+  return carved:crop { min = { -P.size / 2, -P.size / 2 }, max = { P.size / 2, P.size / 2 } }
 end)
-
 
 -- retopology (report 5.1): the meshed surface, reduced to a few tens of
 -- thousands of even triangles, is what detail subdivides; sources, tunnel
@@ -199,12 +204,14 @@ local detailed = S.stage("detail", { layout, stamped, even }, function(l, ground
   -- so the tunnel under the embankment is rock, not path)
   local m = g:distance_to(l.targets[1], { blend = P.detail.clear, mode = "3d", name = "track_mask" })
              :distance_to(l.targets[2], { blend = P.detail.clear, mode = "3d", name = "plateau_mask" })
+             :distance_to(l.floor, { blend = 1.5, mode = "3d", name = "floor_mask" })
              :distance_to(l.targets[1], { blend = 10, mode = "3d", name = "near_track" })
   local dense = P.detail.levels > 0 and m:subdivide { levels = P.detail.levels, scheme = "loop", smooth_uv = P.uv.smooth_subdivision } or m
   -- more rock where the ground is steep: 0.3 of it on flat ground, all of it
   -- on walls, ceilings and the arch's underside
   local steep = (1 - dense:attr("N"):component(2):abs()):remap(0.15, 0.6, 0.3, 1)
-  local mask = dense:attr "track_mask" * dense:attr "plateau_mask" * steep
+  -- the tunnel's floor is a path too: clean, with the rock fading in up its walls
+  local mask = dense:attr "track_mask" * dense:attr "plateau_mask" * dense:attr "floor_mask" * steep
   local rock, d = dense:displace { mask = mask, layers = {
     -- blobby rock: warped cellular lumps pushed out (report 4.3 "perturbed Worley")
     { noise = { type = "worley", feature = "f1", frequency = 0.25, seed = P.seed, fractal = "fbm", octaves = 3,
@@ -399,6 +406,7 @@ S.stage("export", { layout, game, coloured, scattered }, function(l, gm, g, inst
   for i, t in ipairs(l.targets) do t:save(S.out(("inputs/path_%d.obj"):format(i))) end
   l.subtract[1]:save(S.out "inputs/tunnel.obj")
   l.add[1]:save(S.out "inputs/arch.obj")
+  l.floor:save(S.out "inputs/tunnel_floor.obj")
   local styles = {}
   for name, a in pairs(ASSETS) do styles[name] = a.proxy end
   local proxies = inst:proxies { styles = styles }

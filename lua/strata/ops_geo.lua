@@ -236,13 +236,18 @@ unused). Normals are recomputed. For noise along normals, masks and layers use
 
 R.op {
   kind = "Mesh", name = "extrude",
-  summary = "A closed solid: the surface, walls along its boundary and a flat bottom `depth` metres below its lowest point.",
+  summary = "A closed solid: the surface, walls along its boundary and a flat bottom `depth` metres below its lowest point (or a flat top above it).",
   doc = [[Made for height-field surfaces (a grid, a heightmap): the walls go straight
-down from the open boundary. The faces get int face groups `group:top`,
-`group:walls` and `group:bottom`. The solid is consistently oriented outward,
-ready for `S.volume.from_mesh`.]],
+down from the open boundary. The faces get int face groups `group:top` (the
+surface), `group:walls` and `group:bottom` (the flat cap). The solid is
+consistently oriented outward, ready for `S.volume.from_mesh`.
+
+`direction = "up"` builds the solid above the surface instead, its flat cap
+`depth` metres above the highest point: the space over a path, which
+`S.carve` intersects with a tunnel so the tunnel keeps the path as its floor.]],
   options = {
-    { "depth", "number", 10, gt = 0, unit = "m", doc = "how far the bottom lies below the lowest point (0 is refused: the bottom would touch the surface)" },
+    { "depth", "number", 10, gt = 0, unit = "m", doc = "how far the bottom lies below the lowest point (0 is refused: the bottom would touch the surface); with `direction = \"up\"`, how far the cap lies above the highest point" },
+    { "direction", "string", "down", choices = { "down", "up" }, doc = "down: the solid below the surface (a terrain); up: the solid above it" },
   },
   returns = { { "Mesh", "the closed solid" } },
   example = 'local solid = ground:extrude { depth = 20 }',

@@ -40,7 +40,10 @@ strata_status strata_extrude(strata_context *ctx, const strata_geo *surface, con
         const float *a = P + 3 * cp[3 * t], *b = P + 3 * cp[3 * t + 1], *c = P + 3 * cp[3 * t + 2];
         ny += ((double)b[2] - a[2]) * ((double)c[0] - a[0]) - ((double)b[0] - a[0]) * ((double)c[2] - a[2]);
     }
-    int flip = ny < 0;
+    /* the surface faces out of the solid: up for a solid below it, down for one
+     * above (the same construction, mirrored: walls and cap follow the surface's
+     * orientation, so turning it turns them all) */
+    int flip = o->up ? ny > 0 : ny < 0;
     half *h = strata_malloc(nt * 3 * sizeof *h);
     if (!h) { strata_geo_release(tri); return strata_fail(ctx, STRATA_ERR_NOMEM, "extrude: out of memory"); }
     for (size_t t = 0; t < nt; t++)
@@ -72,7 +75,7 @@ strata_status strata_extrude(strata_context *ctx, const strata_geo *surface, con
         memcpy(d + np * es, a->data->data, np * es);
     }
     float *Q = strata_geo_P_write(g);
-    float bottom = mn[1] - o->depth;
+    float bottom = o->up ? mx[1] + o->depth : mn[1] - o->depth;
     for (size_t i = 0; i < np; i++) Q[3 * (np + i) + 1] = bottom;
     size_t f = 0;
     for (size_t t = 0; t < nt; t++, f++) {

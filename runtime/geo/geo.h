@@ -162,10 +162,11 @@ typedef struct strata_grid_opts {
 strata_status strata_grid(strata_context *ctx, const strata_grid_opts *o, strata_geo **out);
 
 typedef struct strata_extrude_opts {
-    float depth;  /* metres below the lowest point of the surface */
+    float depth;  /* metres below the lowest point of the surface (up: above the highest) */
+    int up;       /* 1: the solid lies above the surface (a slab over a tunnel's floor) */
 } strata_extrude_opts;
-/* Extrudes an open surface (height field style) downward into a closed,
- * consistently oriented solid. Adds face int attribute "group:top", "group:walls",
+/* Extrudes an open surface (height field style) downward (or, with up,
+ * upward) into a closed, consistently oriented solid. Adds face int attribute "group:top", "group:walls",
  * "group:bottom". */
 strata_status strata_extrude(strata_context *ctx, const strata_geo *surface,
                              const strata_extrude_opts *o, strata_geo **out);

@@ -385,7 +385,8 @@ static int l_displace_noise(lua_State *L) {
 
 static int l_extrude(lua_State *L) {
     const strata_geo *g = live(L, 1, "mesh:extrude", "the mesh");
-    strata_extrude_opts o = {(float)strata_lua_get_number(L, 2, "depth")};
+    const char *dir = strata_lua_get_string(L, 2, "direction");
+    strata_extrude_opts o = {(float)strata_lua_get_number(L, 2, "depth"), dir && !strcmp(dir, "up")};
     strata_geo **out = strata_lua_new_geo(L);
     if (strata_extrude(strata_lua_ctx(L), g, &o, out)) return strata_lua_raise(L);
     return 1;

@@ -112,6 +112,7 @@ void strata_lua_open_image(lua_State *L);   /* l_image.c: painted masks (an imag
 void strata_lua_open_scatter(lua_State *L); /* l_scatter.c: rule-based scattering, curve placement, proxies */
 void strata_lua_open_export(lua_State *L);  /* l_export.c: engine exports (instances, T3D, glTF instancing, USD) */
 void strata_lua_open_tiles(lua_State *L);   /* l_tiles.c: cutting a level into tiles */
+void strata_lua_open_carve(lua_State *L);   /* l_carve.c: regional carving (S.carve) */
 
 /* ---- what a recipe may load and touch (l_sandbox.c) ---- */
 typedef struct strata_sandbox {
