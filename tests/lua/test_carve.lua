@@ -230,6 +230,9 @@ do
   T.check(today:hash() == whole:hash(), "mode whole gives today's result, bit for bit")
 end
 
+-- the same bytes for any thread count (tests/recipes/test_lua_threads.sh compares this line)
+print("carve hash", regional:hash(), walk:hash(), mixed:hash(), forced:hash())
+
 -- 6. bad input
 local bumpy = ground:transform { rotate = { 0, 10, 0 } }
 T.raises(function() S.carve(bumpy, { voxel = VOXEL, subtract = { tunnel }, mode = "regional" }) end,
