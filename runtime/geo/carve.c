@@ -352,7 +352,9 @@ static int cmp_insert(const void *pa, const void *pb) {
     return a->t < b->t ? -1 : a->t > b->t;
 }
 
-typedef struct seam_pt { double t; uint32_t pt; } seam_pt;
+/* a seam point: t along the side, s the arclength along the ground's seam
+ * line in the side's plane (t, y) */
+typedef struct seam_pt { double t, s; float y; uint32_t pt; } seam_pt;
 
 static int cmp_seam_pt(const void *pa, const void *pb) {
     const seam_pt *a = pa, *b = pb;
@@ -399,12 +401,12 @@ static int seam_edges(const uint32_t *tri, size_t nt, const float *P, const stra
     return 0;
 }
 
-/* The seam points of side s: the ends of its open edges, sorted by t, each
- * once. Checks that they chain from lo to hi (one edge between each
- * consecutive pair). Returns the count, 0 when the side has none, -1 when
- * they do not form one line, -2 on OOM. */
+/* The ground's seam points of side s: the ends of its open edges on it,
+ * sorted by t, each once, with their arclength s. Checks that they chain from
+ * lo to hi (one edge between each consecutive pair). Returns the count, 0 when
+ * the side has none, -1 when they do not form one line, -2 on OOM. */
 static long side_points(const seam_edge *e, size_t ne, int s, const float *P, const strata_stitch_opts *o,
-                        const uint32_t *map, seam_pt **out) {
+                        seam_pt **out) {
     size_t n = 0;
     for (size_t i = 0; i < ne; i++) n += e[i].side == s;
     *out = NULL;
@@ -417,23 +419,140 @@ static long side_points(const seam_edge *e, size_t ne, int s, const float *P, co
         if (e[i].side != s) continue;
         uint32_t ab[2] = {e[i].lo, e[i].hi};
         for (int j = 0; j < 2; j++) {
-            uint32_t q = map ? map[ab[j]] : ab[j];
-            p[m++] = (seam_pt){P[3 * (size_t)ab[j] + ot], q};
+            const float *q = P + 3 * (size_t)ab[j];
+            p[m++] = (seam_pt){q[ot], 0, q[1], ab[j]};
         }
     }
     qsort(p, m, sizeof *p, cmp_seam_pt);
     size_t u = 0;
     for (size_t i = 0; i < m; i++) {
         if (u && p[i].t == p[u - 1].t) {
-            if (p[i].pt != p[u - 1].pt) { strata_free(p); return -1; } /* two points at one place: a fold */
+            if (p[i].pt != p[u - 1].pt) { strata_free(p); return -1; } /* two points at one place */
             continue;
         }
         p[u++] = p[i];
     }
     /* a single line from corner to corner: n edges join n + 1 points, first at lo, last at hi */
     if (u != n + 1 || p[0].t != side_lo(o->rect, s) || p[u - 1].t != side_hi(o->rect, s)) { strata_free(p); return -1; }
+    for (size_t i = 1; i < u; i++) p[i].s = p[i - 1].s + hypot(p[i].t - p[i - 1].t, (double)p[i].y - p[i - 1].y);
     *out = p;
     return (long)u;
+}
+
+typedef struct end_rec { uint32_t pt, edge; } end_rec;
+static int cmp_end(const void *pa, const void *pb) {
+    const end_rec *a = pa, *b = pb;
+    if (a->pt != b->pt) return a->pt < b->pt ? -1 : 1;
+    return a->edge < b->edge ? -1 : a->edge > b->edge;
+}
+
+/* The region's seam on side s as the walk along its open edges from the
+ * corner at lo to the corner at hi (where a steep slope meets the side, the
+ * mesher's line may step back and forth in t: the walk, not t, orders it).
+ * Returns the count, -1 when the edges are not one line from corner to
+ * corner, -2 on OOM. */
+static long region_chain(const seam_edge *e, size_t ne, int s, const float *P, const strata_stitch_opts *o,
+                         seam_pt **out) {
+    *out = NULL;
+    size_t n = 0;
+    for (size_t i = 0; i < ne; i++) n += e[i].side == s;
+    if (n == 0) return -1;
+    uint32_t *ea = strata_malloc(2 * n * sizeof *ea);
+    end_rec *en = strata_malloc(2 * n * sizeof *en);
+    seam_pt *p = strata_malloc((n + 1) * sizeof *p);
+    long r = -1;
+    if (!ea || !en || !p) { r = -2; goto fail; }
+    size_t m = 0;
+    for (size_t i = 0; i < ne; i++) {
+        if (e[i].side != s) continue;
+        ea[2 * m] = e[i].lo;
+        ea[2 * m + 1] = e[i].hi;
+        en[2 * m] = (end_rec){e[i].lo, (uint32_t)m};
+        en[2 * m + 1] = (end_rec){e[i].hi, (uint32_t)m};
+        m++;
+    }
+    qsort(en, 2 * n, sizeof *en, cmp_end);
+    int ot = OT(s);
+    float lo = side_lo(o->rect, s), hi = side_hi(o->rect, s);
+    /* the start: the one end point at t = lo, used by one edge */
+    long start = -1;
+    for (size_t i = 0; i < 2 * n;) {
+        size_t j = i + 1;
+        while (j < 2 * n && en[j].pt == en[i].pt) j++;
+        if (j - i > 2) goto fail; /* a point where the line branches */
+        if (j - i == 1 && P[3 * (size_t)en[i].pt + ot] == lo) {
+            if (start >= 0) goto fail;
+            start = (long)i;
+        }
+        i = j;
+    }
+    if (start < 0) goto fail;
+    uint32_t cur = en[start].pt, edge = en[start].edge;
+    size_t k = 0;
+    for (;;) {
+        const float *q = P + 3 * (size_t)cur;
+        p[k++] = (seam_pt){q[ot], 0, q[1], cur};
+        if (k > n) break;
+        uint32_t next = ea[2 * edge] == cur ? ea[2 * edge + 1] : ea[2 * edge];
+        /* next's other edge */
+        size_t a = 0, b = 2 * n;
+        while (a < b) {
+            size_t mid = (a + b) / 2;
+            if (en[mid].pt < next) a = mid + 1;
+            else b = mid;
+        }
+        uint32_t other = UINT32_MAX;
+        for (size_t i = a; i < 2 * n && en[i].pt == next; i++)
+            if (en[i].edge != edge) other = en[i].edge;
+        cur = next;
+        if (other == UINT32_MAX) {
+            q = P + 3 * (size_t)cur;
+            p[k++] = (seam_pt){q[ot], 0, q[1], cur};
+            break;
+        }
+        edge = other;
+    }
+    if (k != n + 1 || p[k - 1].t != hi) goto fail; /* a loop beside the line, or it ends short of the corner */
+    strata_free(ea);
+    strata_free(en);
+    *out = p;
+    return (long)k;
+fail:
+    strata_free(ea);
+    strata_free(en);
+    strata_free(p);
+    return r;
+}
+
+/* The closest point to (t, y) on the ground's seam line g (in the side's
+ * plane): its arclength, and the segment and the parameter on it. */
+static double chain_project(const seam_pt *g, long ng, double t, double y, long *seg, double *u) {
+    double best = INFINITY, bs = 0;
+    for (long j = 0; j + 1 < ng; j++) {
+        double dt = g[j + 1].t - g[j].t, dy = (double)g[j + 1].y - g[j].y, L2 = dt * dt + dy * dy;
+        double v = L2 > 0 ? ((t - g[j].t) * dt + (y - g[j].y) * dy) / L2 : 0;
+        if (v < 0) v = 0;
+        if (v > 1) v = 1;
+        double ct = g[j].t + v * dt, cy = g[j].y + v * dy, d = (ct - t) * (ct - t) + (cy - y) * (cy - y);
+        if (d < best) {
+            best = d;
+            bs = g[j].s + v * (g[j + 1].s - g[j].s);
+            *seg = j;
+            *u = v;
+        }
+    }
+    return bs;
+}
+
+/* a ground seam point's arclength on side sd, found by its t (ground seam points are unique in t) */
+static double ground_s(const seam_pt *g, long ng, double t) {
+    long a = 0, b = ng - 1;
+    while (a < b) {
+        long mid = (a + b) / 2;
+        if (g[mid].t < t) a = mid + 1;
+        else b = mid;
+    }
+    return g[a].s;
 }
 
 /* a triangle with points inserted on its edges, split by fans (carve.h) */
@@ -669,8 +788,8 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
     }
     for (int sd = 0; sd < 4; sd++) {
         if (!o->stitch[sd]) continue;
-        ngs[sd] = side_points(ge, nge, sd, GP, o, NULL, &gs[sd]);
-        nrs[sd] = side_points(re, nre, sd, rp.v, o, NULL, &rs[sd]);
+        ngs[sd] = side_points(ge, nge, sd, GP, o, &gs[sd]);
+        nrs[sd] = region_chain(re, nre, sd, rp.v, o, &rs[sd]);
         if (ngs[sd] == -2 || nrs[sd] == -2) { strata_free(gt.v); s = OOM(); goto done; }
         const char *axis = sd < 2 ? "x" : "z", *along = sd < 2 ? "z" : "x";
         if (ngs[sd] <= 0) {
@@ -700,48 +819,79 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
         if (gmap[i] == 0) gmap[i] = nout++;
     uint32_t gcount = nout;
     for (size_t i = 0; i < rp.n; i++) rmap[i] = UINT32_MAX; /* UINT32_MAX: own point (numbered below) */
-    /* the region seam points: t per side; merged with a ground point, or moved onto the line */
-    unsigned char *rseam = strata_calloc(rp.n ? rp.n : 1, 1); /* 1: on a stitched side, not merged */
-    uint32_t *rg = strata_malloc((rp.n ? rp.n : 1) * sizeof *rg); /* the ground point a seam point merged with */
-    if (!rseam || !rg) { strata_free(rseam); strata_free(rg); strata_free(gt.v); s = OOM(); goto done; }
-    for (int sd = 0; sd < 4; sd++) {
+    /* each region seam point goes to the closest point of the ground's seam line
+     * (in the side's plane, so a steep slope is met across, not straight up):
+     * onto a ground seam point within the snap (merged), or onto the ground's
+     * edge there (a new shared point). Along the walk the arclengths must not
+     * go back: that would fold the seam. */
+    unsigned char *rseam = strata_calloc(rp.n ? rp.n : 1, 1); /* 1: on a stitched side, its own point */
+    double *rsv = strata_malloc((rp.n ? rp.n : 1) * sizeof *rsv); /* its arclength */
+    uint32_t *alias = strata_malloc((rp.n ? rp.n : 1) * sizeof *alias); /* a seam point that became another */
+    if (!rseam || !rsv || !alias) { strata_free(rseam); strata_free(rsv); strata_free(alias); strata_free(gt.v); s = OOM(); goto done; }
+    for (size_t i = 0; i < rp.n; i++) alias[i] = UINT32_MAX;
+    for (int sd = 0; sd < 4 && !s; sd++) {
         if (!o->stitch[sd]) continue;
+        int ot = OT(sd);
+        const seam_pt *g = gs[sd];
+        long ng = ngs[sd];
+        double L = g[ng - 1].s, prev = -INFINITY;
+        uint32_t prev_pt = UINT32_MAX;
         for (long i = 0; i < nrs[sd]; i++) {
             uint32_t p = rs[sd][i].pt;
-            if (rmap[p] != UINT32_MAX) continue; /* merged from another side (a corner) */
-            double t = rs[sd][i].t;
-            /* the ground segment holding t */
-            long lo = 0, hi = ngs[sd] - 1;
-            while (hi - lo > 1) {
-                long mid = (lo + hi) / 2;
-                if (gs[sd][mid].t <= t) lo = mid;
-                else hi = mid;
-            }
-            const seam_pt *a = &gs[sd][lo], *b = &gs[sd][hi];
-            const seam_pt *near = fabs(t - a->t) <= fabs(b->t - t) ? a : b;
             float *q = rp.v + 3 * (size_t)p;
-            if (fabs(t - near->t) <= snap) {
-                const float *gq = GP + 3 * (size_t)near->pt;
-                double dy = fabs((double)q[1] - gq[1]);
+            long seg = 0;
+            double u = 0, sv;
+            if (i == 0) sv = 0;                      /* the corners are the ground's */
+            else if (i == nrs[sd] - 1) sv = L;
+            else sv = chain_project(g, ng, rs[sd][i].t, q[1], &seg, &u);
+            if (sv < prev - 1e-9) {
+                s = FAIL("carve: the region's surface folds where it meets the ground along %s = %g near %s = %.3f: "
+                         "grow 'margin' so the region's border lies on gentler ground", sd < 2 ? "x" : "z",
+                         side_value(R4, sd), sd < 2 ? "z" : "x", rs[sd][i].t);
+                break;
+            }
+            /* the nearest ground seam point by arclength */
+            long a = 0, b = ng - 1;
+            while (b - a > 1) {
+                long mid = (a + b) / 2;
+                if (g[mid].s <= sv) a = mid;
+                else b = mid;
+            }
+            const seam_pt *near = fabs(sv - g[a].s) <= fabs(g[b].s - sv) ? &g[a] : &g[b];
+            if (rmap[p] != UINT32_MAX) { prev = sv; prev_pt = UINT32_MAX; continue; } /* a corner, merged from the other side */
+            if (fabs(sv - near->s) <= snap || i == 0 || i == nrs[sd] - 1) {
+                double dy = fabs((double)q[1] - near->y);
                 if (dy > rep.max_seam_dy) rep.max_seam_dy = dy;
                 rmap[p] = gmap[near->pt];
-                rseam[p] = 0;
+                rsv[p] = near->s;
                 rep.merged_points++;
-                rs[sd][i].t = near->t;
-                rg[p] = near->pt;
-            } else {
-                const float *ya = GP + 3 * (size_t)a->pt, *yb = GP + 3 * (size_t)b->pt;
-                double u = (t - a->t) / (b->t - a->t);
-                float y = (float)((double)ya[1] + u * ((double)yb[1] - ya[1]));
-                double dy = fabs((double)q[1] - y);
-                if (dy > rep.max_seam_dy) rep.max_seam_dy = dy;
-                q[1] = y;
-                rseam[p] = 1;
+                prev = near->s;
+                prev_pt = UINT32_MAX;
+                continue;
             }
+            if (prev_pt != UINT32_MAX && sv - prev <= 0.5 * snap) { /* as good as the point before */
+                alias[p] = prev_pt;
+                continue;
+            }
+            /* onto the ground's edge seg at u */
+            const seam_pt *ga = &g[seg], *gb = &g[seg + 1];
+            float y = (float)((double)ga->y + u * ((double)gb->y - ga->y));
+            float t = (float)(ga->t + u * (gb->t - ga->t));
+            double d = hypot((double)q[1] - y, (double)q[ot] - t);
+            if (d > rep.max_seam_dy) rep.max_seam_dy = d;
+            q[1] = y;
+            q[ot] = t;
+            rseam[p] = 1;
+            rsv[p] = sv;
+            prev = sv;
+            prev_pt = p;
         }
     }
+    if (s) { strata_free(rseam); strata_free(rsv); strata_free(alias); strata_free(gt.v); goto done; }
     for (size_t i = 0; i < rp.n; i++)
-        if (rmap[i] == UINT32_MAX) rmap[i] = nout++;   /* numbered now; unused ones dropped at the end */
+        if (rmap[i] == UINT32_MAX && alias[i] == UINT32_MAX) rmap[i] = nout++; /* unused ones dropped at the end */
+    for (size_t i = 0; i < rp.n; i++)
+        if (alias[i] != UINT32_MAX) { rmap[i] = rmap[alias[i]]; rsv[i] = rsv[alias[i]]; }
 
     /* ---- 5. each side's seam points into the other side's seam edges ---- */
 #define PUSH_INS(F, K, T, PT)                                                                \
@@ -749,7 +899,7 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
         if (nins == capins) {                                                                \
             capins = capins ? 2 * capins : 256;                                              \
             insert_rec *ni = strata_realloc(ins, capins * sizeof *ni);                       \
-            if (!ni) { strata_free(rseam); strata_free(rg); strata_free(gt.v); s = OOM(); goto done; } \
+            if (!ni) { strata_free(rseam); strata_free(rsv); strata_free(alias); strata_free(gt.v); s = OOM(); goto done; } \
             ins = ni;                                                                        \
         }                                                                                    \
         ins[nins++] = (insert_rec){(F), (K), (T), (PT)};                                     \
@@ -760,35 +910,37 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
         int ot = OT(sd);
         uint32_t f = ge[i].face;
         int k = ge[i].k;
-        double ta = GP[3 * (size_t)gt.v[3 * f + k] + ot], tb = GP[3 * (size_t)gt.v[3 * f + (k + 1) % 3] + ot];
-        double lo = ta < tb ? ta : tb, hi = ta < tb ? tb : ta;
+        double sa = ground_s(gs[sd], ngs[sd], GP[3 * (size_t)gt.v[3 * f + k] + ot]);
+        double sb = ground_s(gs[sd], ngs[sd], GP[3 * (size_t)gt.v[3 * f + (k + 1) % 3] + ot]);
+        double lo = sa < sb ? sa : sb, hi = sa < sb ? sb : sa;
         for (long j = 0; j < nrs[sd]; j++) {
             uint32_t p = rs[sd][j].pt;
-            if (!rseam[p] || !(rs[sd][j].t > lo && rs[sd][j].t < hi)) continue;
-            PUSH_INS(f, k, ta < tb ? rs[sd][j].t : -rs[sd][j].t, rmap[p]);
+            if (!rseam[p] || !(rsv[p] > lo && rsv[p] < hi)) continue;
+            PUSH_INS(f, k, sa < sb ? rsv[p] : -rsv[p], rmap[p]);
         }
     }
     for (size_t i = 0; i < nre; i++) {
         int sd = re[i].side;
         if (!o->stitch[sd]) continue;
-        int ot = OT(sd);
         uint32_t f = re[i].face;
         int k = re[i].k;
         uint32_t pa = rtri.v[3 * f + k], pb = rtri.v[3 * f + (k + 1) % 3];
-        /* the ends' t after merging (a merged point is its ground point; a corner is
-           on two sides, so t is read from the position, never stored per point) */
-        double ta = rmap[pa] < gcount ? GP[3 * (size_t)rg[pa] + ot] : rp.v[3 * (size_t)pa + ot];
-        double tb = rmap[pb] < gcount ? GP[3 * (size_t)rg[pb] + ot] : rp.v[3 * (size_t)pb + ot];
-        double lo = ta < tb ? ta : tb, hi = ta < tb ? tb : ta;
+        /* a corner lies on two sides: its arclength on this one is 0 or the line's length */
+        double L = gs[sd][ngs[sd] - 1].s;
+        float ta = rp.v[3 * (size_t)pa + OT(sd)], tb = rp.v[3 * (size_t)pb + OT(sd)];
+        double sa = ta == side_lo(R4, sd) ? 0 : ta == side_hi(R4, sd) ? L : rsv[pa];
+        double sb = tb == side_lo(R4, sd) ? 0 : tb == side_hi(R4, sd) ? L : rsv[pb];
+        double lo = sa < sb ? sa : sb, hi = sa < sb ? sb : sa;
         for (long j = 0; j < ngs[sd]; j++) {
-            double t = gs[sd][j].t;
-            if (!(t > lo && t < hi)) continue;
-            PUSH_INS((uint32_t)(gnt + f), k, ta < tb ? t : -t, gmap[gs[sd][j].pt]);
+            double sv = gs[sd][j].s;
+            if (!(sv > lo && sv < hi)) continue;
+            PUSH_INS((uint32_t)(gnt + f), k, sa < sb ? sv : -sv, gmap[gs[sd][j].pt]);
         }
     }
 #undef PUSH_INS
     strata_free(rseam);
-    strata_free(rg);
+    strata_free(rsv);
+    strata_free(alias);
     for (int sd = 0; sd < 4; sd++)
         if (o->stitch[sd]) rep.seam_points += (size_t)ngs[sd] + (size_t)nrs[sd];
     rep.seam_points -= rep.merged_points;
