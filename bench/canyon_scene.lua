@@ -6,7 +6,8 @@
 --   ./build/strata run bench/canyon_scene.lua --out /tmp/cs -p size=200 --quiet
 --   ./build/strata run bench/canyon_scene.lua --out /tmp/cs -p size=1000 --quiet
 --   ... -p carve=whole       today's whole-terrain volume path
---   ... -p carve=regional    S.carve (an error when this build has none)
+--   ... -p carve=regional    S.carve (an error when this build has none);
+--                            -p carve_margin=M passes S.carve's margin
 --   (default carve=auto: S.carve when the build has it, else the whole path)
 --
 -- One size per process: the peak memory (VmHWM) never goes down. The scene:
@@ -47,6 +48,7 @@ local P = S.params {
   band = 3,            -- voxels, the narrow band's half width
   depth = 40,          -- metres of solid below the lowest terrain point
   tunnel_blend = 1,    -- metres of smooth blend where the tunnel is subtracted
+  carve_margin = 0,    -- S.carve's margin in metres around each region (0: S.carve's default)
   exact = true,        -- also time the exact subtract once (whole path only)
   retopo = 35000,      -- triangles of the even mesh
   levels = 2,          -- subdivision levels
@@ -298,11 +300,13 @@ end
 
 local function carve_regional(g)
   return stage("carve", function()
-    local m, report = S.carve(g, { voxel = P.voxel, band = P.band, depth = P.depth,
-                                   subtract = { { mesh = tunnel, smooth = P.tunnel_blend, name = "tunnel" } } })
+    local o = { voxel = P.voxel, band = P.band, depth = P.depth,
+                subtract = { { mesh = tunnel, smooth = P.tunnel_blend, name = "tunnel" } } }
+    if P.carve_margin > 0 then o.margin = P.carve_margin end
+    local m, report = S.carve(g, o)
     return m, { input = { points = g:point_count(), triangles = g:face_count() },
-                output = { triangles = m:face_count(), points = m:point_count() }, items = m:face_count(),
-                unit = "triangles", report = report }
+                output = { triangles = m:face_count(), points = m:point_count(), voxels = report.voxels },
+                items = m:face_count(), unit = "triangles", report = report, margin_m = o.margin or NULL }
   end, { ref = ref_carve })
 end
 

@@ -23,13 +23,15 @@
 #   needs meshoptimizer) on reduce_inputs.lua's two meshes, as README-reduce.md.
 #   Lua (strata run ... --quiet): bench_canyon, bench_detail, bench_registry,
 #   bench_uv, bench_scatter, bench_export, manifold_stages, reduce_inputs,
-#   canyon_scene (size 200).
+#   canyon_scene (size 200; and canyon_scene_whole, -p carve=whole, when the
+#   build has S.carve and the default is the regional carve).
 #   Any other bench/*.c executable or bench/bench_*.lua runs with no arguments
 #   (C) or with --out SCRATCH --quiet (Lua).
-# The slow ones at their defaults on 2 cores: bench_reduce (strata, three
-# meshoptimizer methods, two inputs, three repeats each), bench_obj (the old
-# printf writer on 2 M triangles), bench_canyon and bench_scatter and bench_uv
-# (each runs the whole canyon recipe), canyon_scene (about 10 s).
+# The whole run takes about 5 minutes on 2 cores. The slow ones at their
+# defaults: bench_reduce (about 80 s: strata and three meshoptimizer methods,
+# two inputs, three repeats each), bench_subdiv, bench_obj (the old printf
+# writer on 2 M triangles), bench_foundation, bench_noise, manifold_stages,
+# reduce_inputs (20 to 30 s each), canyon_scene (10 to 20 s per carve path).
 set -u
 here="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-build}"
@@ -107,6 +109,11 @@ else
   known="${known}bench_reduce "
 fi
 lua canyon_scene
+# with S.carve in the build the default is the regional carve: time today's whole-terrain path beside it
+if "$S" help S.carve > /dev/null 2>&1; then
+  known="${known}canyon_scene_whole "
+  run canyon_scene_whole "$S" run bench/canyon_scene.lua --out "$scratch/canyon_scene_whole" --quiet -p carve=whole
+fi
 # benches added later: every other executable of bench/*.c and bench/bench_*.lua
 for src in bench/*.c; do
   n="$(basename "$src" .c)"
