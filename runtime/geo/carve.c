@@ -822,35 +822,55 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
     /* each region seam point goes to the closest point of the ground's seam line
      * (in the side's plane, so a steep slope is met across, not straight up):
      * onto a ground seam point within the snap (merged), or onto the ground's
-     * edge there (a new shared point). Along the walk the arclengths must not
-     * go back: that would fold the seam. */
+     * edge there (a new shared point). Along the walk the arclengths never go
+     * back: a point that would (a fold on a steep bank) joins the one before. */
     unsigned char *rseam = strata_calloc(rp.n ? rp.n : 1, 1); /* 1: on a stitched side, its own point */
     double *rsv = strata_malloc((rp.n ? rp.n : 1) * sizeof *rsv); /* its arclength */
     uint32_t *alias = strata_malloc((rp.n ? rp.n : 1) * sizeof *alias); /* a seam point that became another */
     if (!rseam || !rsv || !alias) { strata_free(rseam); strata_free(rsv); strata_free(alias); strata_free(gt.v); s = OOM(); goto done; }
     for (size_t i = 0; i < rp.n; i++) alias[i] = UINT32_MAX;
+    /* the region's point -> triangle adjacency, for the link condition of a
+     * seam edge that merging would collapse */
+    uint32_t *adj_start = strata_calloc(rp.n + 1, sizeof *adj_start);
+    uint32_t *adj = strata_malloc((rnt ? 3 * rnt : 1) * sizeof *adj);
+    if (!adj_start || !adj) {
+        strata_free(adj_start); strata_free(adj); strata_free(rseam); strata_free(rsv); strata_free(alias); strata_free(gt.v);
+        s = OOM();
+        goto done;
+    }
+    for (size_t i = 0; i < 3 * rnt; i++) adj_start[rtri.v[i] + 1]++;
+    for (size_t i = 0; i < rp.n; i++) adj_start[i + 1] += adj_start[i];
+    {
+        uint32_t *fill = strata_malloc((rp.n ? rp.n : 1) * sizeof *fill);
+        if (!fill) {
+            strata_free(adj_start); strata_free(adj); strata_free(rseam); strata_free(rsv); strata_free(alias); strata_free(gt.v);
+            s = OOM();
+            goto done;
+        }
+        memcpy(fill, adj_start, rp.n * sizeof *fill);
+        for (size_t i = 0; i < 3 * rnt; i++) adj[fill[rtri.v[i]]++] = (uint32_t)(i / 3);
+        strata_free(fill);
+    }
     for (int sd = 0; sd < 4 && !s; sd++) {
         if (!o->stitch[sd]) continue;
         int ot = OT(sd);
         const seam_pt *g = gs[sd];
         long ng = ngs[sd];
-        double L = g[ng - 1].s, prev = -INFINITY;
-        uint32_t prev_pt = UINT32_MAX;
+        double L = g[ng - 1].s, prev = -INFINITY, eps = 1e-6 * (1 + L);
+        /* the point before on the walk, and what it became: its own point, or a ground point */
+        uint32_t prev_rp = UINT32_MAX, prev_pt = UINT32_MAX, prev_g = UINT32_MAX, last_g = UINT32_MAX;
         for (long i = 0; i < nrs[sd]; i++) {
             uint32_t p = rs[sd][i].pt;
             float *q = rp.v + 3 * (size_t)p;
             long seg = 0;
             double u = 0, sv;
+            int last = i == nrs[sd] - 1;
             if (i == 0) sv = 0;                      /* the corners are the ground's */
-            else if (i == nrs[sd] - 1) sv = L;
+            else if (last) sv = L;
             else sv = chain_project(g, ng, rs[sd][i].t, q[1], &seg, &u);
-            if (sv < prev - 1e-9) {
-                s = FAIL("carve: the region's surface folds where it meets the ground along %s = %g near %s = %.3f: "
-                         "grow 'margin' so the region's border lies on gentler ground", sd < 2 ? "x" : "z",
-                         side_value(R4, sd), sd < 2 ? "z" : "x", rs[sd][i].t);
-                break;
-            }
-            /* the nearest ground seam point by arclength */
+            /* a walk that steps back (the mesher's line folding on a steep bank)
+             * stays where it was */
+            if (sv < prev) sv = prev;
             long a = 0, b = ng - 1;
             while (b - a > 1) {
                 long mid = (a + b) / 2;
@@ -858,8 +878,44 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
                 else b = mid;
             }
             const seam_pt *near = fabs(sv - g[a].s) <= fabs(g[b].s - sv) ? &g[a] : &g[b];
-            if (rmap[p] != UINT32_MAX) { prev = sv; prev_pt = UINT32_MAX; continue; } /* a corner, merged from the other side */
-            if (fabs(sv - near->s) <= snap || i == 0 || i == nrs[sd] - 1) {
+            uint32_t before = prev_rp;
+            prev_rp = p;
+            if (rmap[p] != UINT32_MAX) { /* a corner, merged from the other side */
+                prev = sv; prev_pt = UINT32_MAX; prev_g = near->pt; last_g = near->pt;
+                continue;
+            }
+            /* joining the point before collapses the seam edge between them: only
+             * when the two share one neighbour (the edge's triangle), else the
+             * collapse would pinch the surface (a non-manifold edge) */
+            int may_join = 0;
+            if (before != UINT32_MAX && !last) {
+                int common = 0;
+                for (uint32_t x = adj_start[p]; x < adj_start[p + 1]; x++)
+                    for (int c = 0; c < 3; c++) {
+                        uint32_t v = rtri.v[3 * (size_t)adj[x] + c];
+                        if (v == p || v == before) continue;
+                        int seen_here = 0;
+                        for (uint32_t y = adj_start[p]; y < x && !seen_here; y++)
+                            for (int d = 0; d < 3; d++) seen_here |= rtri.v[3 * (size_t)adj[y] + d] == v;
+                        for (int d = 0; d < c; d++) seen_here |= rtri.v[3 * (size_t)adj[x] + d] == v;
+                        if (seen_here) continue;
+                        int in_before = 0;
+                        for (uint32_t y = adj_start[before]; y < adj_start[before + 1] && !in_before; y++)
+                            for (int d = 0; d < 3; d++) in_before |= rtri.v[3 * (size_t)adj[y] + d] == v;
+                        common += in_before;
+                    }
+                may_join = common == 1;
+            }
+            int close = sv - prev <= 0.5 * snap;
+            if (may_join && close && (prev_g != UINT32_MAX || prev_pt != UINT32_MAX)) {
+                if (prev_g != UINT32_MAX) { rmap[p] = gmap[prev_g]; rep.merged_points++; }
+                else alias[p] = prev_pt;
+                rsv[p] = prev;
+                continue;
+            }
+            /* onto a ground seam point within the snap that no earlier point took
+             * (or the one the point before took, when joining it is safe) */
+            if (last || (fabs(sv - near->s) <= snap && (near->pt != last_g || (may_join && prev_g == near->pt)))) {
                 double dy = fabs((double)q[1] - near->y);
                 if (dy > rep.max_seam_dy) rep.max_seam_dy = dy;
                 rmap[p] = gmap[near->pt];
@@ -867,13 +923,22 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
                 rep.merged_points++;
                 prev = near->s;
                 prev_pt = UINT32_MAX;
+                prev_g = last_g = near->pt;
                 continue;
             }
-            if (prev_pt != UINT32_MAX && sv - prev <= 0.5 * snap) { /* as good as the point before */
-                alias[p] = prev_pt;
-                continue;
+            /* its own point on the ground's line, strictly after the point before
+             * and off every ground point */
+            if (sv <= prev + eps) sv = prev + eps;
+            if (fabs(sv - near->s) <= eps) sv = near->s + (sv >= near->s ? eps : -eps);
+            if (sv <= prev) sv = prev + eps;
+            a = 0; b = ng - 1;
+            while (b - a > 1) {
+                long mid = (a + b) / 2;
+                if (g[mid].s <= sv) a = mid;
+                else b = mid;
             }
-            /* onto the ground's edge seg at u */
+            seg = a;
+            u = g[b].s > g[a].s ? (sv - g[a].s) / (g[b].s - g[a].s) : 0;
             const seam_pt *ga = &g[seg], *gb = &g[seg + 1];
             float y = (float)((double)ga->y + u * ((double)gb->y - ga->y));
             float t = (float)(ga->t + u * (gb->t - ga->t));
@@ -885,8 +950,11 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
             rsv[p] = sv;
             prev = sv;
             prev_pt = p;
+            prev_g = UINT32_MAX;
         }
     }
+    strata_free(adj_start);
+    strata_free(adj);
     if (s) { strata_free(rseam); strata_free(rsv); strata_free(alias); strata_free(gt.v); goto done; }
     for (size_t i = 0; i < rp.n; i++)
         if (rmap[i] == UINT32_MAX && alias[i] == UINT32_MAX) rmap[i] = nout++; /* unused ones dropped at the end */
