@@ -111,19 +111,33 @@ local function sources_of(features, o, terrain_meshes)
   return list
 end
 
--- meshes one volume the way the whole-terrain path does
-local function finish(v, sources, o)
-  local m = v:to_mesh {}
-  if o.fuse then m = m:fuse { distance = o.voxel / 2 } end
-  return (m:keep_sourced(sources, { tolerance = o.tolerance }))
+-- seconds per step, summed over the regions, into report.seconds
+local function timed(report, name, fn, ...)
+  local t0 = core.now()
+  local a, b = fn(...)
+  report.seconds[name] = (report.seconds[name] or 0) + (core.now() - t0)
+  return a, b
 end
 
-local function csg(v, features, o)
+-- meshes one volume the way the whole-terrain path does
+local function finish(v, sources, o, report)
+  local m = timed(report, "to_mesh", v.to_mesh, v, {})
+  if o.fuse then m = timed(report, "fuse", m.fuse, m, { distance = o.voxel / 2 }) end
+  return (timed(report, "keep_sourced", m.keep_sourced, m, sources, { tolerance = o.tolerance }))
+end
+
+local function csg(v, features, o, report)
   for _, f in ipairs(features) do
-    if f.op == "subtract" then v = v:subtract(feature_volume(f, o), { smooth = f.smooth }) end
+    if f.op == "subtract" then
+      local fv = timed(report, "features", feature_volume, f, o)
+      v = timed(report, "csg", v.subtract, v, fv, { smooth = f.smooth })
+    end
   end
   for _, f in ipairs(features) do
-    if f.op == "add" then v = v:union(feature_volume(f, o), { smooth = f.smooth }) end
+    if f.op == "add" then
+      local fv = timed(report, "features", feature_volume, f, o)
+      v = timed(report, "csg", v.union, v, fv, { smooth = f.smooth })
+    end
   end
   return v
 end
@@ -140,16 +154,18 @@ end
 
 -- today's path: the whole ground extruded, voxelised, carved, meshed
 local function whole(ground, features, o, report, use_heightfield)
+  local t0 = core.now()
   local v
   if use_heightfield then
     v = S.volume.from_heightfield(ground, { voxel = o.voxel, band = o.band, depth = o.depth })
   else
     v = S.volume.from_mesh(ground:extrude { depth = o.depth }, { voxel = o.voxel, band = o.band })
   end
+  report.seconds.ground = core.now() - t0
   report.voxels = v:voxel_count()
-  v = csg(v, features, o)
+  v = csg(v, features, o, report)
   local terrain = { ground }
-  local m = finish(v, sources_of(features, o, terrain), o)
+  local m = finish(v, sources_of(features, o, terrain), o, report)
   report.faces = m:face_count()
   return m
 end
@@ -206,7 +222,7 @@ does not depend on the thread count.]],
   },
   returns = {
     { "Mesh", "the carved surface" },
-    { "table", "report {mode, reason, coverage, voxels, faces, regions = {{min = {x, z}, max = {x, z}, features, voxels, faces, removed_faces, seam_points, split_faces, max_seam_dy}}, off_ground}" },
+    { "table", "report {mode, reason, coverage, voxels, faces, seconds = {ground, features, csg, to_mesh, fuse, keep_sourced, stitch}, regions = {{min = {x, z}, max = {x, z}, features, voxels, faces, removed_faces, region_faces, seam_points, merged_points, split_faces, max_seam_dy}}, off_ground}" },
   },
   example = 'local surface = S.carve(ground, { voxel = 0.5, subtract = { { mesh = tunnel, name = "tunnel", smooth = 1 } }, add = { { mesh = arch, name = "arch", smooth = 2 } } })',
   lua = function(ground, o)
@@ -215,7 +231,7 @@ does not depend on the thread count.]],
     for _, list_name in ipairs { "subtract", "add" } do
       for i, f in ipairs(o[list_name]) do features[#features + 1] = feature(list_name, i, f, o) end
     end
-    local report = { regions = {}, off_ground = {}, voxels = 0 }
+    local report = { regions = {}, off_ground = {}, voxels = 0, seconds = {} }
     local have_hf = S.volume.from_heightfield ~= nil
     if #features == 0 then carve_error("give at least one feature in 'subtract' or 'add'") end
     local grid, X, Z = core._carve_grid(ground)
@@ -299,20 +315,22 @@ does not depend on the thread count.]],
         local flo = f.mesh:bounds()
         low = math.min(low, flo[2] - f.amp)
       end
+      local t0 = core.now()
       local v
       if use_hf then
         v = S.volume.from_heightfield(patch, { voxel = o.voxel, band = o.band, bottom = low - o.depth })
       else
         v = S.volume.from_mesh(patch:extrude { depth = plo[2] - (low - o.depth) }, { voxel = o.voxel, band = o.band })
       end
+      report.seconds.ground = (report.seconds.ground or 0) + (core.now() - t0)
       local voxels = v:voxel_count()
-      v = csg(v, r.features, o)
+      v = csg(v, r.features, o, report)
       local terrain = { patch }
-      local m = finish(v, sources_of(features, o, terrain), o)
+      local m = finish(v, sources_of(features, o, terrain), o, report)
       local rect = { X[r.i0], Z[r.k0], X[r.i1], Z[r.k1] }
       local stitch = { r.i0 > 1, r.i1 < #X, r.k0 > 1, r.k1 < #Z }
       local rep
-      out, rep = core._carve_stitch(out, m, { rect = rect, stitch = stitch, snap = snap_m, terrain = o.terrain })
+      out, rep = timed(report, "stitch", core._carve_stitch, out, m, { rect = rect, stitch = stitch, snap = snap_m, terrain = o.terrain })
       local names = {}
       for _, f in ipairs(r.features) do names[#names + 1] = f.name end
       rep.min, rep.max, rep.features, rep.voxels, rep.faces = { rect[1], rect[2] }, { rect[3], rect[4] }, names, voxels,
@@ -323,7 +341,7 @@ does not depend on the thread count.]],
     -- features off the ground: an added one is meshed on its own and joined (nothing to stitch)
     for _, f in ipairs(report.off_ground) do
       if f.op == "add" then
-        local m = finish(feature_volume(f, o), sources_of(features, o, { ground }), o)
+        local m = finish(feature_volume(f, o), sources_of(features, o, { ground }), o, report)
         local lo, hi = m:bounds()
         out = core._carve_stitch(out, m, { rect = { lo[1] - 1, lo[3] - 1, hi[1] + 1, hi[3] + 1 }, stitch = { false, false, false, false },
                                            snap = 0, terrain = o.terrain })
