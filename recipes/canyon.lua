@@ -31,6 +31,7 @@ local P = S.params {
   blend = 8,            -- metres over which the terrain eases onto the paths
   depth = 20,           -- metres of solid below the lowest terrain point
   voxel = 0.5,          -- metres per voxel of the signed distance volume
+  carve = "auto",       -- volumes around the tunnel and arch only (auto, regional) or over the whole ground (whole)
   arch_blend = 2,       -- metres of smooth blend where the arch meets the ground (0: a sharp join)
   tunnel_blend = 0,     -- metres of smooth blend at the tunnel mouths
   tunnel_radius = 3.5,  -- metres
@@ -166,7 +167,7 @@ end)
 -- stay as they are everywhere else. The tunnel keeps a walkable floor.
 local surface = S.stage("shape", { layout, stamped }, function(l, ground)
   local carved, report = S.carve(ground, {
-    voxel = P.voxel, depth = P.depth,
+    voxel = P.voxel, depth = P.depth, mode = P.carve,
     subtract = { { mesh = l.subtract[1], name = "tunnel", smooth = P.tunnel_blend, floor = l.floor } },
     add = { { mesh = l.add[1], name = "arch", smooth = P.arch_blend } },
   })
