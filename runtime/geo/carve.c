@@ -227,16 +227,6 @@ static int uvec_push(uvec *a, uint32_t x) {
     return 0;
 }
 
-static int bits_less(const float *a, const float *b) {
-    for (int c = 0; c < 3; c++) {
-        uint32_t x, y;
-        memcpy(&x, a + c, 4);
-        memcpy(&y, b + c, 4);
-        if (x != y) return x < y;
-    }
-    return 0;
-}
-
 static int same_pos(const float *a, const float *b) { return memcmp(a, b, 3 * sizeof *a) == 0; }
 
 /* points made by the clip, welded by their position bits */
@@ -289,14 +279,6 @@ static uint32_t weld_add(weld *w, fvec *pts, const float p[3], uint32_t own) {
 
 static uint32_t weld_point(weld *w, fvec *pts, const float p[3]) { return weld_add(w, pts, p, UINT32_MAX); }
 
-static double area2(const float *P, uint32_t a, uint32_t b, uint32_t c) {
-    const float *p = P + 3 * (size_t)a, *q = P + 3 * (size_t)b, *r = P + 3 * (size_t)c;
-    double u[3], v[3];
-    for (int k = 0; k < 3; k++) { u[k] = (double)q[k] - p[k]; v[k] = (double)r[k] - p[k]; }
-    double x = u[1] * v[2] - u[2] * v[1], y = u[2] * v[0] - u[0] * v[2], z = u[0] * v[1] - u[1] * v[0];
-    return x * x + y * y + z * z;
-}
-
 /* the rectangle's sides: side s holds axis AX(s) at rect value; its points run along OT(s) */
 #define AX(s) ((s) < 2 ? 0 : 2)
 #define OT(s) ((s) < 2 ? 2 : 0)
@@ -319,7 +301,7 @@ static int clip_plane(const uint32_t *in, int n, uint32_t *out, int axis, float 
             float A[3], B[3], q[3];
             memcpy(A, pts->v + 3 * (size_t)u, sizeof A);
             memcpy(B, pts->v + 3 * (size_t)v, sizeof B);
-            if (bits_less(B, A)) { float x[3]; memcpy(x, A, sizeof x); memcpy(A, B, sizeof A); memcpy(B, x, sizeof B); }
+            if (strata_pos_bits_less(B, A)) { float x[3]; memcpy(x, A, sizeof x); memcpy(A, B, sizeof A); memcpy(B, x, sizeof B); }
             double t = ((double)c - A[axis]) / ((double)B[axis] - A[axis]);
             for (int k = 0; k < 3; k++) q[k] = (float)((double)A[k] + t * ((double)B[k] - A[k]));
             q[axis] = c;
@@ -630,11 +612,10 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
     size_t nge = 0, nre = 0;
     seam_pt *gs[4] = {0}, *rs[4] = {0};
     long ngs[4] = {0}, nrs[4] = {0};
-    uint32_t *gmap = NULL, *rmap = NULL, *gpts = NULL;
+    uint32_t *gmap = NULL, *rmap = NULL;
     insert_rec *ins = NULL;
     size_t nins = 0, capins = 0;
     float *OP = NULL;
-    uint32_t *tri = NULL;
     strata_geo *g = NULL;
 
     /* ---- 1. the region: snapped, then clipped to the rectangle ---- */
@@ -688,7 +669,7 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
         for (int r = 0; r < n; r++) {
             double mn2 = INFINITY;
             for (int i = 1; i + 1 < n; i++) {
-                double a = area2(rp.v, A[r], A[(r + i) % n], A[(r + i + 1) % n]);
+                double a = strata_tri_area2(rp.v, A[r], A[(r + i) % n], A[(r + i + 1) % n]);
                 if (a < mn2) mn2 = a;
             }
             if (mn2 > best_min) { best_min = mn2; best = r; }
@@ -1137,9 +1118,7 @@ done:
     for (int i = 0; i < 4; i++) { strata_free(gs[i]); strata_free(rs[i]); }
     strata_free(gmap);
     strata_free(rmap);
-    strata_free(gpts);
     strata_free(ins);
     strata_free(OP);
-    strata_free(tri);
     return s;
 }

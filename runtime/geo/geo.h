@@ -19,6 +19,7 @@
 #define STRATA_GEO_H
 
 #include "core/core.h"
+#include <string.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -144,6 +145,28 @@ strata_status strata_geo_edge_report(strata_context *ctx, const strata_geo *g, s
  * degenerate triangle gives a. */
 void strata_closest_on_triangle_d(const double p[3], const double a[3], const double b[3], const double c[3],
                                   double out[3]);
+/* The canonical order of two points by their position bits (x, then y, then
+ * z): two triangles sharing an edge - by index, or only by position - agree
+ * on it, so a point cut on the edge comes out bit for bit the same in both
+ * (tiles and regional carving cut this way). */
+static inline int strata_pos_bits_less(const float *a, const float *b) {
+    for (int c = 0; c < 3; c++) {
+        uint32_t x, y;
+        memcpy(&x, a + c, 4);
+        memcpy(&y, b + c, 4);
+        if (x != y) return x < y;
+    }
+    return 0;
+}
+/* |(b - a) x (c - a)|^2 of points a, b, c of P (3 floats each), in double:
+ * four times the squared area, for comparing triangles. */
+static inline double strata_tri_area2(const float *P, uint32_t a, uint32_t b, uint32_t c) {
+    const float *p = P + 3 * (size_t)a, *q = P + 3 * (size_t)b, *r = P + 3 * (size_t)c;
+    double u[3], v[3];
+    for (int k = 0; k < 3; k++) { u[k] = (double)q[k] - p[k]; v[k] = (double)r[k] - p[k]; }
+    double x = u[1] * v[2] - u[2] * v[1], y = u[2] * v[0] - u[0] * v[2], z = u[0] * v[1] - u[1] * v[0];
+    return x * x + y * y + z * z;
+}
 /* Signed volume of a closed triangle/polygon mesh (divergence theorem). */
 double strata_geo_signed_volume(const strata_geo *g);
 /* Content hash (XXH64): kind, counts, topology, and every attribute (sorted by

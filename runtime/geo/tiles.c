@@ -61,18 +61,6 @@ static int64_t code_of(const lines *L, double v, float *moved) {
     return 2 * k + 1;
 }
 
-/* Canonical order of two points: by their position bits (x, then y, then z),
- * so both triangles of an edge - whatever their point numbers - agree. */
-static int bits_less(const float *a, const float *b) {
-    for (int c = 0; c < 3; c++) {
-        uint32_t x, y;
-        memcpy(&x, a + c, 4);
-        memcpy(&y, b + c, 4);
-        if (x != y) return x < y;
-    }
-    return 0;
-}
-
 /* ---- the edge map: (lo, hi) point indices -> the edge's cut points ---- */
 typedef struct edge_entry {
     uint32_t lo, hi;
@@ -114,14 +102,6 @@ typedef struct pass_result {
     int32_t *cell; /* per output face: its cell along the axis */
     int32_t *tag;  /* per output face: the tag of its input face (NULL when none given) */
 } pass_result;
-
-static double tri_area2(const float *P, uint32_t a, uint32_t b, uint32_t c) {
-    const float *p = P + 3 * (size_t)a, *q = P + 3 * (size_t)b, *r = P + 3 * (size_t)c;
-    double u[3], v[3];
-    for (int k = 0; k < 3; k++) { u[k] = (double)q[k] - p[k]; v[k] = (double)r[k] - p[k]; }
-    double x = u[1] * v[2] - u[2] * v[1], y = u[2] * v[0] - u[0] * v[2], z = u[0] * v[1] - u[1] * v[0];
-    return x * x + y * y + z * z;
-}
 
 /* Interpolates element ia -> ib of attribute a at t into dst (one element). */
 static void lerp_elem(const strata_attr *a, unsigned char *dst, size_t ia, size_t ib, double t, int renormalise) {
@@ -300,7 +280,7 @@ static strata_status cut_pass(strata_context *ctx, const strata_geo *in, int axi
     for (size_t e = 0; e < em.n; e++) {
         const edge_entry *x = &em.e[e];
         uint32_t A = x->lo, B = x->hi;
-        if (bits_less(Pm + 3 * (size_t)B, Pm + 3 * (size_t)A)) { A = x->hi; B = x->lo; }
+        if (strata_pos_bits_less(Pm + 3 * (size_t)B, Pm + 3 * (size_t)A)) { A = x->hi; B = x->lo; }
         const float *pa = Pm + 3 * (size_t)A, *pb = Pm + 3 * (size_t)B;
         for (uint32_t k = 0; k < x->count; k++) {
             double c = line_at(L, x->mfirst + k);
@@ -389,7 +369,7 @@ static strata_status cut_pass(strata_context *ctx, const strata_geo *in, int axi
             for (size_t ap = 0; ap < np; ap++) {
                 double worst = INFINITY;
                 for (size_t i = 1; i + 1 < np; i++) {
-                    double a2 = tri_area2(Pout, poly[ap]->pt, poly[(ap + i) % np]->pt, poly[(ap + i + 1) % np]->pt);
+                    double a2 = strata_tri_area2(Pout, poly[ap]->pt, poly[(ap + i) % np]->pt, poly[(ap + i + 1) % np]->pt);
                     if (a2 < worst) worst = a2;
                 }
                 if (worst > best) { best = worst; apex = ap; }
