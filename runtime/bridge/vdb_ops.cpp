@@ -11,7 +11,10 @@
  *    is too narrow are widened by tools::dilateSdf (same header). Both replace
  *    the levelSetRebuild (mesh + re-voxelise) round trips this used to make, which
  *    were about 4x slower (bench_foundation "csg", 2 threads:
- *    88k -> 399k result voxels/s).
+ *    88k -> 399k result voxels/s). Where the blend acts on a small part of
+ *    the volume (a tunnel's mouths), only that part is widened, blended and
+ *    re-normalised (blend_mask, sparse_smooth_csg; bench/bench_csg.c: 7.8x
+ *    less wall time for a 500 m tunnel through a 6 M voxel terrain).
  *  - filters: tools::LevelSetFilter (offset, mean curvature, Gaussian; each
  *    step re-normalised by its LevelSetTracker, LevelSetFilter.h).
  *  - rebuild_level_set: the shared "same surface at another voxel size"
@@ -26,18 +29,22 @@
 #include "geo/noise.h"
 
 #include <openvdb/tools/ChangeBackground.h>
+#include <openvdb/tools/Clip.h>
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/FastSweeping.h>
 #include <openvdb/tools/LevelSetFilter.h>
 #include <openvdb/tools/LevelSetRebuild.h>
+#include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tree/LeafManager.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <optional>
+#include <string>
 
 using namespace strata_vdb;
 
@@ -330,6 +337,143 @@ FloatGrid::Ptr local_smooth_csg(const strata_volume &a, const strata_volume &b, 
     return base;
 }
 
+/* The sparse form of blend_region: the same core / replace / compute
+ * reasoning, on voxel masks instead of boxes. A box around a long diagonal
+ * tube covers most of a terrain it crosses, while the blend acts only where
+ * both bands meet (the tunnel's mouths): the masks follow those places.
+ *
+ * core: the voxels where both true distances can be under band_in * h. An
+ * input's active band holds (nearly: from_mesh can miss a few at creases,
+ * which the extra step below covers) every voxel with |d| < band * h, so a voxel with
+ * |d| < band_in * h lies within ceil(band_in - band) + 1 voxels (Chebyshev;
+ * the extra voxel covers rounding to voxel centres) of an active one: each
+ * input's topology dilated by that many 26-neighbour steps (a cube, so every
+ * Euclidean neighbour is included). replace and compute grow the core as
+ * blend_region grows its box. The larger input is first cut to the smaller
+ * one's neighbourhood, so the dilations touch only voxels near both (a 9 M
+ * voxel terrain is never dilated as a whole). Masks are topology only, so
+ * they do not depend on the thread split. */
+struct BlendMask {
+    openvdb::MaskGrid::Ptr replace, compute;
+    bool empty = true; /* no core: the smooth result is the exact one */
+};
+
+void dilate_mask(openvdb::MaskTree &m, int steps) {
+    namespace vt = openvdb::tools;
+    if (steps > 0) vt::dilateActiveValues(m, steps, vt::NN_FACE_EDGE_VERTEX, vt::EXPAND_TILES);
+}
+
+int reach_steps(double band, double band_in) {
+    return band >= band_in ? 0 : (int)std::ceil(band_in - band - 1e-9) + 1;
+}
+
+/* None when the compute mask would hold more than max_voxels (the blend then
+ * reaches most of the inputs and the box or whole-grid path does as well). */
+std::optional<BlendMask> blend_mask(const strata_volume &a, const strata_volume &b, double band_in,
+                                    double band_out, double r_voxels, double max_voxels) {
+    using openvdb::MaskTree;
+    const bool a_small = a.voxels <= b.voxels;
+    const strata_volume &small = a_small ? a : b, &large = a_small ? b : a;
+    const int ns = reach_steps(small.band, band_in), nl = reach_steps(large.band, band_in);
+    MaskTree near_small(false);
+    near_small.topologyUnion(small.grid->tree());
+    dilate_mask(near_small, ns);
+    /* the larger input's voxels that can be within nl steps of near_small */
+    MaskTree large_cut(near_small);
+    dilate_mask(large_cut, nl);
+    large_cut.topologyIntersection(large.grid->tree());
+    dilate_mask(large_cut, nl);
+    auto core = std::make_shared<MaskTree>(near_small);
+    core->topologyIntersection(large_cut);
+    openvdb::tools::pruneInactive(*core);
+    BlendMask m;
+    auto grid_of = [&](MaskTree::Ptr t) {
+        openvdb::MaskGrid::Ptr g = openvdb::MaskGrid::create(t);
+        g->setTransform(a.grid->transform().copy());
+        return g;
+    };
+    m.empty = core->empty();
+    if (m.empty) return m;
+    dilate_mask(*core, (int)std::ceil(band_out + r_voxels) + 2);
+    auto compute = std::make_shared<MaskTree>(*core);
+    dilate_mask(*compute, (int)band_in + 2);
+    if ((double)compute->activeVoxelCount() > max_voxels) return std::nullopt;
+    m.replace = grid_of(core);
+    m.compute = grid_of(compute);
+    return m;
+}
+
+/* Deactivates the active voxels of `g` inside `mask` (inside = true) or
+ * outside it (inside = false), as +-background with the sign of `sign_of`
+ * there (default: g itself). Per voxel. */
+void deactivate(FloatGrid &g, const openvdb::MaskTree &mask, bool inside, const FloatGrid *sign_of = nullptr) {
+    using TreeT = FloatGrid::TreeType;
+    using LeafT = TreeT::LeafNodeType;
+    const float bg = g.background();
+    openvdb::tree::LeafManager<TreeT> leaves(g.tree());
+    leaves.foreach([&](LeafT &leaf, size_t) {
+        if (strata_stop_requested()) return;
+        openvdb::tree::ValueAccessor<const openvdb::MaskTree, false> acc(mask);
+        std::optional<openvdb::tree::ValueAccessor<const TreeT, false>> sign_acc;
+        if (sign_of) sign_acc.emplace(sign_of->tree());
+        const openvdb::MaskTree::LeafNodeType *ml = acc.probeConstLeaf(leaf.origin());
+        const bool tile_on = !ml && acc.isValueOn(leaf.origin());
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            bool in = ml ? ml->isValueOn(it.pos()) : tile_on;
+            if (in == inside) {
+                float x = sign_acc ? sign_acc->getValue(it.getCoord()) : *it;
+                leaf.setValueOff(it.pos(), x < 0 ? -bg : bg);
+            }
+        }
+    });
+}
+
+/* local_smooth_csg on masks (blend_mask): the inputs are clipped to the
+ * compute mask (tools::clip keeps a level set's inside as inside), widened
+ * and blended there only, and the blend's voxels in the replace mask are
+ * copied over the exact boolean. Widening and re-normalisation (the fast
+ * sweeps) so cost the blend's neighbourhood, not the volume; the rest is
+ * linear copies of the inputs' topology. Same band as local_smooth_csg. */
+FloatGrid::Ptr sparse_smooth_csg(const strata_volume &a, const strata_volume &b, strata_csg_op op, double r,
+                                 double band_in, double band_out, const BlendMask &m,
+                                 ProgressInterrupter *interrupter) {
+    namespace vt = openvdb::tools;
+    FloatGrid::Ptr base = op == STRATA_CSG_UNION      ? vt::csgUnionCopy(*a.grid, *b.grid)
+                          : op == STRATA_CSG_SUBTRACT ? vt::csgDifferenceCopy(*a.grid, *b.grid)
+                                                      : vt::csgIntersectionCopy(*a.grid, *b.grid);
+    if (m.empty || interrupter->wasInterrupted()) return base;
+    auto clipped = [&](const strata_volume &v) -> FloatGrid::Ptr {
+        /* a shallow copy (the tree is shared, read only) tagged as a level
+         * set, so that clip keeps the inside tiles' sign */
+        FloatGrid::Ptr shallow = v.grid->copy();
+        shallow->setGridClass(openvdb::GRID_LEVEL_SET);
+        FloatGrid::Ptr c = vt::clip(*shallow, *m.compute);
+        c->setGridClass(openvdb::GRID_LEVEL_SET);
+        return v.band < band_in ? widen_band(*c, v.band, band_in) : c;
+    };
+    FloatGrid::Ptr A = clipped(a);
+    if (interrupter->wasInterrupted() || !A) return nullptr;
+    FloatGrid::Ptr B = clipped(b);
+    if (interrupter->wasInterrupted() || !B) return nullptr;
+    FloatGrid::Ptr blend = smooth_csg(*A, *B, op, r, band_out, interrupter);
+    A.reset();
+    B.reset();
+    if (interrupter->wasInterrupted() || !blend) return nullptr;
+    deactivate(*blend, m.replace->tree(), false);
+    /* The exact boolean's voxels in the replace mask take the blend's sign,
+     * not their own: where the smooth op removes a thin sliver (the lens of
+     * a smooth intersection, a thin wall of a smooth subtract), the
+     * re-normalised blend can be outside and inactive (more than band_out
+     * voxels from what is left) where the exact result is inside; keeping
+     * the exact sign there would leave a sign change with no active voxel,
+     * which the mesher turns into a phantom surface. */
+    deactivate(*base, m.replace->tree(), true, blend.get());
+    if (interrupter->wasInterrupted()) return nullptr;
+    vt::compReplace(*base, *blend);
+    vt::pruneLevelSet(base->tree());
+    return base;
+}
+
 /* Filters share this: copy, run f on a LevelSetFilter of the copy, wrap. */
 template <class F>
 strata_status run_filter(strata_context *ctx, const char *what, const strata_volume *v, double est_voxels, F &&f,
@@ -421,6 +565,11 @@ strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, con
             strata_note(ctx, "%s: smooth radius %g m needs a band of %.0f voxels; widened from %g", what, r, band_in,
                         widen_a && widen_b ? std::min(a->band, b->band) : widen_a ? a->band : b->band);
 
+        /* Testing and benchmarking aid, not an interface: forces one smooth
+         * path ("full", "box" or "sparse") so tests/c/test_csg_sparse.c and
+         * bench/bench_csg.c can hold the local paths to the whole-grid one. */
+        const char *path_env = std::getenv("STRATA_SMOOTH_CSG_PATH");
+        const std::string path = path_env ? path_env : "";
         s = strata_progress(ctx, what, 0.0);
         if (s != STRATA_OK) return s;
         ProgressInterrupter interrupter(ctx, what);
@@ -435,7 +584,13 @@ strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, con
                 g = op == STRATA_CSG_UNION      ? vt::csgUnionCopy(*a->grid, *b->grid)
                     : op == STRATA_CSG_SUBTRACT ? vt::csgDifferenceCopy(*a->grid, *b->grid)
                                                 : vt::csgIntersectionCopy(*a->grid, *b->grid);
-            } else if (auto region = blend_region(*a, *b, band_in, band_out, r / h)) {
+            } else if (std::optional<BlendMask> mask;
+                       path != "full" && path != "box" &&
+                       (mask = blend_mask(*a, *b, band_in, band_out, r / h,
+                                          path == "sparse" ? INFINITY : 0.5 * (va + vb)))) {
+                g = sparse_smooth_csg(*a, *b, op, r, band_in, band_out, *mask, &interrupter);
+            } else if (std::optional<BlendRegion> region;
+                       path != "full" && (region = blend_region(*a, *b, band_in, band_out, r / h))) {
                 g = local_smooth_csg(*a, *b, op, r, band_in, band_out, *region, &interrupter);
             } else {
                 FloatGrid::ConstPtr A = a->grid, B = b->grid;
