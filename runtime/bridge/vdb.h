@@ -135,6 +135,87 @@ strata_status strata_volume_noise(strata_context *ctx, const strata_volume *v, c
 strata_status strata_volume_save(strata_context *ctx, const strata_volume *v, const char *path);
 strata_status strata_volume_load(strata_context *ctx, const char *path, strata_volume **out);
 
+/* ---- a level set straight from a heightfield grid (runtime/bridge/vdb_heightfield.cpp) ----
+ *
+ * Why: the terrain solid of every recipe is a heightfield grid extruded down,
+ * and strata_volume_from_mesh of that extrusion rasterises every triangle of
+ * the top, walls and bottom with OpenVDB's meshToLevelSet (a closest-triangle
+ * index grid, per-thread partial grids, a flood fill and a layer-by-layer band
+ * growth: ~48 bytes per active voxel at its peak). A grid knows where its
+ * surface is above every voxel column, so each 8^3 leaf can be computed once,
+ * in place, from the few triangles near its columns.
+ *
+ * How: the lattice (origin, cell sizes, cells per side, each cell's diagonal)
+ * is found from the mesh itself; anything that is not a triangle grid in XZ
+ * (as S.grid makes it, then moved only in Y) is refused, naming the first
+ * point, face or cell that breaks it. The solid is {(x, z) in the rectangle
+ * [min, max] clipped to the grid, bottom <= y <= h(x, z)}, h the triangles'
+ * piecewise-linear surface. Values: the exact Euclidean distance to the
+ * triangles in the band around the top, the exact distance to the prism
+ * rectangle x [bottom, oo) around the walls and bottom, and the max of the two
+ * (the intersection's signed distance) where they meet. The grid is what
+ * strata_volume_from_mesh makes of the extruded surface: the same transform
+ * (voxel centres at integer multiples of the voxel size), band half-width,
+ * background and trim (active where |d| < band * voxel), inactive inside at
+ * -background, so CSG with from_mesh volumes works. Deterministic for any
+ * thread count; polls for stops; the voxels and bytes are estimated before
+ * anything is allocated (an upper bound of the leaves it will make, from the
+ * cells' height ranges) and refused over the memory cap. Cost: the active
+ * voxels times the few triangles within reach of each (no pass over the
+ * triangles), about 2.1 KiB per leaf of memory: the result and the grid's
+ * tables, no more. */
+typedef struct strata_heightfield_opts {
+    double voxel_size;   /* metres, > 0 */
+    double band;         /* half-width of the narrow band in voxels; 0 = 3 */
+    double depth;        /* bottom = the lowest height inside the rectangle - depth (m, > 0); 0 = 20.
+                            Must be 0 when has_bottom is set. */
+    int has_bottom;      /* nonzero: the bottom is `bottom`, an absolute y below the lowest height */
+    double bottom;
+    int has_min, has_max; /* nonzero: the rectangle's corner {x, z}; else the grid's own */
+    double min[2], max[2];
+} strata_heightfield_opts;
+/* Heightfield grid mesh -> narrow-band signed distance level set of the
+ * solid under it (see above). The caller owns *out (strata_volume_release).
+ * Refuses: a mesh that is not a regular XZ triangle grid, an empty rectangle
+ * or one outside the grid, depth with has_bottom, a bottom not below the
+ * ground, voxel sizes larger than the solid, and estimates over the memory
+ * cap. */
+strata_status strata_volume_from_heightfield(strata_context *ctx, const strata_geo *ground,
+                                             const strata_heightfield_opts *o, strata_volume **out);
+
+/* Testing aids (tests/lua/test_heightfield.lua, bench/bench_heightfield.lua).
+ *
+ * from_mesh's grid before its last pass: OpenVDB's meshToVolume of a closed
+ * mesh with DISABLE_RENORMALIZATION, the exact closest-triangle distances
+ * meshToLevelSet computes first. Its last pass (MeshToVolume.h, "renormalize
+ * distances to smooth out bumps caused by self intersecting and overlapping
+ * portions of the mesh": one Godunov upwind step on the values shifted by 0.8
+ * voxel, min-combined) moves values within 0.8 voxel of the surface, by up to
+ * half a voxel at the creases of a stamped terrain; this is what
+ * from_heightfield's exact values are held to. The caller owns *out. */
+strata_status strata_volume_from_mesh_unrenormalised(strata_context *ctx, const strata_geo *mesh, double voxel,
+                                                   double band, strata_volume **out);
+/* Voxel by voxel comparison of volume a with a reference b of the same
+ * voxel size. Over the active voxels whose centres lie in the box (when
+ * has_box): `both` are active in a and b; of those, the ones with
+ * |b| < near metres (near 0: all) are `compared`: max and mean of |a - b| in
+ * metres (of ||a| - |b|| with `absolute`: the distances whatever their
+ * signs). only_a / only_b are active in one volume only; sign_differs counts
+ * the voxels (active in either) whose values in a and b (inactive ones too)
+ * have different signs. The same figures for any thread count. */
+typedef struct strata_volume_compare_opts {
+    double near;         /* metres; 0 = every voxel active in both */
+    int absolute;        /* nonzero: compare |a| with |b| */
+    int has_box;
+    double min[3], max[3];
+} strata_volume_compare_opts;
+typedef struct strata_volume_comparison {
+    uint64_t both, compared, only_a, only_b, sign_differs;
+    double max_difference, mean_difference; /* metres */
+} strata_volume_comparison;
+strata_status strata_volume_compare(strata_context *ctx, const strata_volume *a, const strata_volume *b,
+                                    const strata_volume_compare_opts *o, strata_volume_comparison *out);
+
 #ifdef __cplusplus
 }
 #endif
