@@ -51,6 +51,54 @@ voxel size that fits.]],
 }
 
 R.op {
+  kind = "S.volume", name = "from_heightfield",
+  summary = "The level set of the solid under a terrain grid, straight from the grid: what `from_mesh(ground:extrude{...})` gives, several times faster and in a fraction of the memory.",
+  doc = [[`ground` must be a triangle grid in XZ as `S.grid` makes it, moved only in
+Y (`displace_noise`, `S.stamp`); the lattice and each cell's diagonal are read
+from the mesh, and anything else is refused, naming the point, face or cell
+("the ground is not a regular XZ grid (point N ...)"). The solid is every
+point over the rectangle `min`..`max` (default the whole grid; any
+rectangle, clipped to the grid) between `bottom` and the ground:
+`bottom` is an absolute y, or `depth` metres below the lowest ground inside
+the rectangle (default 20 m); give one of them, not both.
+
+The result is the kind of grid `from_mesh` makes of the extruded surface
+(same voxel positions, band, background, inside negative, the inside below the
+band filled), so CSG with other volumes and `to_mesh` work as usual. Around
+the ground the values are the exact distance to the grid's triangles (OpenVDB's
+own closest-triangle distances to 1e-6 voxel; `from_mesh`'s last smoothing pass
+moves its values near the surface by a few hundredths of a voxel, up to half a
+voxel at sharp creases, so the two meshes agree to about 0.005 voxel on
+average); around the walls and bottom the exact distance to the box under the
+rectangle; near the rim where the ground meets a wall of a rectangle smaller
+than the grid, the larger of the two (a lower bound of the distance). Same
+result for any thread count; refuses, with the estimate, volumes over the
+memory cap before building.]],
+  args = { { "ground", "Mesh", doc = "the terrain grid (S.grid moved in Y, e.g. stamped)" } },
+  options = {
+    { "voxel", "number", required = true, gt = 0, unit = "m",
+      doc = "the voxel size: the volume's resolution" },
+    { "band", "number", 3, min = 1, max = 1000, unit = "voxels", doc = "half-width of the narrow band around the surface" },
+    { "depth", "number", nil, gt = 0, unit = "m",
+      doc = "how far the bottom lies below the lowest ground inside the rectangle (default 20; not with `bottom`)" },
+    { "bottom", "number", nil, unit = "m", doc = "the bottom's absolute y, below the lowest ground (not with `depth`)" },
+    { "min", "xz", nil, unit = "m", doc = "the rectangle's lowest corner {x, z} (default the grid's)" },
+    { "max", "xz", nil, unit = "m", doc = "the rectangle's highest corner {x, z}, above `min` on both axes (default the grid's)" },
+  },
+  check = function(o)
+    if o.depth ~= nil and o.bottom ~= nil then
+      return "give option 'depth' (metres below the lowest ground) or 'bottom' (an absolute y), not both"
+    end
+    if o.min and o.max and not (o.min[1] < o.max[1] and o.min[2] < o.max[2]) then
+      return string.format("the rectangle is empty: min {%g, %g} must be below max {%g, %g} on both axes",
+        o.min[1], o.min[2], o.max[1], o.max[2])
+    end
+  end,
+  returns = { { "Volume", "the level set of the solid" } },
+  example = 'local v = S.volume.from_heightfield(ground, { voxel = 0.5, depth = 40 }):subtract(tunnel)',
+}
+
+R.op {
   kind = "S.volume", name = "estimate",
   summary = "What `S.volume.from_mesh` would build, estimated without building: active voxels and bytes.",
   doc = [[Takes the options of `S.volume.from_mesh` and returns one table: `voxels`,

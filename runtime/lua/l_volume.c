@@ -68,6 +68,79 @@ static int l_from_mesh(lua_State *L) {
     return 1;
 }
 
+/* S.volume.from_heightfield(ground, o): depth and bottom are optional and
+ * exclusive (checked by the declaration); absent ones reach the bridge as 0 /
+ * not set, which take its defaults (depth 20 m, the grid's rectangle). */
+static int l_from_heightfield(lua_State *L) {
+    strata_geo *g = strata_lua_check_mesh(L, 1);
+    strata_heightfield_opts o;
+    memset(&o, 0, sizeof o);
+    o.voxel_size = strata_lua_get_number(L, 2, "voxel");
+    o.band = strata_lua_get_number(L, 2, "band");
+    if (strata_lua_has(L, 2, "depth")) o.depth = strata_lua_get_number(L, 2, "depth");
+    if (strata_lua_has(L, 2, "bottom")) {
+        o.has_bottom = 1;
+        o.bottom = strata_lua_get_number(L, 2, "bottom");
+    }
+    if (strata_lua_has(L, 2, "min")) {
+        o.has_min = 1;
+        strata_lua_get_vec(L, 2, "min", o.min, 2);
+    }
+    if (strata_lua_has(L, 2, "max")) {
+        o.has_max = 1;
+        strata_lua_get_vec(L, 2, "max", o.max, 2);
+    }
+    strata_volume **out = strata_lua_new_volume(L);
+    if (strata_volume_from_heightfield(strata_lua_ctx(L), g, &o, out)) return strata_lua_raise(L);
+    return 1;
+}
+
+/* _volume_from_mesh_unrenormalised(mesh, voxel, band): internal, the tests'
+ * and the bench's reference (vdb.h) */
+static int l_from_mesh_unrenormalised(lua_State *L) {
+    strata_geo *g = strata_lua_check_mesh(L, 1);
+    double voxel = luaL_checknumber(L, 2), band = luaL_optnumber(L, 3, 3);
+    strata_volume **out = strata_lua_new_volume(L);
+    if (strata_volume_from_mesh_unrenormalised(strata_lua_ctx(L), g, voxel, band, out)) return strata_lua_raise(L);
+    return 1;
+}
+
+/* _volume_compare(a, b, near, min, max, absolute) -> {both, compared, only_a,
+ * only_b, sign_differs, max_difference, mean_difference}: internal (tests and
+ * bench/bench_heightfield.lua, strata_volume_compare in vdb.h); near in
+ * metres around b's surface (nil: all), min/max {x, y, z} (nil: everywhere),
+ * absolute: compare |a| with |b|. */
+static int l_volume_compare(lua_State *L) {
+    strata_volume *a = check(L, 1, "_volume_compare"), *b = check(L, 2, "_volume_compare");
+    strata_volume_compare_opts o;
+    memset(&o, 0, sizeof o);
+    o.near = luaL_optnumber(L, 3, 0);
+    if (!lua_isnoneornil(L, 4) || !lua_isnoneornil(L, 5)) {
+        luaL_checktype(L, 4, LUA_TTABLE);
+        luaL_checktype(L, 5, LUA_TTABLE);
+        o.has_box = 1;
+        for (int k = 0; k < 3; k++) {
+            lua_rawgeti(L, 4, k + 1);
+            o.min[k] = luaL_checknumber(L, -1);
+            lua_rawgeti(L, 5, k + 1);
+            o.max[k] = luaL_checknumber(L, -1);
+            lua_pop(L, 2);
+        }
+    }
+    o.absolute = lua_toboolean(L, 6);
+    strata_volume_comparison c;
+    if (strata_volume_compare(strata_lua_ctx(L), a, b, &o, &c)) return strata_lua_raise(L);
+    lua_createtable(L, 0, 7);
+    lua_pushinteger(L, (lua_Integer)c.both); lua_setfield(L, -2, "both");
+    lua_pushinteger(L, (lua_Integer)c.compared); lua_setfield(L, -2, "compared");
+    lua_pushinteger(L, (lua_Integer)c.only_a); lua_setfield(L, -2, "only_a");
+    lua_pushinteger(L, (lua_Integer)c.only_b); lua_setfield(L, -2, "only_b");
+    lua_pushinteger(L, (lua_Integer)c.sign_differs); lua_setfield(L, -2, "sign_differs");
+    lua_pushnumber(L, c.max_difference); lua_setfield(L, -2, "max_difference");
+    lua_pushnumber(L, c.mean_difference); lua_setfield(L, -2, "mean_difference");
+    return 1;
+}
+
 /* An estimated count as a Lua number: an integer while every whole number up
  * to it is exact in a double (2^53, well inside lua_Integer), else a float
  * (ceil of the estimate). A cast of a double past the integer range is
@@ -224,6 +297,8 @@ static int l_save(lua_State *L) {
 void strata_lua_open_volume(lua_State *L) {
     static const luaL_Reg fns[] = {
         {"S.volume.from_mesh", l_from_mesh}, {"S.volume.estimate", l_estimate}, {"S.volume.load", l_load},
+        {"S.volume.from_heightfield", l_from_heightfield}, {"_volume_compare", l_volume_compare},
+        {"_volume_from_mesh_unrenormalised", l_from_mesh_unrenormalised},
         {"Volume.to_mesh", l_to_mesh}, {"Volume.union", l_union}, {"Volume.subtract", l_subtract},
         {"Volume.intersect", l_intersect}, {"Volume.offset", l_offset}, {"Volume.smooth", l_smooth},
         {"Volume.noise", l_noise}, {"Volume.voxel_count", l_voxel_count}, {"Volume.voxel_size", l_voxel_size},
