@@ -131,6 +131,7 @@ local n, foreign = away(regional, rr.regions)
 T.check(n > 0.4 * ground:face_count() and foreign == 0,
   string.format("away from the regions the ground's own triangles (%d faces, %d not the ground's)", n, foreign))
 local d1, d2 = farthest(regional, whole), farthest(whole, regional)
+print(string.format("regional vs whole: %.3f m and %.3f m (voxel %g m)", d1, d2, VOXEL))
 T.check(d1 <= VOXEL and d2 <= VOXEL, string.format("within one voxel of the whole-terrain path both ways (%.3f, %.3f m)", d1, d2))
 -- the seams: no sliver along the region's sides
 for _, r in ipairs(rr.regions) do
@@ -180,6 +181,7 @@ for i = 2, #want, 3 do
   end
 end
 T.check(samples > 30, "samples along the tunnel (" .. samples .. ")")
+print(string.format("tunnel floor: %.4f m from the path at worst over %d samples", worst, samples))
 T.check(worst <= 0.02, string.format("the floor is within 2 cm of the path over the tunnel's length (%.4f m)", worst))
 -- the floor's faces belong to the ground's source (a path), the walls to the tunnel
 local wsrc = walk:attr("source", "face"):totable()
