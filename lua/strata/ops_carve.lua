@@ -127,16 +127,13 @@ local function finish(v, sources, o, report)
 end
 
 local function csg(v, features, o, report)
-  for _, f in ipairs(features) do
-    if f.op == "subtract" then
-      local fv = timed(report, "features", feature_volume, f, o)
-      v = timed(report, "csg", v.subtract, v, fv, { smooth = f.smooth })
-    end
-  end
-  for _, f in ipairs(features) do
-    if f.op == "add" then
-      local fv = timed(report, "features", feature_volume, f, o)
-      v = timed(report, "csg", v.union, v, fv, { smooth = f.smooth })
+  -- every subtraction, then every addition, each in the order given
+  for _, step in ipairs { { "subtract", v.subtract }, { "add", v.union } } do
+    for _, f in ipairs(features) do
+      if f.op == step[1] then
+        local fv = timed(report, "features", feature_volume, f, o)
+        v = timed(report, "csg", step[2], v, fv, { smooth = f.smooth })
+      end
     end
   end
   return v

@@ -203,6 +203,15 @@ void strata_vdb::trim_level_set(FloatGrid &g, double band) { trim_band(g, band);
 
 namespace {
 
+/* OpenVDB's exact boolean of a and b (csg*Copy: the inputs are not touched):
+ * what the smooth paths start from and keep wherever the blend does not act. */
+FloatGrid::Ptr exact_csg(const FloatGrid &a, const FloatGrid &b, strata_csg_op op) {
+    namespace vt = openvdb::tools;
+    return op == STRATA_CSG_UNION      ? vt::csgUnionCopy(a, b)
+           : op == STRATA_CSG_SUBTRACT ? vt::csgDifferenceCopy(a, b)
+                                       : vt::csgIntersectionCopy(a, b);
+}
+
 /* The smooth CSG proper (inside the arena). A and B share one transform and
  * have a half-width of at least `band_in` voxels.
  *
@@ -224,9 +233,7 @@ namespace {
 FloatGrid::Ptr smooth_csg(const FloatGrid &A, const FloatGrid &B, strata_csg_op op, double r, double band_out,
                           ProgressInterrupter *interrupter) {
     namespace vt = openvdb::tools;
-    FloatGrid::Ptr base = op == STRATA_CSG_UNION      ? vt::csgUnionCopy(A, B)
-                          : op == STRATA_CSG_SUBTRACT ? vt::csgDifferenceCopy(A, B)
-                                                      : vt::csgIntersectionCopy(A, B);
+    FloatGrid::Ptr base = exact_csg(A, B, op);
     base->tree().topologyUnion(A.tree());
     base->tree().topologyUnion(B.tree());
     if (interrupter->wasInterrupted()) return nullptr;
@@ -315,9 +322,7 @@ FloatGrid::Ptr local_smooth_csg(const strata_volume &a, const strata_volume &b, 
     if (interrupter->wasInterrupted() || !blend) return nullptr;
     blend->clip(reg.replace);
 
-    FloatGrid::Ptr base = op == STRATA_CSG_UNION      ? vt::csgUnionCopy(*a.grid, *b.grid)
-                          : op == STRATA_CSG_SUBTRACT ? vt::csgDifferenceCopy(*a.grid, *b.grid)
-                                                      : vt::csgIntersectionCopy(*a.grid, *b.grid);
+    FloatGrid::Ptr base = exact_csg(*a.grid, *b.grid, op);
     if (interrupter->wasInterrupted()) return nullptr;
     using TreeT = FloatGrid::TreeType;
     using LeafT = TreeT::LeafNodeType;
@@ -438,9 +443,7 @@ FloatGrid::Ptr sparse_smooth_csg(const strata_volume &a, const strata_volume &b,
                                  double band_in, double band_out, const BlendMask &m,
                                  ProgressInterrupter *interrupter) {
     namespace vt = openvdb::tools;
-    FloatGrid::Ptr base = op == STRATA_CSG_UNION      ? vt::csgUnionCopy(*a.grid, *b.grid)
-                          : op == STRATA_CSG_SUBTRACT ? vt::csgDifferenceCopy(*a.grid, *b.grid)
-                                                      : vt::csgIntersectionCopy(*a.grid, *b.grid);
+    FloatGrid::Ptr base = exact_csg(*a.grid, *b.grid, op);
     if (m.empty || interrupter->wasInterrupted()) return base;
     auto clipped = [&](const strata_volume &v) -> FloatGrid::Ptr {
         /* a shallow copy (the tree is shared, read only) tagged as a level
@@ -581,9 +584,7 @@ strata_status strata_volume_csg(strata_context *ctx, const strata_volume *a, con
             if (r == 0) {
                 /* Exact boolean. Its values are the inputs' own, so the band
                  * guaranteed everywhere is the narrower input's. */
-                g = op == STRATA_CSG_UNION      ? vt::csgUnionCopy(*a->grid, *b->grid)
-                    : op == STRATA_CSG_SUBTRACT ? vt::csgDifferenceCopy(*a->grid, *b->grid)
-                                                : vt::csgIntersectionCopy(*a->grid, *b->grid);
+                g = exact_csg(*a->grid, *b->grid, op);
             } else if (std::optional<BlendMask> mask;
                        path != "full" && path != "box" &&
                        (mask = blend_mask(*a, *b, band_in, band_out, r / h,

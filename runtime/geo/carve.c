@@ -606,7 +606,8 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
     fvec rp = {0};   /* the region's points, snapped, then the clip's new points */
     weld w = {0};
     uvec rtri = {0}, rorig = {0};   /* the clipped region: triangles and their region face */
-    uvec otri = {0}, oorig = {0};   /* the output: triangles and origin (ground face, or gnf + piece) */
+    uvec origin = {0};              /* per output triangle: its ground face, or gnf + its region face */
+    uvec gface = {0};               /* per kept ground triangle: its ground face */
     unsigned char *keep = NULL;
     seam_edge *ge = NULL, *re = NULL;
     size_t nge = 0, nre = 0;
@@ -753,13 +754,13 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
         if (!keep[f]) continue;
         uint32_t a = gc[3 * f], b = gc[3 * f + 1], c = gc[3 * f + 2];
         if (flip) { uint32_t x = b; b = c; c = x; }
-        if (uvec_push(&gt, a) || uvec_push(&gt, b) || uvec_push(&gt, c) || uvec_push(&oorig, (uint32_t)f)) {
+        if (uvec_push(&gt, a) || uvec_push(&gt, b) || uvec_push(&gt, c) || uvec_push(&gface, (uint32_t)f)) {
             strata_free(gt.v);
             s = OOM();
             goto done;
         }
     }
-    size_t gnt = oorig.n;
+    size_t gnt = gface.n;
 
     /* ---- 3. the seams ---- */
     if (seam_edges(gt.v, gnt, GP, o, &ge, &nge) || seam_edges(rtri.v, rnt, rp.v, o, &re, &nre)) {
@@ -998,9 +999,7 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
     /* ---- 6. the output's faces ---- */
     {
         uvec T = {0};
-        tri_out to = {&T, &otri, 0};
-        /* otri doubles as the origin list here: reset and refill */
-        otri.n = 0;
+        tri_out to = {&T, &origin, 0};
         size_t at = 0;
         uint32_t L[3][512];
         size_t nl[3];
@@ -1023,7 +1022,7 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
                 split = 1;
             }
             rep.split_faces += (size_t)split;
-            to.from = f < gnt ? oorig.v[f] : (uint32_t)(gnf + rorig.v[f - gnt]);
+            to.from = f < gnt ? gface.v[f] : (uint32_t)(gnf + rorig.v[f - gnt]);
             if (emit(&to, c[0], c[1], c[2], L[0], nl[0], L[1], nl[1], L[2], nl[2])) {
                 strata_free(T.v);
                 strata_free(gt.v);
@@ -1085,13 +1084,12 @@ strata_status strata_carve_stitch(strata_context *ctx, const strata_geo *ground,
                 A[found].g_const = 1;
             }
         }
-        const uint32_t *origin = otri.v;
         for (int i = 0; i < na; i++) {
             unsigned char *d = strata_geo_add(ctx, g, STRATA_FACE, A[i].name, A[i].type, A[i].components);
             if (!d) { s = strata_last_status(ctx); goto done; }
             size_t es = (size_t)A[i].components * 4;
             for (size_t f = 0; f < nt; f++) {
-                uint32_t from = origin[f];
+                uint32_t from = origin.v[f];
                 const strata_attr *src = from < gnf ? A[i].g : A[i].r;
                 size_t idx = from < gnf ? from : from - gnf;
                 if (src) memcpy(d + f * es, src->data->data + idx * es, es);
@@ -1110,8 +1108,8 @@ done:
     strata_free(w.slot);
     strata_free(rtri.v);
     strata_free(rorig.v);
-    strata_free(otri.v);
-    strata_free(oorig.v);
+    strata_free(origin.v);
+    strata_free(gface.v);
     strata_free(keep);
     strata_free(ge);
     strata_free(re);
