@@ -45,7 +45,7 @@ static strata_geo *terrain_solid(strata_context *ctx) {
     if (strata_grid(ctx, &go, &grid) != STRATA_OK) return NULL;
     float *P = strata_geo_P_write(grid);
     for (size_t i = 0; i < grid->npoints; i++) P[3 * i + 1] = (float)height_m(P[3 * i], P[3 * i + 2]);
-    strata_extrude_opts eo = {(float)DEPTH_M};
+    strata_extrude_opts eo = {(float)DEPTH_M, 0};
     strata_status s = strata_extrude(ctx, grid, &eo, &solid);
     strata_geo_release(grid);
     if (s != STRATA_OK) { fprintf(stderr, "bench: %s\n", strata_last_error(ctx)); return NULL; }
@@ -145,7 +145,7 @@ int main(int argc, char **argv) {
         st[VOL].amount = (double)strata_volume_voxel_count(v);
 
         strata_geo *m = NULL, *back = NULL;
-        strata_to_mesh_opts mo = {0, 0, 1};
+        strata_to_mesh_opts mo = {0, 0, 1, NULL, 0, 0};
         t0 = strata_now();
         if (strata_volume_to_mesh(ctx, v, &mo, &m) != STRATA_OK) return fail(ctx, "volume_to_mesh");
         st[MESH].seconds[r] = strata_now() - t0;

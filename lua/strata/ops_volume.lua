@@ -135,7 +135,10 @@ R.op {
   summary = "A closed triangle mesh of the volume's iso-surface.",
   doc = [[Quads are split into triangles deterministically. `resolution = k` meshes at
 k times the voxel density (the level set is rebuilt at voxel / k first: about
-k² the triangles). Refuses, with the estimate, a surface over the memory cap.]],
+k² the triangles). `adaptivity` merges flat cells into larger polygons
+(OpenVDB's adaptive mesher); `detail = {volumes}` keeps every voxel within
+`detail_distance` of those volumes' surfaces, so a tunnel or an arch keeps its
+shape while the flat ground around it is merged. Refuses, with the estimate, a surface over the memory cap.]],
   options = {
     { "resolution", "number", 1, min = 0.125, max = 16,
       doc = "mesh at this many times the voxel density (1: as the volume is)" },
@@ -143,6 +146,9 @@ k² the triangles). Refuses, with the estimate, a surface over the memory cap.]]
       doc = "the iso-surface's distance from the surface (> 0 outside); must lie inside the narrow band" },
     { "adaptivity", "number", 0, min = 0, max = 1,
       doc = "0 keeps every triangle; towards 1 merges flat regions into fewer, larger triangles" },
+    { "detail", "list", doc = "volumes (on this volume's voxel grid) near whose surfaces every voxel is meshed despite `adaptivity`: the features that must keep their shape" },
+    { "detail_distance", "number", 0, min = 0, unit = "m",
+      doc = "how far from the `detail` volumes' surfaces full detail reaches (0: their narrow bands)" },
   },
   returns = { { "Mesh", "a closed triangle mesh" } },
   example = 'local surface = v:to_mesh {}',

@@ -26,6 +26,7 @@
 #include <openvdb/io/File.h>
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tree/LeafManager.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -966,9 +967,66 @@ strata_status strata_volume_to_mesh(strata_context *ctx, const strata_volume *v,
          * (tree order) and keeps one polygon pool per leaf, concatenated in
          * leaf order, so 1 and N threads give the same arrays
          * (VolumeToMesh.h, VolumeToMesh::operator()); test_volume checks it. */
+        /* Where detail is asked for: a mask of the voxels to mesh at full
+         * resolution, the detail volumes' active (band) voxels grown until
+         * they reach detail_distance from those surfaces (26-neighbour steps,
+         * so at least that far in every direction). VolumeToMesh's
+         * adaptivity mask marks voxels it must not merge (VolumeToMesh.h,
+         * MergeVoxelRegions: masked voxels are left out of every region). */
+        openvdb::BoolTree::Ptr detail_mask;
+        const size_t ndetail = o && adaptivity > 0 ? o->ndetail : 0;
+        for (size_t i = 0; i < ndetail; i++) {
+            const strata_volume *d = o->detail[i];
+            if (!d || !d->grid)
+                return strata_fail(ctx, STRATA_ERR_INVALID, "%s: detail volume %zu is missing", what, i + 1);
+            if (d->grid->transform() != v->grid->transform())
+                return strata_fail(ctx, STRATA_ERR_INVALID,
+                                   "%s: detail volume %zu is on another voxel grid (voxel %g m against %g m, or "
+                                   "shifted); make it with the meshed volume's voxel size", what, i + 1,
+                                   d->voxel_size, v->voxel_size);
+        }
+        if (ndetail > 0 && k != 1)
+            return strata_fail(ctx, STRATA_ERR_INVALID, "%s: detail volumes need resolution 1 (got %g)", what, k);
+        const double detail_m = o ? o->detail_distance : 0.0;
+        if (ndetail > 0 && (!std::isfinite(detail_m) || detail_m < 0 || detail_m > 1000 * v->voxel_size))
+            return strata_fail(ctx, STRATA_ERR_INVALID,
+                               "%s: detail_distance must be in [0, 1000 voxels], got %g m", what, detail_m);
         in_arena(strata_context_threads(ctx), [&] {
-            openvdb::tools::volumeToMesh(*mesh_grid, points, triangles, quads, iso, adaptivity, true);
+            if (ndetail > 0) {
+                detail_mask = std::make_shared<openvdb::BoolTree>(false);
+                double band = 0;
+                for (size_t i = 0; i < ndetail; i++) {
+                    detail_mask->topologyUnion(o->detail[i]->grid->tree());
+                    band = i == 0 ? o->detail[i]->band : std::min(band, o->detail[i]->band);
+                }
+                int steps = (int)std::ceil(detail_m / v->voxel_size - band - 1e-9);
+                if (steps > 0)
+                    openvdb::tools::dilateActiveValues(*detail_mask, steps, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                                       openvdb::tools::IGNORE_TILES);
+            }
+            /* volumeToMesh (VolumeToMesh.h) is this class and these copies:
+             * points in point-list order, then each leaf's pool of quads and
+             * triangles in pool order, so the arrays are the free function's */
+            openvdb::tools::VolumeToMesh mesher(iso, adaptivity, true);
+            if (detail_mask) mesher.setAdaptivityMask(detail_mask);
+            mesher(*mesh_grid);
+            points.resize(mesher.pointListSize());
+            for (size_t i = 0; i < points.size(); i++) points[i] = mesher.pointList()[i];
+            mesher.pointList().reset(nullptr);
+            openvdb::tools::PolygonPoolList &pools = mesher.polygonPoolList();
+            size_t nq = 0, nt = 0;
+            for (size_t n = 0; n < mesher.polygonPoolListSize(); n++) {
+                nq += pools[n].numQuads();
+                nt += pools[n].numTriangles();
+            }
+            quads.reserve(nq);
+            triangles.reserve(nt);
+            for (size_t n = 0; n < mesher.polygonPoolListSize(); n++) {
+                for (size_t i = 0; i < pools[n].numQuads(); i++) quads.push_back(pools[n].quad(i));
+                for (size_t i = 0; i < pools[n].numTriangles(); i++) triangles.push_back(pools[n].triangle(i));
+            }
         });
+        detail_mask.reset();
         fine.reset(); /* the mesh arrays are made; the fine grid is no longer needed */
         /* OpenVDB 10's volumeToMesh takes no interrupter, so a stop request
          * made while it runs is honoured here, before the output is built

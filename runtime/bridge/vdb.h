@@ -66,6 +66,13 @@ typedef struct strata_to_mesh_opts {
     double resolution;   /* mesh at k times the volume's voxel density (voxel / k), k in
                             [0.125, 16]; 0 or 1 = as is. The grid is rebuilt at the finer
                             voxel first (k^2 more voxels and triangles, checked against the cap). */
+    /* With adaptivity > 0: within detail_distance metres of the surfaces of
+     * these volumes (same voxel grid as the meshed one) every voxel is meshed
+     * as with adaptivity 0, so thin or sharp features keep their shape while
+     * flat ground around them is merged. NULL / 0: adaptivity everywhere. */
+    const strata_volume *const *detail;
+    size_t ndetail;
+    double detail_distance; /* metres; 0 = the volumes' own narrow bands */
 } strata_to_mesh_opts;
 /* Level set -> triangle mesh (quads split deterministically). */
 strata_status strata_volume_to_mesh(strata_context *ctx, const strata_volume *v,

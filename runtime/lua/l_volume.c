@@ -190,7 +190,28 @@ static int l_load(lua_State *L) {
 static int l_to_mesh(lua_State *L) {
     strata_volume *v = check(L, 1, "volume:to_mesh");
     strata_to_mesh_opts o = {strata_lua_get_number(L, 2, "offset"), strata_lua_get_number(L, 2, "adaptivity"),
-                             strata_lua_get_number(L, 2, "resolution")};
+                             strata_lua_get_number(L, 2, "resolution"), NULL, 0,
+                             strata_lua_get_number(L, 2, "detail_distance")};
+    /* detail = {Volume, ...}: the volumes stay referenced by the options
+     * table for the call; the pointer array lives in a userdata on the stack */
+    const strata_volume **detail = NULL;
+    if (lua_istable(L, 2) && lua_getfield(L, 2, "detail") == LUA_TTABLE) {
+        const int list = lua_gettop(L);
+        const size_t n = (size_t)luaL_len(L, list);
+        if (n > 0) {
+            detail = lua_newuserdatauv(L, n * sizeof *detail, 0);
+            for (size_t i = 0; i < n; i++) {
+                lua_geti(L, list, (lua_Integer)i + 1);
+                if (!luaL_testudata(L, -1, STRATA_VOLUME_MT))
+                    strata_lua_error(L, "volume:to_mesh: option 'detail' item %d is a %s, not a strata.Volume", (int)i + 1,
+                                     luaL_typename(L, -1));
+                detail[i] = check(L, -1, "volume:to_mesh");
+                lua_pop(L, 1);
+            }
+            o.detail = detail;
+            o.ndetail = n;
+        }
+    }
     strata_geo **out = strata_lua_new_geo(L);
     if (strata_volume_to_mesh(strata_lua_ctx(L), v, &o, out)) return strata_lua_raise(L); /* always a Mesh */
     return 1;

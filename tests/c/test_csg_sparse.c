@@ -169,7 +169,7 @@ static strata_volume *vol(strata_context *ctx, strata_geo *g, double voxel) {
 }
 
 static strata_geo *mesh_of(strata_context *ctx, const strata_volume *v) {
-    strata_to_mesh_opts o = {0, 0, 1};
+    strata_to_mesh_opts o = {0, 0, 1, NULL, 0, 0};
     strata_geo *m = NULL;
     if (!v) return NULL;
     CHECK_OK(ctx, strata_volume_to_mesh(ctx, v, &o, &m));

@@ -178,7 +178,7 @@ static void test_inside(strata_context *ctx) {
     if (v && ball) {
         CHECK_OK(ctx, strata_volume_csg(ctx, v, ball, STRATA_CSG_SUBTRACT, 0, &cut));
         if (cut) CHECK(strata_volume_voxel_count(cut) > strata_volume_voxel_count(v));
-        strata_to_mesh_opts mo = {0, 0, 0};
+        strata_to_mesh_opts mo = {0, 0, 0, NULL, 0, 0};
         strata_geo *a = NULL, *b = NULL;
         CHECK_OK(ctx, strata_volume_to_mesh(ctx, v, &mo, &a));
         if (cut) CHECK_OK(ctx, strata_volume_to_mesh(ctx, cut, &mo, &b));

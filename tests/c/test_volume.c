@@ -112,7 +112,7 @@ static void test_sphere_round_trip(strata_context *ctx) {
     }
 
     strata_geo *m = NULL;
-    strata_to_mesh_opts mo = {0, 0, 0};
+    strata_to_mesh_opts mo = {0, 0, 0, NULL, 0, 0};
     CHECK_OK(ctx, strata_volume_to_mesh(ctx, v, &mo, &m));
     if (m) {
         check_closed_mesh(ctx, m, mesh_vol, 0.03);
@@ -126,7 +126,7 @@ static void test_sphere_round_trip(strata_context *ctx) {
      * OpenVDB 10.0.1 merges about as far as it can for any adaptivity > 0 on
      * this sphere (348 faces; the volume shrinks ~6%), hence the loose bound. */
     strata_geo *ma = NULL;
-    strata_to_mesh_opts mao = {0, 0.25, 0};
+    strata_to_mesh_opts mao = {0, 0.25, 0, NULL, 0, 0};
     CHECK_OK(ctx, strata_volume_to_mesh(ctx, v, &mao, &ma));
     if (ma) {
         strata_edge_report r;
@@ -141,11 +141,11 @@ static void test_sphere_round_trip(strata_context *ctx) {
 
     /* A positive isovalue is a dilation: the volume grows. */
     strata_geo *md = NULL;
-    strata_to_mesh_opts mdo = {0.05, 0, 0};
+    strata_to_mesh_opts mdo = {0.05, 0, 0, NULL, 0, 0};
     CHECK_OK(ctx, strata_volume_to_mesh(ctx, v, &mdo, &md));
     if (md) CHECK_NEAR(strata_geo_signed_volume(md), 4.0 / 3.0 * PI * pow(1.05, 3), 0.15);
     strata_geo_release(md);
-    strata_to_mesh_opts bad_iso = {NAN, 0, 0}, bad_adapt = {0, 2, 0};
+    strata_to_mesh_opts bad_iso = {NAN, 0, 0, NULL, 0, 0}, bad_adapt = {0, 2, 0, NULL, 0, 0};
     CHECK(strata_volume_to_mesh(ctx, v, &bad_iso, &md) == STRATA_ERR_INVALID);
     CHECK(strata_volume_to_mesh(ctx, v, &bad_adapt, &md) == STRATA_ERR_INVALID);
     CHECK(md == NULL);
@@ -409,7 +409,7 @@ static void test_threads(void) {
         uint64_t ha, hb;
         CHECK(strata_volume_hash(c2, v1, &ha) == STRATA_OK && strata_volume_hash(c2, v2, &hb) == STRATA_OK && ha == hb);
         for (int a = 0; a < 2; a++) {
-            strata_to_mesh_opts mo = {0, a ? 0.4 : 0, 0};
+            strata_to_mesh_opts mo = {0, a ? 0.4 : 0, 0, NULL, 0, 0};
             strata_geo *m1 = NULL, *m2 = NULL;
             CHECK_OK(c1, strata_volume_to_mesh(c1, v1, &mo, &m1));
             CHECK_OK(c2, strata_volume_to_mesh(c2, v1, &mo, &m2));

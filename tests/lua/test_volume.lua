@@ -94,4 +94,39 @@ T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.1, fill = "shell", thi
   "option 'thickness' must be more than 0, got 0")
 T.raises(function() S.volume.from_mesh(sheet, { voxel = 0.5 }) end, 'fill = "winding"')
 
+-- adaptive meshing with detail: a flat slab with a thin fin on it; adaptivity
+-- alone merges the slab's top (and can bend the fin), with the fin as a detail
+-- volume every voxel within reach of the fin is meshed as at adaptivity 0
+do
+  local slab = S.box { size = { 16, 2, 16 }, center = { 0, -1, 0 } }
+  local fin = S.box { size = { 0.8, 2.5, 12 }, center = { 0, 0.75, 0 } }
+  local vs = S.volume.from_mesh(slab, { voxel = 0.25 })
+  local vf = S.volume.from_mesh(fin, { voxel = 0.25 })
+  local both = vs:union(vf)
+  local full = both:to_mesh {}
+  local coarse = both:to_mesh { adaptivity = 0.5 }
+  local kept = both:to_mesh { adaptivity = 0.5, detail = { vf }, detail_distance = 1 }
+  -- faces on the fin and on the slab's top beside it (within 0.6 m): as many as at
+  -- adaptivity 0 with the detail
+  local function near_fin(m)
+    local P, n = m:attr("P"):totable(), 0
+    for f = 1, m:face_count() do
+      local c = m:face(f)
+      local x = (P[3 * c[1] - 2] + P[3 * c[2] - 2] + P[3 * c[3] - 2]) / 3
+      local y = (P[3 * c[1] - 1] + P[3 * c[2] - 1] + P[3 * c[3] - 1]) / 3
+      local z = (P[3 * c[1]] + P[3 * c[2]] + P[3 * c[3]]) / 3
+      if math.abs(x) < 1 and math.abs(z) < 6 and y > -0.5 then n = n + 1 end
+    end
+    return n
+  end
+  T.check(coarse:face_count() < 0.5 * full:face_count(), string.format("adaptivity merges the flat slab (%d of %d faces)", coarse:face_count(), full:face_count()))
+  T.check(kept:face_count() < full:face_count() and kept:face_count() > coarse:face_count(),
+    string.format("detail keeps more than adaptivity alone (%d between %d and %d)", kept:face_count(), coarse:face_count(), full:face_count()))
+  T.check(near_fin(kept) == near_fin(full), string.format("around the fin every voxel is meshed (%d against %d faces)", near_fin(kept), near_fin(full)))
+  T.raises(function() both:to_mesh { adaptivity = 0.5, detail = { 3 } } end, "option 'detail' item 1 is a number, not a strata.Volume")
+  local other = S.volume.from_mesh(fin, { voxel = 0.3 })
+  T.raises(function() both:to_mesh { adaptivity = 0.5, detail = { other } } end, "detail volume 1 is on another voxel grid")
+  T.raises(function() both:to_mesh { adaptivity = 0.5, detail = { vf }, detail_distance = -1 } end, "detail_distance")
+end
+
 T.done()
