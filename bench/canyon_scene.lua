@@ -49,6 +49,7 @@ local P = S.params {
   depth = 40,          -- metres of solid below the lowest terrain point
   tunnel_blend = 1,    -- metres of smooth blend where the tunnel is subtracted
   carve_margin = 0,    -- S.carve's margin in metres around each region (0: S.carve's default)
+  adaptivity = 0.1,    -- S.carve's to_mesh adaptivity (0: every voxel meshed; the whole path always uses 0)
   exact = true,        -- also time the exact subtract once (whole path only)
   retopo = 35000,      -- triangles of the even mesh
   levels = 2,          -- subdivision levels
@@ -301,12 +302,14 @@ end
 local function carve_regional(g)
   return stage("carve", function()
     local o = { voxel = P.voxel, band = P.band, depth = P.depth,
-                subtract = { { mesh = tunnel, smooth = P.tunnel_blend, name = "tunnel" } } }
+                subtract = { { mesh = tunnel, smooth = P.tunnel_blend, name = "tunnel" } },
+                adaptivity = P.adaptivity }
     if P.carve_margin > 0 then o.margin = P.carve_margin end
     local m, report = S.carve(g, o)
     return m, { input = { points = g:point_count(), triangles = g:face_count() },
                 output = { triangles = m:face_count(), points = m:point_count(), voxels = report.voxels },
-                items = m:face_count(), unit = "triangles", report = report, margin_m = o.margin or NULL }
+                items = m:face_count(), unit = "triangles", report = report, margin_m = o.margin or NULL,
+                adaptivity = P.adaptivity }
   end, { ref = ref_carve })
 end
 

@@ -32,6 +32,7 @@ local P = S.params {
   depth = 20,           -- metres of solid below the lowest terrain point
   voxel = 0.5,          -- metres per voxel of the signed distance volume
   carve = "auto",       -- volumes around the tunnel and arch only (auto, regional) or over the whole ground (whole)
+  adaptivity = 0.1,     -- meshing the volumes: 0 every voxel; more merges flat cells (retopology follows anyway)
   arch_blend = 2,       -- metres of smooth blend where the arch meets the ground (0: a sharp join)
   tunnel_blend = 0,     -- metres of smooth blend at the tunnel mouths
   tunnel_radius = 3.5,  -- metres
@@ -167,7 +168,7 @@ end)
 -- stay as they are everywhere else. The tunnel keeps a walkable floor.
 local surface = S.stage("shape", { layout, stamped }, function(l, ground)
   local carved, report = S.carve(ground, {
-    voxel = P.voxel, depth = P.depth, mode = P.carve,
+    voxel = P.voxel, depth = P.depth, mode = P.carve, adaptivity = P.adaptivity,
     subtract = { { mesh = l.subtract[1], name = "tunnel", smooth = P.tunnel_blend, floor = l.floor } },
     add = { { mesh = l.add[1], name = "arch", smooth = P.arch_blend } },
   })

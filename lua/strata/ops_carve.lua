@@ -119,24 +119,36 @@ local function timed(report, name, fn, ...)
   return a, b
 end
 
--- meshes one volume the way the whole-terrain path does
-local function finish(v, sources, o, report)
-  local m = timed(report, "to_mesh", v.to_mesh, v, {})
+-- meshes one volume the way the whole-terrain path does; with adaptivity, every
+-- voxel near the features (their blend, noise and two voxels) is still meshed
+local function finish(v, sources, o, report, detail)
+  local mo = { adaptivity = o.adaptivity }
+  if o.adaptivity > 0 and detail and #detail.volumes > 0 then
+    mo.detail, mo.detail_distance = detail.volumes, detail.reach
+  end
+  local m = timed(report, "to_mesh", v.to_mesh, v, mo)
   if o.fuse then m = timed(report, "fuse", m.fuse, m, { distance = o.voxel / 2 }) end
   return (timed(report, "keep_sourced", m.keep_sourced, m, sources, { tolerance = o.tolerance }))
 end
 
+-- returns the carved volume and the features' volumes with how far their
+-- influence reaches from their surfaces (for finish's detail)
 local function csg(v, features, o, report)
   -- every subtraction, then every addition, each in the order given
+  local detail = { volumes = {}, reach = 0 }
   for _, step in ipairs { { "subtract", v.subtract }, { "add", v.union } } do
     for _, f in ipairs(features) do
       if f.op == step[1] then
         local fv = timed(report, "features", feature_volume, f, o)
         v = timed(report, "csg", step[2], v, fv, { smooth = f.smooth })
+        if o.adaptivity > 0 then
+          detail.volumes[#detail.volumes + 1] = fv
+          detail.reach = math.max(detail.reach, f.smooth + f.amp + 2 * o.voxel)
+        end
       end
     end
   end
-  return v
+  return v, detail
 end
 
 -- the first index i with L[i] >= v (#L + 1 when none), L increasing
@@ -160,9 +172,10 @@ local function whole(ground, features, o, report, use_heightfield)
   end
   report.seconds.ground = core.now() - t0
   report.voxels = v:voxel_count()
-  v = csg(v, features, o, report)
+  local detail
+  v, detail = csg(v, features, o, report)
   local terrain = { ground }
-  local m = finish(v, sources_of(features, o, terrain), o, report)
+  local m = finish(v, sources_of(features, o, terrain), o, report, detail)
   report.faces = m:face_count()
   return m
 end
@@ -213,6 +226,7 @@ does not depend on the thread count.]],
     { "mode", "string", "auto", choices = { "auto", "regional", "whole" }, doc = "regions, the whole ground, or regions unless they cover more than `coverage`" },
     { "coverage", "number", 0.5, gt = 0, max = 1, doc = "mode auto: the share of the ground's area above which the whole-terrain path is taken" },
     { "sdf", "string", "auto", choices = { "auto", "heightfield", "mesh" }, doc = "how the ground becomes a volume: from its heights or from its extruded triangles" },
+    { "adaptivity", "number", 0, min = 0, max = 1, doc = "Volume:to_mesh's adaptivity away from the features: 0 meshes every voxel; more merges flat ground into larger polygons (fewer triangles, a little less fidelity); within the features' blend, noise and two voxels every voxel is meshed" },
     { "fuse", "boolean", true, doc = "fuse the meshed surface at half a voxel (as after Volume:to_mesh)" },
     { "tolerance", "number", gt = 0, unit = "m", doc = "keep_sourced's tolerance (default 1.5 voxels)" },
     { "terrain", "string", "terrain", pattern = NAME_PATTERN, pattern_doc = "letters, digits, _ - .", doc = "the source name of the ground's faces" },
@@ -321,9 +335,10 @@ does not depend on the thread count.]],
       end
       report.seconds.ground = (report.seconds.ground or 0) + (core.now() - t0)
       local voxels = v:voxel_count()
-      v = csg(v, r.features, o, report)
+      local detail
+      v, detail = csg(v, r.features, o, report)
       local terrain = { patch }
-      local m = finish(v, sources_of(features, o, terrain), o, report)
+      local m = finish(v, sources_of(features, o, terrain), o, report, detail)
       local rect = { X[r.i0], Z[r.k0], X[r.i1], Z[r.k1] }
       local stitch = { r.i0 > 1, r.i1 < #X, r.k0 > 1, r.k1 < #Z }
       local rep

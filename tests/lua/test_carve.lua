@@ -143,6 +143,25 @@ for _, r in ipairs(rr.regions) do
   T.check(worst > 2, string.format("no sliver on the seam of region %s (smallest angle %.2f degrees)", table.concat(r.features, "+"), worst))
   T.check(r.seam_points > 0 and r.max_seam_dy < VOXEL, "seam points moved less than a voxel onto the ground")
 end
+-- adaptive meshing in the regions: fewer triangles, still one manifold surface
+-- within a voxel of the (non-adaptive) whole-terrain path, the seams still clean
+do
+  local a = {}
+  for k, v in pairs(opts) do a[k] = v end
+  a.adaptivity = 0.1
+  local adaptive, ar = S.carve(ground, a)
+  local o2, nm2 = topology(adaptive, nil)
+  T.check(o2 == 0 and nm2 == 0 and adaptive:edges().misoriented == 0,
+    string.format("adaptivity 0.1: manifold, no open edge but the border (%d open, %d non-manifold)", o2, nm2))
+  T.check(adaptive:face_count() < 0.7 * regional:face_count(),
+    string.format("adaptivity 0.1: fewer triangles (%d against %d)", adaptive:face_count(), regional:face_count()))
+  local a1, a2 = farthest(adaptive, whole), farthest(whole, adaptive)
+  print(string.format("adaptivity 0.1 vs whole: %.3f m and %.3f m", a1, a2))
+  T.check(a1 <= VOXEL and a2 <= VOXEL, string.format("adaptivity 0.1: within one voxel of the whole path (%.3f, %.3f m)", a1, a2))
+  for _, r in ipairs(ar.regions) do
+    T.check(r.max_seam_dy < VOXEL, "adaptivity 0.1: seam points moved less than a voxel")
+  end
+end
 -- sources and groups
 local src = regional:attr("source", "face"):totable()
 local seen = {}
