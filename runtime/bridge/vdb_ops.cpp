@@ -328,11 +328,17 @@ FloatGrid::Ptr local_smooth_csg(const strata_volume &a, const strata_volume &b, 
     using LeafT = TreeT::LeafNodeType;
     const float bg = base->background();
     openvdb::tree::LeafManager<TreeT> leaves(base->tree());
+    /* the replaced voxels take the blend's sign, not the exact boolean's:
+     * where the smooth op removes a thin sliver, the blend can be outside
+     * and inactive where the exact result is inside, and keeping that sign
+     * would leave a sign change with no active voxel (a phantom surface);
+     * sparse_smooth_csg does the same through deactivate */
     leaves.foreach([&](LeafT &leaf, size_t) {
         if (strata_stop_requested() || !leaf.getNodeBoundingBox().hasOverlap(reg.replace)) return;
+        openvdb::tree::ValueAccessor<const TreeT, false> sign_acc(blend->tree());
         for (auto it = leaf.beginValueOn(); it; ++it)
             if (reg.replace.isInside(it.getCoord())) {
-                float x = *it;
+                float x = sign_acc.getValue(it.getCoord());
                 leaf.setValueOff(it.pos(), x < 0 ? -bg : bg);
             }
     });

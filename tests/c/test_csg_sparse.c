@@ -313,6 +313,9 @@ static void compare_paths(strata_context *ctx, const char *name, const strata_vo
     double tf = 0, ts = 0;
     strata_volume *full = csg_on(ctx, "full", 2, a, b, op, r, &tf);
     strata_volume *sparse = csg_on(ctx, "sparse", 2, a, b, op, r, &ts);
+    /* the box-shaped local path, held to the same tolerance: where a blend
+     * removes a sliver its replaced voxels take the blend's sign too */
+    strata_volume *box = csg_on(ctx, "box", 2, a, b, op, r, NULL);
     strata_volume *chosen = csg_on(ctx, NULL, 2, a, b, op, r, NULL);
     strata_volume *one = csg_on(ctx, "sparse", 1, a, b, op, r, NULL);
     strata_volume *exact = csg_on(ctx, NULL, 2, a, b, op, 0, NULL);
@@ -330,22 +333,26 @@ static void compare_paths(strata_context *ctx, const char *name, const strata_vo
      * dips into the ground, so there the full count is the one to match) */
     CHECK(fabs(ns - ne) <= count_tolerance * ne || fabs(ns - nf) <= count_tolerance * nf);
     strata_geo *mf = mesh_of(ctx, full), *ms = mesh_of(ctx, sparse), *me = mesh_of(ctx, exact);
-    double gap = -1, gap_full_exact = -1, gap_sparse_exact = -1;
-    if (mf && ms && me) {
+    strata_geo *mb = mesh_of(ctx, box);
+    double gap = -1, gap_full_exact = -1, gap_sparse_exact = -1, gap_box = -1;
+    if (mf && ms && me && mb) {
         gap = gap_both(ms, mf, REGION_LO, REGION_HI);
+        gap_box = gap_both(mb, mf, REGION_LO, REGION_HI);
         gap_full_exact = gap_both(mf, me, REGION_LO, REGION_HI);
         gap_sparse_exact = gap_both(ms, me, REGION_LO, REGION_HI);
     }
     CHECK(gap >= 0 && gap <= tolerance);
+    CHECK(gap_box >= 0 && gap_box <= tolerance);
     /* the smooth op did something, and the sparse path kept it */
     CHECK(gap_sparse_exact > 0.05 * h);
     printf("%s: full %.2f s, sparse %.2f s; voxels exact %.0f, full %.0f, sparse %.0f (%+.2f%% of full); surface gap sparse-full %.4f "
-           "voxel (full-exact %.4f, sparse-exact %.4f)\n",
-           name, tf, ts, ne, nf, ns, 100 * (ns - nf) / nf, gap / h, gap_full_exact / h, gap_sparse_exact / h);
+           "voxel (box-full %.4f, full-exact %.4f, sparse-exact %.4f)\n",
+           name, tf, ts, ne, nf, ns, 100 * (ns - nf) / nf, gap / h, gap_box / h, gap_full_exact / h, gap_sparse_exact / h);
     strata_geo_release(mf);
     strata_geo_release(ms);
     strata_geo_release(me);
-    strata_volume *vs[] = {full, sparse, chosen, one, exact};
+    strata_geo_release(mb);
+    strata_volume *vs[] = {full, sparse, box, chosen, one, exact};
     for (size_t i = 0; i < sizeof vs / sizeof *vs; i++) strata_volume_release(vs[i]);
 }
 
