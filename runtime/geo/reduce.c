@@ -42,6 +42,16 @@ enum { KIND_INTERIOR = 0, KIND_BOUNDARY = 1, KIND_BORDER = 2, KIND_LOCKED = 3, K
  * (area-like: the squared edge length times this). */
 #define BORDER_WEIGHT 10.0
 
+/* How far ahead the collapse loop fetches (candidates; see the loop) */
+#define PREFETCH_FAR 24
+#define PREFETCH_NEAR 12
+#define PREFETCH_LIST 6
+#if defined(__GNUC__) || defined(__clang__)
+#define PREFETCH(p) __builtin_prefetch(p)
+#else
+#define PREFETCH(p) ((void)(p))
+#endif
+
 typedef struct quadric { double q[10]; double area; } quadric; /* xx xy xz xw yy yz yw zz zw ww */
 
 static void quadric_add_plane(quadric *Q, const double n[3], double d, double w) {
@@ -756,6 +766,36 @@ strata_status strata_mesh_reduce(strata_context *ctx, const strata_geo *mesh_in,
             if (attempt) pass_limit = INFINITY;
             for (size_t i = 0; i < nc && r.nt - removed > target; i++) {
                 if ((i & 0xffff) == 0xffff && (s = strata_check_stop(ctx, "mesh:reduce"))) goto done;
+                /* The candidates come in cost order, so every one touches
+                 * memory far from the last: the loop waits on cache misses
+                 * (perf: the quadric sums and the triangle lists). Fetch
+                 * ahead in steps: the candidate's slots PREFETCH_FAR
+                 * ahead, its points' data PREFETCH_NEAR ahead and their
+                 * triangle lists PREFETCH_LIST ahead; only timing changes. */
+                if (i + PREFETCH_FAR < nc) {
+                    const uint32_t cf = r.order[i + PREFETCH_FAR];
+                    PREFETCH(&r.cand_v[cf]);
+                    PREFETCH(&r.cand_w[cf]);
+                    PREFETCH(&r.cand_cost[cf]);
+                    PREFETCH(&r.cand_err[cf]);
+                }
+                if (i + PREFETCH_NEAR < nc) {
+                    const uint32_t cn = r.order[i + PREFETCH_NEAR];
+                    const uint32_t pv = r.cand_v[cn], pw = r.cand_w[cn];
+                    PREFETCH(&r.locked[pv]);
+                    PREFETCH(&r.locked[pw]);
+                    PREFETCH(&r.adj_start[pv]);
+                    PREFETCH(&r.adj_start[pw]);
+                    PREFETCH(&r.Q[pv]);
+                    PREFETCH(&r.Q[pw]);
+                    PREFETCH((const char *)&r.Q[pw] + 64);
+                }
+                if (i + PREFETCH_LIST < nc) {
+                    const uint32_t cl = r.order[i + PREFETCH_LIST];
+                    const uint32_t lv = r.cand_v[cl], lw = r.cand_w[cl];
+                    PREFETCH(&r.adj[r.adj_start[lv]]);
+                    PREFETCH(&r.adj[r.adj_start[lw]]);
+                }
                 const uint32_t c = r.order[i];
                 const float cost = r.cand_cost[c];
                 if (!(cost <= pass_limit) || !isfinite(cost)) break;
