@@ -1,10 +1,13 @@
 /* The strata command. */
-#define _POSIX_C_SOURCE 200809L /* setenv, execv */
+#define _POSIX_C_SOURCE 200809L /* setenv, execv, nanosleep */
+#define _DEFAULT_SOURCE          /* strdup, st_mtim */
 #include "lua/host.h"
 #include "core/core.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 static void usage(FILE *f) {
@@ -14,6 +17,11 @@ static void usage(FILE *f) {
             "       strata help [OPERATION]   the operations by kind, or one in full (strata help mesh:displace)\n"
             "       strata params RECIPE [-p key=value ...]\n"
             "                                 the recipe's parameters: name, type, default, value, comment\n"
+            "       strata watch RECIPE [options]\n"
+            "                                 run, then run again on every change to the recipe, its parts,\n"
+            "                                 its params file or the files it read (with the stage cache)\n"
+            "       strata cache clear [--cache DIR | --out DIR]\n"
+            "                                 remove every stage cache entry (default out/.strata-cache)\n"
             "       strata stubs DIR          write DIR/strata.lua, type annotations for lua-language-server\n"
             "       strata doc --check|--write FILE\n"
             "                                 check or regenerate the reference part of docs/lua-api.md\n"
@@ -30,6 +38,10 @@ static void usage(FILE *f) {
             "                       or bytecode; reads only under its folder and --allow-read paths,\n"
             "                       writes only its outputs\n"
             "  --allow-read PATH    with --sandbox: a file or folder the recipe may also read (repeatable)\n"
+            "  --no-cache           run every stage; read and store nothing in the stage cache\n"
+            "  --cache DIR          the stage cache's folder (default .strata-cache beside the output\n"
+            "                       folder: out/.strata-cache for out/<recipe name>)\n"
+            "  --cache-size GIB     the cache's size cap; least recently used entries go (default 4)\n"
             "  --quiet              print only warnings and errors\n"
             "  --version            print the version\n");
 }
@@ -70,6 +82,122 @@ static void restart_with_huge_pages(char **argv) {
     unsetenv("STRATA_RESTARTED");
 }
 
+/* ---- strata cache clear ---- */
+static int cache_tool(int argc, char **argv) {
+    const char *dir = NULL, *out = NULL;
+    if (argc < 1 || strcmp(argv[0], "clear") != 0) {
+        fprintf(stderr, "usage: strata cache clear [--cache DIR | --out DIR]\n"
+                        "  removes every stage cache entry (default: out/.strata-cache, the cache of runs\n"
+                        "  whose outputs are under out/)\n");
+        return 2;
+    }
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--cache") && i + 1 < argc) dir = argv[++i];
+        else if (!strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
+        else {
+            fprintf(stderr, "strata cache clear: unknown argument '%s'\n", argv[i]);
+            return 2;
+        }
+    }
+    char root[4096];
+    if (dir) snprintf(root, sizeof root, "%s", dir);
+    else if (out) {
+        /* beside the output folder, where a run with --out OUT keeps it */
+        char buf[4096];
+        snprintf(buf, sizeof buf, "%s", out);
+        size_t n = strlen(buf);
+        while (n > 1 && buf[n - 1] == '/') buf[--n] = 0;
+        char *slash = strrchr(buf, '/');
+        if (slash) snprintf(root, sizeof root, "%.*s/.strata-cache", (int)(slash - buf), buf);
+        else snprintf(root, sizeof root, ".strata-cache");
+    } else snprintf(root, sizeof root, "out/.strata-cache");
+    unsigned long long bytes = 0;
+    int n = strata_cache_clear(root, &bytes);
+    if (n < 0) {
+        struct stat st;
+        if (stat(root, &st) != 0) {
+            printf("strata cache clear: %s: no cache there (nothing to do)\n", root);
+            return 0;
+        }
+        fprintf(stderr, "strata cache clear: %s is not a strata stage cache (no CACHEDIR.TAG); left as it is\n", root);
+        return 1;
+    }
+    printf("strata cache clear: %s: removed %d entries (%.1f MB)\n", root, n, (double)bytes / 1e6);
+    return 0;
+}
+
+/* ---- strata watch ---- */
+typedef struct watched {
+    char **path;
+    struct stat *st;
+    int *exists;
+    size_t n, cap;
+} watched;
+
+static void watch_add(void *user, const char *path) {
+    watched *w = user;
+    if (!path || !*path) return;
+    for (size_t i = 0; i < w->n; i++)
+        if (!strcmp(w->path[i], path)) return;
+    if (w->n == w->cap) {
+        size_t cap = w->cap ? 2 * w->cap : 32;
+        char **p = realloc(w->path, cap * sizeof *p);
+        if (!p) return;
+        w->path = p;
+        w->cap = cap;
+    }
+    w->path[w->n++] = strdup(path);
+}
+
+static int same_stat(const struct stat *a, const struct stat *b) {
+    return a->st_ino == b->st_ino && a->st_size == b->st_size && a->st_mtim.tv_sec == b->st_mtim.tv_sec &&
+           a->st_mtim.tv_nsec == b->st_mtim.tv_nsec;
+}
+
+/* Runs the recipe, then again whenever the recipe, a part it required, its
+ * params file or a file it read changes; each run goes through the stage
+ * cache, so only what depends on the change is recomputed. A failed run
+ * keeps the last good outputs (its staging folder is never committed) and
+ * its error names the file and line. Polls every 0.25 s: inotify would miss
+ * editors that save by renaming a new file over the old one unless the
+ * folders were watched too, and a poll of a few dozen files costs nothing.
+ * Ends with Ctrl-C. */
+static int watch(strata_host_opts *o) {
+    for (;;) {
+        watched w = {0};
+        watch_add(&w, o->recipe);
+        watch_add(&w, o->params_file);
+        o->on_file = watch_add;
+        o->on_file_user = &w;
+        int rc = strata_host_run(o);
+        if (rc == 130 || rc == 143) return rc; /* stopped by Ctrl-C or a kill during the run */
+        w.st = calloc(w.n ? w.n : 1, sizeof *w.st);
+        w.exists = calloc(w.n ? w.n : 1, sizeof *w.exists);
+        if (!w.st || !w.exists) return 1;
+        for (size_t i = 0; i < w.n; i++) w.exists[i] = stat(w.path[i], &w.st[i]) == 0;
+        fprintf(stderr, "strata watch: %s; watching %zu files (Ctrl-C to stop)\n",
+                rc ? "the run failed, the last good outputs are kept" : "outputs written", w.n);
+        const char *changed = NULL;
+        while (!changed) {
+            struct timespec nap = {0, 250 * 1000 * 1000};
+            nanosleep(&nap, NULL);
+            for (size_t i = 0; i < w.n && !changed; i++) {
+                struct stat st;
+                int e = stat(w.path[i], &st) == 0;
+                if (e != w.exists[i] || (e && !same_stat(&st, &w.st[i]))) changed = w.path[i];
+            }
+        }
+        /* an editor may write in several steps: let it finish */
+        struct timespec settle = {0, 150 * 1000 * 1000};
+        nanosleep(&settle, NULL);
+        fprintf(stderr, "strata watch: %s changed; running again\n", changed);
+        for (size_t i = 0; i < w.n; i++) free(w.path[i]);
+        free(w.path);
+        free(w.st);
+        free(w.exists);
+    }
+}
+
 int main(int argc, char **argv) {
     restart_with_huge_pages(argv);
     strata_host_opts o = {0};
@@ -81,7 +209,13 @@ int main(int argc, char **argv) {
         free(params); free(allow);
         return strata_host_tool(argv[1], argc - 2, (const char *const *)argv + 2);
     }
+    if (argc >= 2 && !strcmp(argv[1], "cache")) {
+        free(params); free(allow);
+        return cache_tool(argc - 2, argv + 2);
+    }
+    int watching = 0;
     if (i < argc && strcmp(argv[i], "run") == 0) i++;
+    else if (i < argc && strcmp(argv[i], "watch") == 0) { watching = 1; i++; }
     else if (i < argc && strcmp(argv[i], "params") == 0) { o.params_only = 1; i++; }
     int have_recipe = 0;
     for (; i < argc; i++) {
@@ -132,6 +266,18 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--allow-read") && more) {
             allow[o.nallow_read++] = argv[++i];
         } else if (!strcmp(a, "--preview")) o.preview = 1;
+        else if (!strcmp(a, "--no-cache")) o.no_cache = 1;
+        else if (!strcmp(a, "--cache") && more) o.cache_dir = argv[++i];
+        else if (!strcmp(a, "--cache-size") && more) {
+            char *end;
+            double gib = strtod(argv[++i], &end);
+            if (*end || end == argv[i] || !(gib > 0) || gib > 1e6) {
+                fprintf(stderr, "strata: --cache-size %s: expected a positive number of GiB\n", argv[i]);
+                free(params); free(allow);
+                return 2;
+            }
+            o.cache_size_gib = gib;
+        }
         else if (!strcmp(a, "--quiet")) o.quiet = 1;
         else if (a[0] == '-' ) {
             fprintf(stderr, "strata: unknown option '%s'%s\n", a, more ? "" : " (or missing value)");
@@ -143,7 +289,7 @@ int main(int argc, char **argv) {
     }
     o.params = params;
     o.allow_read = allow;
-    int rc = strata_host_run(&o);
+    int rc = watching ? watch(&o) : strata_host_run(&o);
     free(params); free(allow);
     return rc;
 }

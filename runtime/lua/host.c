@@ -467,6 +467,30 @@ typedef struct run_args {
     int rc;     /* run_recipe: the recipe's status */
 } run_args;
 
+/* The stage cache's folder for this run (absolute), or "" for none. */
+static char cache_root[PATH_MAX];
+
+/* --cache DIR (made absolute), or .strata-cache beside the output folder. */
+static void choose_cache_root(const strata_host_opts *o, const char *out_real) {
+    cache_root[0] = 0;
+    if (o->no_cache || o->params_only) return;
+    if (o->cache_dir && o->cache_dir[0]) {
+        if (o->cache_dir[0] == '/') snprintf(cache_root, sizeof cache_root, "%s", o->cache_dir);
+        else {
+            char cwd[PATH_MAX];
+            if (!getcwd(cwd, sizeof cwd)) return;
+            snprintf(cache_root, sizeof cache_root, "%s/%s", cwd, o->cache_dir);
+        }
+        size_t n = strlen(cache_root);
+        while (n > 1 && cache_root[n - 1] == '/') cache_root[--n] = 0;
+        return;
+    }
+    if (!out_real || !out_real[0]) return;
+    const char *slash = strrchr(out_real, '/');
+    if (!slash) return;
+    snprintf(cache_root, sizeof cache_root, "%.*s/.strata-cache", (int)(slash - out_real), out_real);
+}
+
 /* The Lua state's setup, in a protected call. */
 static int setup_state(lua_State *L) {
     run_args *a = lua_touserdata(L, 1);
@@ -477,6 +501,19 @@ static int setup_state(lua_State *L) {
     strata_lua_set_ctx(L, a->ctx);
     strata_lua_preload(L);
     strata_lua_set_sandbox(L, a->sb);
+    /* a recipe's parts are found beside it, not in the working folder:
+     * require "parts.rocks" is <recipe folder>/parts/rocks.lua (the sandbox's
+     * require does the same on its own) */
+    if (a->sb && a->sb->recipe_dir) {
+        if (lua_getglobal(L, "package") == LUA_TTABLE) {
+            lua_getfield(L, -1, "path");
+            lua_pushfstring(L, "%s/?.lua;%s/?/init.lua;%s", a->sb->recipe_dir, a->sb->recipe_dir,
+                            lua_isstring(L, -1) ? lua_tostring(L, -1) : "");
+            lua_setfield(L, -3, "path");
+            lua_pop(L, 1);
+        }
+        lua_pop(L, 1);
+    }
     if (o->sandbox) {
         strata_lua_push_sandbox_env(L);
         lua_pop(L, 1);
@@ -491,6 +528,14 @@ static int setup_state(lua_State *L) {
     lua_pushboolean(L, o->quiet); lua_setfield(L, -2, "quiet");
     lua_pushboolean(L, o->sandbox); lua_setfield(L, -2, "sandboxed");
     lua_pushinteger(L, strata_context_threads(a->ctx)); lua_setfield(L, -2, "threads");
+    if (cache_root[0]) { /* the stage cache (lua/strata/cache.lua, runtime/lua/l_cache.c) */
+        lua_pushstring(L, cache_root);
+        lua_pushvalue(L, -1);
+        lua_setfield(L, LUA_REGISTRYINDEX, "strata.cache_root");
+        lua_setfield(L, -2, "cache");
+        double gib = o->cache_size_gib > 0 ? o->cache_size_gib : 4.0;
+        lua_pushinteger(L, (lua_Integer)(gib * 1024 * 1024 * 1024)); lua_setfield(L, -2, "cache_cap");
+    }
     if (o->params_only) {
         lua_pushboolean(L, 1); lua_setfield(L, -2, "params_only");
         lua_newtable(L);
@@ -517,6 +562,10 @@ static int setup_state(lua_State *L) {
     }
     lua_setfield(L, -2, "overrides");
     lua_setfield(L, LUA_REGISTRYINDEX, "strata.run");
+    if (o->on_file) { /* the files `strata watch` watches (l_sandbox.c's track) */
+        lua_newtable(L);
+        lua_setfield(L, LUA_REGISTRYINDEX, "strata.reads_all");
+    }
     return 0;
 }
 
@@ -610,6 +659,7 @@ int strata_host_run(const strata_host_opts *o) {
         return ts == STRATA_ERR_INVALID ? 2 : 1; /* a refused --out is a wrong command line */
     }
     const char *staging = strata_staging_dir(tx);
+    choose_cache_root(o, strata_staging_out(tx));
     /* messages name the folder as the user gave it */
     const char *shown = o->out_dir ? o->out_dir : given;
     warn_paths wp = {staging, shown}; /* valid while tx is: until the commit or abort below */
@@ -702,6 +752,13 @@ int strata_host_run(const strata_host_opts *o) {
         if (rc != LUA_OK) {
             print_message("strata: ", msg, staging, shown);
             status = why || stop_signal || timed_out ? exit_status() : usage_failed ? 2 : 1;
+        }
+    }
+    if (L && o->on_file && lua_getfield(L, LUA_REGISTRYINDEX, "strata.reads_all") == LUA_TTABLE) {
+        /* no allocation: the strings are the table's own */
+        for (lua_Integer i = 1, n = (lua_Integer)lua_rawlen(L, -1); i <= n; i++) {
+            if (lua_rawgeti(L, -1, i) == LUA_TSTRING) o->on_file(o->on_file_user, lua_tostring(L, -1));
+            lua_pop(L, 1);
         }
     }
     if (L) lua_close(L); /* finalizers run: every object is released before files move */

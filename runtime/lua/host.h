@@ -17,6 +17,13 @@ typedef struct strata_host_opts {
     const char **allow_read;  /* --allow-read PATH: more places a sandboxed recipe may read */
     double timeout_seconds;   /* --timeout: > 0 stops the run after this long */
     int params_only;          /* `strata params`: list S.params's parameters, run no stage, write nothing */
+    int no_cache;             /* --no-cache: every stage runs, nothing is stored */
+    const char *cache_dir;    /* --cache DIR; NULL: .strata-cache beside the output folder */
+    double cache_size_gib;    /* --cache-size: > 0 caps the cache (least recently used entries go); 0: 4 GiB */
+    /* `strata watch`: called at the end of the run (also a failed one) with
+     * every file the run read: Lua parts, inputs, files a stage loaded */
+    void (*on_file)(void *user, const char *path);
+    void *on_file_user;
 } strata_host_opts;
 
 /* Runs the recipe; returns the process exit status (0 on success). Errors are
@@ -27,5 +34,10 @@ int strata_host_run(const strata_host_opts *o);
  * a Lua state with the embedded library, no recipe; runs strata.tools[tool]
  * with the arguments and returns its exit status. */
 int strata_host_tool(const char *tool, int argc, const char *const *argv);
+
+/* `strata cache clear`: removes every entry of the stage cache at root (a
+ * folder holding strata's CACHEDIR.TAG); returns the entries removed, or -1
+ * when root is not a stage cache. runtime/lua/l_cache.c. */
+int strata_cache_clear(const char *root, unsigned long long *bytes);
 
 #endif

@@ -407,6 +407,7 @@ int luaopen_strata_core(lua_State *L) {
     strata_lua_open_export(L);
     strata_lua_open_tiles(L);
     strata_lua_open_carve(L);
+    strata_lua_open_cache(L);
     lua_pushliteral(L, STRATA_VERSION);
     lua_setfield(L, -2, "version");
     /* C limits the registry's declarations quote (lua/strata/ops_*.lua) */

@@ -67,7 +67,24 @@ static int resolve(const char *path, char out[PATH_MAX]) {
     return 0;
 }
 
+/* The stage cache tracks what a stage reads and writes: while it runs,
+ * registry[key] is a list the paths are appended to (lua/strata/cache.lua). */
+static void append(lua_State *L, const char *key, const char *path) {
+    if (lua_getfield(L, LUA_REGISTRYINDEX, key) == LUA_TTABLE) {
+        lua_pushstring(L, path);
+        lua_rawseti(L, -2, (lua_Integer)lua_rawlen(L, -2) + 1);
+    }
+    lua_pop(L, 1);
+}
+/* `strata watch` re-runs when any file the run read changes: every read, and
+ * every Lua part required, goes on registry["strata.reads_all"] too. */
+static void track(lua_State *L, const char *key, const char *path) {
+    append(L, key, path);
+    if (strcmp(key, "strata.writes") != 0) append(L, "strata.reads_all", path);
+}
+
 void strata_lua_check_read(lua_State *L, const char *what, const char *path) {
+    track(L, "strata.reads", path);
     const strata_sandbox *sb = sandbox(L);
     if (!sb) return;
     char real[PATH_MAX];
@@ -85,6 +102,7 @@ void strata_lua_check_read(lua_State *L, const char *what, const char *path) {
 }
 
 void strata_lua_check_write(lua_State *L, const char *what, const char *path) {
+    track(L, "strata.writes", path);
     const strata_sandbox *sb = sandbox(L);
     if (!sb) return;
     char real[PATH_MAX];
@@ -188,6 +206,7 @@ static int text_searcher(lua_State *L) {
     lua_call(L, 2, 2);
     if (lua_isnil(L, -2)) return 1; /* the "no file" message */
     const char *file = lua_tostring(L, -2);
+    append(L, "strata.reads_all", file);
     if (luaL_loadfilex(L, file, "t") != LUA_OK)
         return luaL_error(L, "error loading module '%s' from file '%s':\n\t%s", name, file, lua_tostring(L, -1));
     lua_pushstring(L, file);
@@ -311,6 +330,7 @@ static int sandbox_require(lua_State *L) {
     luaL_addstring(&b, ".lua");
     luaL_pushresult(&b);
     const char *file = lua_tostring(L, -1);
+    append(L, "strata.reads_all", file);
     struct stat st;
     if (stat(file, &st) != 0)
         return strata_lua_error(L, "require '%s': sandbox: no module '%s' under the recipe's folder (only the strata "

@@ -113,6 +113,7 @@ void strata_lua_open_scatter(lua_State *L); /* l_scatter.c: rule-based scatterin
 void strata_lua_open_export(lua_State *L);  /* l_export.c: engine exports (instances, T3D, glTF instancing, USD) */
 void strata_lua_open_tiles(lua_State *L);   /* l_tiles.c: cutting a level into tiles */
 void strata_lua_open_carve(lua_State *L);   /* l_carve.c: regional carving (S.carve) */
+void strata_lua_open_cache(lua_State *L);   /* l_cache.c: the stage cache's packing, hashing and files */
 
 /* ---- what a recipe may load and touch (l_sandbox.c) ---- */
 typedef struct strata_sandbox {
