@@ -85,11 +85,20 @@ local function parse_value(default, text, key, origin)
   usage_error(string.format("parameter '%s' cannot be set from the command line (its default is a %s)", key, kind))
 end
 
--- A read-only view that names unknown keys instead of returning nil.
+local cache = require "strata.cache"
+
+-- A read-only view that names unknown keys instead of returning nil. While a
+-- stage runs, every value read through it is told to the stage cache (the
+-- stage's key then holds the parameters it read, and only those).
 local function freeze(t, prefix)
   local view = {}
   for k, v in pairs(t) do
     if type(v) == "table" then t[k] = freeze(v, prefix .. k .. ".") end
+  end
+  cache.param_view(view, prefix)
+  local function told(k, v)
+    if type(v) ~= "table" and cache.tracking() then cache.param_read(prefix .. tostring(k), v) end
+    return v
   end
   return setmetatable(view, {
     __index = function(_, k)
@@ -99,13 +108,22 @@ local function freeze(t, prefix)
         core.error(string.format("unknown parameter '%s%s'%s (known: %s)", prefix, tostring(k),
           did_you_mean(prefix .. tostring(k), known), table.concat(known, ", ")))
       end
-      return v
+      return told(k, v)
     end,
     __newindex = function(_, k)
       core.error(string.format("parameter '%s%s' is read-only: change it with -p", prefix, tostring(k)))
     end,
-    __pairs = function() return next, t, nil end,
-    __len = function() return #t end,
+    __pairs = function()
+      return function(_, k)
+        local nk, nv = next(t, k)
+        if nk ~= nil then told(nk, nv) end
+        return nk, nv
+      end, t, nil
+    end,
+    __len = function()
+      if cache.tracking() then for i = 1, #t do told(i, t[i]) end end
+      return #t
+    end,
   })
 end
 
@@ -195,10 +213,23 @@ function S._list_params(defaults, values)
 end
 
 -- ---------------------------------------------------------------------------
--- stages: a named step of the recipe. For now a stage runs when declared and
--- reports its time; caching by content key comes with the stage cache.
+-- stages: a named step of the recipe, run through the stage cache
+-- (lua/strata/cache.lua) unless the run has none (--no-cache)
 -- ---------------------------------------------------------------------------
+-- a parameter's current value by its path ("detail.rock", "list.2")
+local function param_value(path)
+  local v = declared
+  for part in path:gmatch("[^.]+") do
+    if type(v) ~= "table" then return nil end
+    v = v[math.tointeger(tonumber(part)) or part]
+  end
+  return v
+end
+
+local replay_effect -- set with the previews below
+
 local stage_names = {}
+local stage_depth = 0
 function S.stage(name, inputs, fn)
   if run.params_only then -- `strata params`: the recipe declared none before its first stage
     io.stdout:write(string.format("%s declares no parameters (S.params) before its first stage\n", run.recipe))
@@ -209,9 +240,20 @@ function S.stage(name, inputs, fn)
   if type(fn) ~= "function" then core.error("S.stage '" .. name .. "': the last argument must be a function") end
   if stage_names[name] then core.error("S.stage: a stage named '" .. name .. "' already exists") end
   stage_names[name] = true
-  local t0 = core.now()
-  local results = table.pack(fn(table.unpack(inputs, 1, inputs.n or #inputs)))
-  S.log("stage %-10s %.3f s", name, core.now() - t0)
+  if type(inputs) ~= "table" then core.error("S.stage '" .. name .. "': the inputs must be a list") end
+  local results, took
+  if cache.enabled and stage_depth == 0 then
+    -- a stage inside a stage is part of its enclosing stage's work
+    stage_depth = stage_depth + 1
+    local _ <close> = setmetatable({}, { __close = function() stage_depth = stage_depth - 1 end })
+    results, took = cache.stage(name, inputs, fn, replay_effect, param_value, S.log)
+  else
+    local t0 = core.now()
+    results = table.pack(fn(table.unpack(inputs, 1, inputs.n or #inputs)))
+    took = core.now() - t0
+  end
+  if took == "cached" then S.log("stage %-10s cached", name)
+  else S.log("stage %-10s %.3f s", name, took) end
   return table.unpack(results, 1, results.n)
 end
 
@@ -237,8 +279,15 @@ end
 -- true when the recipe runs in the sandbox (--sandbox): a library can tell
 -- what it may do (no io, os or debug; files only through strata)
 S.sandboxed = run.sandboxed and true or false
--- true when the run renders previews (--preview): skip work only views need
-S.previewing = run.preview and true or false
+-- true when the run renders previews (--preview): skip work only views need.
+-- Served through S's metatable, so a stage that reads it depends on it (its
+-- cache entries are per --preview or not) and a stage that does not, not.
+setmetatable(S, { __index = function(_, k)
+  if k == "previewing" then
+    if cache.tracking() then cache.param_read("@previewing", run.preview and true or false) end
+    return run.preview and true or false
+  end
+end })
 
 -- Previews: S.preview and S.view check their arguments when called (a typo
 -- fails on every run, not only with --preview) and keep what they will render
@@ -299,11 +348,14 @@ end
 
 local preview_meshes, preview_opts = {}, nil
 preview_op.lua = function(...)
+  if cache.tracking() then cache.param_read("@previewing", run.preview and true or false) end
   local meshes, opts = preview_args(preview_op, "S.preview", ...)
   if #meshes == 0 then core.error("S.preview: no mesh to render") end
   if run.preview then
-    for _, m in ipairs(keep(meshes)) do preview_meshes[#preview_meshes + 1] = m end
+    local kept = keep(meshes)
+    for _, m in ipairs(kept) do preview_meshes[#preview_meshes + 1] = m end
     preview_opts = opts
+    if cache.tracking() then cache.effect { kind = "preview", meshes = kept, opts = opts } end
   end
 end
 
@@ -322,6 +374,7 @@ needs in `if S.previewing then ... end`.]],
   example = 'S.view("arch", level:crop { min = { -20, -20 }, max = { 20, 20 } }, { elevation = 10 })',
 }
 view_op.lua = function(name, ...)
+  if cache.tracking() then cache.param_read("@previewing", run.preview and true or false) end
   if type(name) ~= "string" or not name:match("^[%w_%-]+$") then
     core.error("S.view: the first argument is the image's name (letters, digits, _ and -), got " .. tostring(name))
   end
@@ -330,7 +383,22 @@ view_op.lua = function(name, ...)
   view_names[name] = true
   local meshes, opts = preview_args(view_op, "S.view '" .. name .. "'", ...)
   if #meshes == 0 then core.error("S.view '" .. name .. "': no mesh to render") end
-  if run.preview then views[#views + 1] = { name = name, meshes = keep(meshes), opts = opts } end
+  if run.preview then
+    views[#views + 1] = { name = name, meshes = keep(meshes), opts = opts }
+    if cache.tracking() then cache.effect { kind = "view", name = name, meshes = views[#views].meshes, opts = opts } end
+  end
+end
+
+-- a preview or view a cached stage asked for, issued again on a hit
+replay_effect = function(e)
+  if e.kind == "preview" then
+    for _, m in ipairs(e.meshes) do preview_meshes[#preview_meshes + 1] = m end
+    preview_opts = e.opts
+  elseif e.kind == "view" then
+    if view_names[e.name] then core.error("S.view: a view named '" .. e.name .. "' already exists") end
+    view_names[e.name] = true
+    views[#views + 1] = { name = e.name, meshes = e.meshes, opts = e.opts }
+  end
 end
 
 function S._finish()
