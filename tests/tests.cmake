@@ -13,12 +13,13 @@ foreach(src ${STRATA_C_TESTS})
   add_test(NAME c.${name} COMMAND ${name})
 endforeach()
 
-# Lua tests: every tests/lua/test_*.lua runs under the strata binary.
+# Lua tests: every tests/lua/test_*.lua runs under the strata binary (without
+# the stage cache: a unit test computes what it checks; test_cache.sh tests it).
 file(GLOB STRATA_LUA_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/lua/test_*.lua)
 foreach(src ${STRATA_LUA_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_test(NAME lua.${name}
-           COMMAND strata run ${src} --out ${CMAKE_BINARY_DIR}/test-tmp/lua/${name}
+           COMMAND strata run ${src} --no-cache --out ${CMAKE_BINARY_DIR}/test-tmp/lua/${name}
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 endforeach()
 

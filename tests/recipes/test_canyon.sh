@@ -44,10 +44,10 @@ fi
 
 # determinism: same seed, 1 and 2 threads, twice
 small=(-p size=80 -p cells=40 -p voxel=1 --preview --quiet)
-"$bin" run recipes/canyon.lua --out "$tmp/t1" -p seed=3 --threads 1 "${small[@]}"
-"$bin" run recipes/canyon.lua --out "$tmp/t2" -p seed=3 --threads 2 "${small[@]}"
-"$bin" run recipes/canyon.lua --out "$tmp/t2b" -p seed=3 --threads 2 "${small[@]}"
-"$bin" run recipes/canyon.lua --out "$tmp/s4" -p seed=4 --threads 2 "${small[@]}"
+"$bin" run recipes/canyon.lua --no-cache --out "$tmp/t1" -p seed=3 --threads 1 "${small[@]}"
+"$bin" run recipes/canyon.lua --no-cache --out "$tmp/t2" -p seed=3 --threads 2 "${small[@]}"
+"$bin" run recipes/canyon.lua --no-cache --out "$tmp/t2b" -p seed=3 --threads 2 "${small[@]}"
+"$bin" run recipes/canyon.lua --no-cache --out "$tmp/s4" -p seed=4 --threads 2 "${small[@]}"
 for f in terrain.glb terrain.obj instances.ply scatter.json scatter_ue5.t3d level.usda tiles/tiles.json preview.png; do
   check "$f identical for --threads 1 and 2" cmp -s "$tmp/t1/$f" "$tmp/t2/$f"
   check "$f identical run to run" cmp -s "$tmp/t2/$f" "$tmp/t2b/$f"

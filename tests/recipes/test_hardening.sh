@@ -41,7 +41,7 @@ expect_fail "--timeout" "spin.lua:3: stopped: the --timeout of 0.5 s passed" -- 
 check "--timeout exits 124, got $rc" test "$rc" -eq 124
 expect_fail "--timeout 0" "--timeout 0: expected a positive number of seconds" -- "$bin" run "$tmp/spin.lua" --timeout 0
 # a timeout inside a long C call lands too (the volume stage polls the stop flag)
-"$bin" run recipes/canyon.lua --timeout 2 --quiet --out "$tmp/canyon" 2>"$tmp/canyon.err"; rc=$?
+"$bin" run recipes/canyon.lua --no-cache --timeout 2 --quiet --out "$tmp/canyon" 2>"$tmp/canyon.err"; rc=$?
 check "canyon under --timeout 2: exit 124, got $rc" test "$rc" -eq 124
 check "canyon under --timeout 2: no outputs" test ! -e "$tmp/canyon"
 finish

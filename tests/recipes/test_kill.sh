@@ -20,18 +20,18 @@ g:save(S.out "c.ply")
 g:save(S.out "sub/d.obj")
 EOF
 snapshot() { (cd "$1" && find . -type f ! -name '.strata-outputs' | sort | xargs sha256sum); }
-"$bin" run "$tmp/multi.lua" --quiet --out "$tmp/refA" -p tag=1 || bad "reference A"
-"$bin" run "$tmp/multi.lua" --quiet --out "$tmp/refB" -p tag=2 || bad "reference B"
+"$bin" run "$tmp/multi.lua" --no-cache --quiet --out "$tmp/refA" -p tag=1 || bad "reference A"
+"$bin" run "$tmp/multi.lua" --no-cache --quiet --out "$tmp/refB" -p tag=2 || bad "reference B"
 refA=$(snapshot "$tmp/refA"); refB=$(snapshot "$tmp/refB")
 check "the two runs differ" test "$refA" != "$refB"
-t0=$(date +%s%N); "$bin" run "$tmp/multi.lua" --quiet --out "$tmp/o" -p tag=1; t1=$(date +%s%N)
+t0=$(date +%s%N); "$bin" run "$tmp/multi.lua" --no-cache --quiet --out "$tmp/o" -p tag=1; t1=$(date +%s%N)
 run_ms=$(( (t1 - t0) / 1000000 ))
 
 mixed=0; old=0; new=0
 RANDOM=7
 for i in $(seq 1 24); do
   tag=$(( i % 2 + 1 ))
-  "$bin" run "$tmp/multi.lua" --quiet --out "$tmp/o" -p tag=$tag 2>/dev/null &
+  "$bin" run "$tmp/multi.lua" --no-cache --quiet --out "$tmp/o" -p tag=$tag 2>/dev/null &
   pid=$!
   # a moment anywhere in the run, the commit at its end included
   delay_ms=$(( RANDOM % (run_ms + 40) ))
@@ -47,7 +47,7 @@ done
 echo "kill test: 24 kills over a ${run_ms} ms run: $old left the old set, $new the new set, $mixed a mix"
 check "no kill left a mix of old and new outputs" test "$mixed" -eq 0
 # a kill leaves at most a staging folder beside the outputs; the next run removes it
-"$bin" run "$tmp/multi.lua" --quiet --out "$tmp/o" -p tag=1
+"$bin" run "$tmp/multi.lua" --no-cache --quiet --out "$tmp/o" -p tag=1
 check "the next run completes" test "$(snapshot "$tmp/o")" = "$refA"
 check "no staging or old folders left" test -z "$(ls -A "$tmp" | grep -e '^\.o\.')"
 check "no temporary files left" test -z "$(find "$tmp/o" -name '*.tmp.*')"

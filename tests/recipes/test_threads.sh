@@ -38,8 +38,8 @@ check "same file for 1 and 256" cmp -s "$tmp/one/g.obj" "$tmp/max/g.obj"
 # 7 threads (more than most test machines have cores: the pool raises TBB's
 # worker limit for it) give the same files as 1
 small=(-p size=80 -p cells=40 -p voxel=1 --quiet)
-"$bin" run recipes/canyon.lua --out "$tmp/t1" -p seed=5 --threads 1 "${small[@]}"
-"$bin" run recipes/canyon.lua --out "$tmp/t7" -p seed=5 --threads 7 "${small[@]}" 2>"$tmp/t7.err"
+"$bin" run recipes/canyon.lua --no-cache --out "$tmp/t1" -p seed=5 --threads 1 "${small[@]}"
+"$bin" run recipes/canyon.lua --no-cache --out "$tmp/t7" -p seed=5 --threads 7 "${small[@]}" 2>"$tmp/t7.err"
 for f in terrain.glb terrain.obj; do
   check "$f identical for --threads 1 and 7" cmp -s "$tmp/t1/$f" "$tmp/t7/$f"
 done
