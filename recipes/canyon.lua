@@ -93,67 +93,13 @@ for _, k in ipairs { "trees", "tree_radius", "shrubs", "shrub_radius", "grass", 
   end
 end
 
-local layout = S.stage("layout", function()
-  -- the terrain reaches a few metres past the level on every side and is
-  -- cropped after meshing, so the level's border is plain ground, not the rim
-  -- where the extrusion's walls meet the top (noise is keyed by world position:
-  -- the level itself is the same as without the margin)
-  local cell = P.size / P.cells
-  local margin = math.ceil(4 / cell)
-  local terrain = S.grid { size = { P.size + 2 * margin * cell, P.size + 2 * margin * cell },
-                           cells = { P.cells + 2 * margin, P.cells + 2 * margin } }
-    :displace_noise { kind = "fbm", amplitude = P.terrain.amplitude, frequency = P.terrain.frequency,
-                      octaves = P.terrain.octaves, seed = P.seed }
+-- the parts (recipes/canyon/): other people's files, each re-running only the
+-- stages that use it when it changes (the stage cache)
+local layout_part = require "canyon.layout"
+local rocks = require "canyon.rocks"
+local vegetation = require "canyon.vegetation"
 
-  -- the track: a designer's few control points, smoothed, draped onto the
-  -- terrain 6 m down, then one stretch lifted above the ground
-  local track = S.curve { {-95, 0, -70}, {-55, 0, -20}, {-10, 0, -35}, {25, 0, 5}, {15, 0, 45}, {60, 0, 70}, {95, 0, 60} }
-    :set("width", S.array { 1, 1, 1.4, 1, 1, 1.2, 1 })     -- the path widens in places (report 3.1.2)
-    :smooth { segments = 12 }:resample { spacing = 2 }
-    :project(terrain, { offset = -P.track.depth })
-  local n = #track
-  local lift = (track:attr "P"):map(function(i, x, y, z)
-    -- a smooth bump over 62%..82% of the track: the embankment
-    local t = (i - 1) / (n - 1)
-    local s = math.max(0, 1 - math.abs(t - 0.72) / 0.1)
-    s = s * s * (3 - 2 * s)
-    return x, y + s * (P.track.depth + P.track.embankment), z
-  end)
-  track = track:set("P", lift)
-  local track_surface = track:sweep(S.profile.u { width = P.track.width, bank_height = P.track.bank, bank_width = 4 })
-
-  -- the plateau: a path at a fixed height, not projected (report 3.1.1)
-  local plateau = S.curve { {-80, P.plateau.height, 40}, {-60, P.plateau.height, 70}, {-30, P.plateau.height, 80} }
-    :smooth { segments = 12 }:resample { spacing = 2 }
-    :sweep(S.profile.flat { width = P.plateau.width, segments = 4 })
-
-  -- subtraction and addition solids for the volume stage (report 3.3)
-  -- the tunnel runs under the embankment, across the track: at the level the
-  -- ground had before the embankment raised it, so its ends open out where the
-  -- terrain is back to its own height
-  local peak = math.floor(0.72 * (n - 1)) + 1
-  local px, py, pz = track:point(peak)
-  local qx, _, qz = track:point(peak + 1)
-  local dx, dz = qx - px, qz - pz
-  local len = math.sqrt(dx * dx + dz * dz)
-  local sx, sz = -dz / len, dx / len                -- across the track
-  local ground_y = py - P.track.embankment
-  local tunnel_points = {}
-  for k, s in ipairs { -32, -16, 0, 16, 32 } do tunnel_points[k] = { px + sx * s, ground_y, pz + sz * s } end
-  local tunnel_line = S.curve(tunnel_points):resample { spacing = 1 }
-  local tunnel = tunnel_line:sweep(S.profile.circle { radius = P.tunnel_radius, segments = 24 }, { caps = true })
-  -- the tunnel's floor: a flat path through it, P.tunnel_floor metres below its
-  -- centre, that the carving keeps (the report's "no smooth terrain on the
-  -- bottom of tunnels", fixed); a little longer than the tube
-  local floor_points = {}
-  for k, s in ipairs { -36, 0, 36 } do floor_points[k] = { px + sx * s, ground_y - P.tunnel_floor, pz + sz * s } end
-  local floor = S.curve(floor_points):resample { spacing = 1 }
-    :sweep(S.profile.flat { width = 3 * P.tunnel_radius, segments = 6 })
-  local arch = S.curve { {-40, 0, -5}, {-40, 0, 5} }:resample { spacing = 1 }
-    :project(terrain, { offset = -3 })
-    :sweep(S.profile.arch { width = 22, height = 12, thickness = 3, segments = 24 }, { caps = true })
-  return { terrain = terrain, targets = { track_surface, plateau }, subtract = { tunnel }, add = { arch }, floor = floor }
-end)
+local layout = S.stage("layout", function() return layout_part.build(P) end)
 
 local stamped = S.stage("stamp", { layout }, function(l)
   local ground, report = S.stamp(l.terrain, l.targets, { blend = P.blend })
@@ -192,41 +138,7 @@ end)
 -- them to the dense one (float point attributes are interpolated); face
 -- sources and groups are inherited by every child face.
 local detailed = S.stage("detail", { layout, stamped, even }, function(l, ground, g)
-  -- UVs per source (report 5.3), on the even surface where the projection is
-  -- smooth and the relaxation converges in a few hundred cheap steps; the
-  -- subdivision carries them (face-varying: seams stay split) to the dense
-  -- surface. The terrain from above, the tunnel and the arch from their shells.
-  local sources = { { "terrain", ground, mode = "top" }, { "tunnel", l.subtract, mode = "shell" },
-                    { "arch", l.add, mode = "shell" } }
-  local relax
-  g, relax = g:project_uvs(sources, { scale = P.uv.scale })
-    :smooth_uvs { conformal = P.uv.conformal, conformal_iterations = P.uv.even_steps, iterations = 0 }
-  S.log("uv: %d charts, conformal map in %d steps", relax.charts, relax.cg_iterations)
-  -- 0 on a path, easing to 1 over P.detail.clear metres from it (3D distance,
-  -- so the tunnel under the embankment is rock, not path)
-  local m = g:distance_to(l.targets[1], { blend = P.detail.clear, mode = "3d", name = "track_mask" })
-             :distance_to(l.targets[2], { blend = P.detail.clear, mode = "3d", name = "plateau_mask" })
-             :distance_to(l.floor, { blend = 1.5, mode = "3d", name = "floor_mask" })
-             :distance_to(l.targets[1], { blend = 10, mode = "3d", name = "near_track" })
-  local dense = P.detail.levels > 0 and m:subdivide { levels = P.detail.levels, scheme = "loop", smooth_uv = P.uv.smooth_subdivision } or m
-  -- more rock where the ground is steep: 0.3 of it on flat ground, all of it
-  -- on walls, ceilings and the arch's underside
-  local steep = (1 - dense:attr("N"):component(2):abs()):remap(0.15, 0.6, 0.3, 1)
-  -- the tunnel's floor is a path too: clean, with the rock fading in up its walls
-  local mask = dense:attr "track_mask" * dense:attr "plateau_mask" * dense:attr "floor_mask" * steep
-  local rock, d = dense:displace { mask = mask, layers = {
-    -- blobby rock: warped cellular lumps pushed out (report 4.3 "perturbed Worley")
-    { noise = { type = "worley", feature = "f1", frequency = 0.25, seed = P.seed, fractal = "fbm", octaves = 3,
-                warp = { noise = { type = "simplex", frequency = 0.1, seed = P.seed + 1 }, amplitude = 1.5 } },
-      amplitude = P.detail.rock, offset = -0.5 * P.detail.rock },
-    -- sediment layers: a higher frequency in Y gives horizontal bands
-    { noise = { type = "perlin", frequency = { 0.08, 0.9, 0.08 }, seed = P.seed + 2 }, amplitude = 0.3 * P.detail.rock },
-    -- cracks: ridged cellular veins pushed in
-    { noise = { type = "veins", frequency = 0.15, seed = P.seed + 3, width = 0.06 }, amplitude = 0.4 * P.detail.rock,
-      invert = true },
-  } }
-  S.log("detail: %s, displacement %.2f to %.2f m", tostring(rock), d.min, d.max)
-  return rock
+  return rocks.detail(P, l, ground, g)
 end)
 
 -- the game mesh (report chapter 5): the dense UVs smoothed over the rock,
@@ -327,53 +239,10 @@ local coloured = S.stage("colour", { game }, function(gm)
   return g
 end)
 
--- the asset table (report chapter 7): how each asset sits on the surface and
--- what it is in an engine; every export and the preview's proxies read it.
--- Trees and bushes are modelled Y-up, ivy as a wall prop Z-up; rocks sink a
--- little into the ground.
-local ASSETS = {
-  Pine = { up = "+Y", unreal = "/Game/Canyon/Trees/SM_Pine.SM_Pine", udk = "Canyon.Trees.SM_Pine",
-           proxy = { shape = "cone", size = { 3.5, 9 }, colour = "#1f3d1c" } },
-  Fir = { up = "+Y", unreal = "/Game/Canyon/Trees/SM_Fir.SM_Fir", udk = "Canyon.Trees.SM_Fir",
-          proxy = { shape = "cone", size = { 3, 11 }, colour = "#274a26" } },
-  Bush = { up = "+Y", unreal = "/Game/Canyon/Shrubs/SM_Bush.SM_Bush", udk = "Canyon.Shrubs.SM_Bush",
-           proxy = { shape = "sphere", size = { 1.6, 1.2 }, colour = "#4d6b2a" } },
-  Grass = { up = "+Y", unreal = "/Game/Canyon/Grass/SM_Grass.SM_Grass", udk = "Canyon.Grass.SM_Grass",
-            proxy = { shape = "cone", size = { 0.25, 0.5 }, colour = "#7a9a3e" } },
-  Flowers = { up = "+Y", unreal = "/Game/Canyon/Grass/SM_Flowers.SM_Flowers", udk = "Canyon.Grass.SM_Flowers",
-              proxy = { shape = "cone", size = { 0.25, 0.4 }, colour = "#c9b23a" } },
-  Boulder = { up = "+Y", pivot = -0.2, scale = { 0.8, 1.2 }, unreal = "/Game/Canyon/Rocks/SM_Boulder.SM_Boulder",
-              udk = "Canyon.Rocks.SM_Boulder", proxy = { shape = "box", size = { 1.2, 0.9 }, colour = "#6e675e" } },
-  Stone = { up = "+Y", pivot = -0.08, unreal = "/Game/Canyon/Rocks/SM_Stone.SM_Stone", udk = "Canyon.Rocks.SM_Stone",
-            proxy = { shape = "box", size = { 0.5, 0.35 }, colour = "#7d766c" } },
-  Ivy = { up = "+Z", unreal = "/Game/Canyon/Props/SM_Ivy.SM_Ivy", udk = "Canyon.Props.SM_Ivy",
-          proxy = { shape = "sphere", size = { 0.8, 0.8 }, colour = "#35541f" } },
-}
+-- the asset table and the vegetation's rules: recipes/canyon/vegetation.lua
+local ASSETS = vegetation.ASSETS
 
--- vegetation and props (report chapter 6.2): the biggest take the best
--- places and push the smaller away; rocks in crevices, ivy only on walls
-local scattered = S.stage("scatter", { coloured }, function(g)
-  local V = P.vegetation
-  local inst, r = S.scatter(g, {
-    { name = "trees", asset = { { "Pine", 3 }, { "Fir", 2 } }, mask = "tree_mask", ramp = { { 0.2, 0 }, { 0.6, 1 } },
-      density = V.trees, radius = V.tree_radius, priority = 5, align = "world", scale = { 0.8, 1.3 } },
-    { name = "rocks", asset = { { "Boulder", 1 }, { "Stone", 3 } }, mask = "rock_mask", density = V.rocks,
-      radius = V.rock_radius, priority = 4, align = "normal", scale = { 0.5, 1.6 }, avoid = { trees = 2 } },
-    { name = "shrubs", asset = "Bush", mask = "shrub_mask", ramp = { { 0.1, 0 }, { 0.5, 1 } }, density = V.shrubs,
-      radius = V.shrub_radius, priority = 3, align = 0.3, scale = { 0.6, 1.2 }, avoid = { trees = 3, rocks = 1.2 } },
-    { name = "ivy", asset = "Ivy", mask = "ivy_mask", density = V.ivy, radius = V.ivy_radius, priority = 2,
-      align = "normal", scale = { 0.7, 1.3 }, avoid = { rocks = 0.8 } },
-    { name = "grass", asset = { { "Grass", 4 }, { "Flowers", 1 } }, mask = "grass_mask", density = V.grass,
-      radius = V.grass_radius, priority = 1, align = 0.6, scale = { 0.7, 1.2 },
-      avoid = { trees = 1.5, shrubs = 1, rocks = 0.7 } },
-  }, { seed = V.seed, keep = { "group:tunnel", "group:arch", "sky" } })
-  for _, name in ipairs(r.order) do
-    local s = r.rules[name]
-    S.log("scatter %-6s %6d placed of %6d candidates (%.0f expected; %d too close, %d avoided)", name, s.placed,
-          s.candidates, s.expected, s.removed_radius, s.removed_avoid)
-  end
-  return inst
-end)
+local scattered = S.stage("scatter", { coloured }, function(g) return vegetation.scatter(P, g) end)
 
 S.stage("export", { layout, game, coloured, scattered }, function(l, gm, g, inst)
   if not (P.tile > 0) then S.error("parameter tile must be a number of metres > 0, got " .. tostring(P.tile)) end

@@ -10,6 +10,15 @@ rm -rf "$tmp"; mkdir -p "$tmp"
 check "default run" bash -c "'$bin' run recipes/canyon.lua --out '$tmp/default' --preview > '$tmp/default.log' 2>&1"
 for f in terrain.glb terrain.obj instances.ply scatter.json scatter_udk.t3d scatter_ue5.t3d level.usda tiles/tiles.json preview.png closeup_arch.png closeup_canyon.png vegetation.png; do check "default writes $f" test -s "$tmp/default/$f"; done
 check "no staging folder left" bash -c "! ls -a '$tmp/default' | grep -q staging"
+# the stage cache (issue 15): a second run recomputes nothing and writes the
+# same bytes (previews included); one vegetation parameter recomputes only
+# the scatter and the export
+check "warm run" bash -c "'$bin' run recipes/canyon.lua --out '$tmp/warm' --preview > '$tmp/warm.log' 2>&1"
+check "warm run: every stage cached" test "$(grep -c 'stage .* cached' "$tmp/warm.log")" -eq 9
+check "warm run: the cold run's bytes" diff -r -x .strata-outputs "$tmp/default" "$tmp/warm"
+check "vegetation parameter run" bash -c "'$bin' run recipes/canyon.lua --out '$tmp/veg' -p vegetation.trees=0.02 > '$tmp/veg.log' 2>&1"
+check "a vegetation parameter recomputes only scatter and export" \
+  test "$(grep -E 'stage [a-z]+ +[0-9.]+ s' "$tmp/veg.log" | awk '{print $3}' | tr '\n' ' ')" = "scatter export "
 # the level is one surface: the extrusion's walls and bottom are gone (open edges
 # only along the level's border), no NaN
 check "glb surface, no NaN" "$bin" run tests/recipes/check_mesh.lua --quiet --out "$tmp/chk" -p path="$tmp/default/terrain.glb" -p min_triangles=10000 -p closed=false
