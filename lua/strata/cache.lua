@@ -412,6 +412,9 @@ function M.stage(name, inputs, fn, replay, param_value, log)
         local ok, e, err = pcall(decode_entry, s or "")
         if ok and e then
           core._cache_touch(path)
+          -- the files the stage read are still this run's inputs (strata watch)
+          local all = debug.getregistry()["strata.reads_all"]
+          if all then for f in deps:gmatch("f\t([^\t]*)\t") do all[#all + 1] = f end end
           for _, f in ipairs(e.files) do core._staged_write(run.staging .. "/" .. f[1], f[2]) end
           for _, eff in ipairs(e.effects) do replay(eff) end
           local results = e.results
