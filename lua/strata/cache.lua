@@ -35,7 +35,7 @@ local run = core.run()
 local root = run.cache
 M.enabled = root ~= nil and debug ~= nil
 
-local MAGIC, VERSION = "SSTG", 2
+local MAGIC, VERSION = "SSTG", 3
 
 -- ---------------------------------------------------------------------------
 -- tracking: a stack of the stages running now (the innermost is the cached one)
@@ -354,9 +354,15 @@ local function encode_entry(deps, results, rec, why)
   end
   table.sort(files, function(a, b) return a[1] < b[1] end)
   out[#out + 1] = string.pack("<I4", #files)
-  for _, f in ipairs(files) do out[#out + 1] = string.pack("<s4s4", f[1], f[2]) end
-  local body = table.concat(out)
-  return table.concat { MAGIC, string.pack("<I4s4", VERSION, deps), core._hash(deps, body), body }
+  for _, f in ipairs(files) do
+    out[#out + 1] = string.pack("<s4I8", f[1], #f[2])
+    out[#out + 1] = f[2]
+  end
+  -- the parts as they are: hashed and written one after another, never joined
+  local hashed = { deps }
+  for i = 1, #out do hashed[i + 1] = out[i] end
+  table.insert(out, 1, MAGIC .. string.pack("<I4s4", VERSION, deps) .. core._hash(hashed))
+  return out
 end
 
 -- the entry's deps text, or nil for a file that is not an entry
@@ -381,9 +387,10 @@ local function decode_entry(s)
   n, pos = string.unpack("<I4", s, pos)
   local files = {}
   for i = 1, n do
-    local rel, bytes
-    rel, bytes, pos = string.unpack("<s4s4", s, pos)
-    files[i] = { rel, bytes }
+    local rel, len
+    rel, len, pos = string.unpack("<s4I8", s, pos)
+    files[i] = { rel, pos, len } -- written from the entry in place
+    pos = pos + len
   end
   if pos ~= #s + 1 then return nil, "it has trailing bytes" end
   return { results = results, effects = effects, files = files }
@@ -396,6 +403,7 @@ end
 -- (with n) and "cached" or the seconds it took. `replay(effect)` re-issues a
 -- recorded preview; `param_value(path)` reads a parameter's current value.
 function M.stage(name, inputs, fn, replay, param_value, log)
+  local t_start = core.now()
   if not library then mark_library() end
   local why = {}
   local pre_text = table.concat({ "strata stage", runtime_id(), name, key_text(fn, why), key_text(inputs, why) }, "\0")
@@ -415,11 +423,11 @@ function M.stage(name, inputs, fn, replay, param_value, log)
           -- the files the stage read are still this run's inputs (strata watch)
           local all = debug.getregistry()["strata.reads_all"]
           if all then for f in deps:gmatch("f\t([^\t]*)\t") do all[#all + 1] = f end end
-          for _, f in ipairs(e.files) do core._staged_write(run.staging .. "/" .. f[1], f[2]) end
+          for _, f in ipairs(e.files) do core._staged_write(run.staging .. "/" .. f[1], s, f[2], f[3]) end
           for _, eff in ipairs(e.effects) do replay(eff) end
           local results = e.results
           mark_produced(results, file, {}, "")
-          return results, "cached"
+          return results, "cached", core.now() - t_start
         end
         core._cache_remove(path)
         log("stage %s: a damaged cache entry was removed (%s); recomputing", name, ok and err or tostring(e))

@@ -241,18 +241,18 @@ function S.stage(name, inputs, fn)
   if stage_names[name] then core.error("S.stage: a stage named '" .. name .. "' already exists") end
   stage_names[name] = true
   if type(inputs) ~= "table" then core.error("S.stage '" .. name .. "': the inputs must be a list") end
-  local results, took
+  local results, took, load_s
   if cache.enabled and stage_depth == 0 then
     -- a stage inside a stage is part of its enclosing stage's work
     stage_depth = stage_depth + 1
     local _ <close> = setmetatable({}, { __close = function() stage_depth = stage_depth - 1 end })
-    results, took = cache.stage(name, inputs, fn, replay_effect, param_value, S.log)
+    results, took, load_s = cache.stage(name, inputs, fn, replay_effect, param_value, S.log)
   else
     local t0 = core.now()
     results = table.pack(fn(table.unpack(inputs, 1, inputs.n or #inputs)))
     took = core.now() - t0
   end
-  if took == "cached" then S.log("stage %-10s cached", name)
+  if took == "cached" then S.log("stage %-10s cached (%.3f s to load)", name, load_s)
   else S.log("stage %-10s %.3f s", name, took) end
   return table.unpack(results, 1, results.n)
 end

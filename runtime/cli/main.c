@@ -198,8 +198,17 @@ static int watch(strata_host_opts *o) {
     }
 }
 
+/* The commands that do geometry (run, watch, a bare recipe) are worth the
+ * restart's 0.1 s; help, doc, stubs, params, cache and --version are not. */
+static int heavy_command(int argc, char **argv) {
+    static const char *const light[] = {"help", "stubs", "doc", "params", "cache", "--version", "--help", "-h", NULL};
+    for (int i = 0; argc >= 2 && light[i]; i++)
+        if (!strcmp(argv[1], light[i])) return 0;
+    return 1;
+}
+
 int main(int argc, char **argv) {
-    restart_with_huge_pages(argv);
+    if (heavy_command(argc, argv)) restart_with_huge_pages(argv);
     strata_host_opts o = {0};
     o.recipe = "recipes/canyon.lua";
     const char **params = calloc((size_t)argc + 1, sizeof *params);

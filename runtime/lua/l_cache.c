@@ -210,14 +210,26 @@ static void push_hash128(lua_State *L, const strata_hasher *a, const strata_hash
  * billion chance at ~190 000 entries). */
 static const uint64_t SEED_A = 0x5354524154413135ull, SEED_B = 0x63616368654b6579ull;
 
-/* _hash(s) or _hash(a, b, from): the hash of a .. b:sub(from), without
- * building that string */
+/* _hash(s), _hash(a, b, from): the hash of a .. b:sub(from), or
+ * _hash({part, ...}): of the parts joined; without building that string */
 static int l_hash(lua_State *L) {
-    size_t len;
-    const char *s = luaL_checklstring(L, 1, &len);
     strata_hasher a, b;
     strata_hash_init(&a, SEED_A);
     strata_hash_init(&b, SEED_B);
+    if (lua_istable(L, 1)) {
+        for (lua_Integer i = 1, n = (lua_Integer)lua_rawlen(L, 1); i <= n; i++) {
+            lua_rawgeti(L, 1, i);
+            size_t len;
+            const char *part = luaL_checklstring(L, -1, &len);
+            strata_hash_update(&a, part, len);
+            strata_hash_update(&b, part, len);
+            lua_pop(L, 1);
+        }
+        push_hash128(L, &a, &b);
+        return 1;
+    }
+    size_t len;
+    const char *s = luaL_checklstring(L, 1, &len);
     strata_hash_update(&a, s, len);
     strata_hash_update(&b, s, len);
     if (lua_gettop(L) >= 2) {
@@ -265,10 +277,16 @@ static int l_file_hash(lua_State *L) {
 
 /* ---- files ---- */
 
+/* _cache_write(path, s) or _cache_write(path, {part, ...}): the parts are
+ * written one after another, never joined into one string first (an entry
+ * holding a stage's output files would otherwise be copied several times). */
 static int l_cache_write(lua_State *L) {
     const char *path = checked_path(L, 1, "stage cache");
-    size_t len;
-    const char *s = luaL_checklstring(L, 2, &len);
+    size_t len = 0;
+    const char *s = NULL;
+    lua_Integer nparts = 0;
+    if (lua_istable(L, 2)) nparts = (lua_Integer)lua_rawlen(L, 2);
+    else s = luaL_checklstring(L, 2, &len);
     ensure_root(L, cache_root(L));
     char dir[PATH_MAX], tmp[PATH_MAX];
     snprintf(dir, sizeof dir, "%s", path);
@@ -285,7 +303,15 @@ static int l_cache_write(lua_State *L) {
     /* no fsync: after a crash a renamed entry may hold garbage, which its
      * checksum catches (the stage is recomputed); a cache need not be durable,
      * and fsync of a large entry cost more than the stage it saved */
-    int ok = fwrite(s, 1, len, f) == len;
+    int ok = 1;
+    if (s) ok = fwrite(s, 1, len, f) == len;
+    for (lua_Integer i = 1; ok && i <= nparts; i++) {
+        lua_rawgeti(L, 2, i);
+        size_t n;
+        const char *part = lua_tolstring(L, -1, &n);
+        ok = part && fwrite(part, 1, n, f) == n;
+        lua_pop(L, 1);
+    }
     ok = fclose(f) == 0 && ok;
     if (!ok || rename(tmp, path) != 0) {
         remove(tmp);
@@ -349,11 +375,17 @@ static int l_staged_read(lua_State *L) {
     return read_whole(L, path, 0);
 }
 
-/* _staged_write(path, bytes): folders made; written whole, then renamed */
+/* _staged_write(path, s [, pos, len]): s (or s's bytes pos .. pos + len - 1)
+ * as the file; folders made; written whole, then renamed */
 static int l_staged_write(lua_State *L) {
     const char *path = staged_path(L, 1, "stage cache");
-    size_t len;
-    const char *s = luaL_checklstring(L, 2, &len);
+    size_t slen;
+    const char *s = luaL_checklstring(L, 2, &slen);
+    lua_Integer pos = luaL_optinteger(L, 3, 1), n = luaL_optinteger(L, 4, (lua_Integer)slen - pos + 1);
+    if (pos < 1 || n < 0 || (size_t)(pos - 1 + n) > slen)
+        return strata_lua_error(L, "stage cache: a stored output lies outside its entry");
+    s += pos - 1;
+    size_t len = (size_t)n;
     char dir[PATH_MAX], tmp[PATH_MAX];
     snprintf(dir, sizeof dir, "%s", path);
     char *slash = strrchr(dir, '/');
