@@ -78,7 +78,8 @@ known=" "
 # c NAME ARGS...: BUILD_DIR/bench/NAME (the report's key) when the build made it
 c() { local n="$1"; shift; known="$known$n "; [ -x "$B/$n" ] && run "$n" "$B/$n" "$@"; }
 # lua NAME ARGS...: strata run bench/NAME.lua
-lua() { local n="$1"; shift; known="$known$n "; run "$n" "$S" run "bench/$n.lua" --out "$scratch/$n" --quiet "$@"; }
+# (--no-cache: a bench times the work itself, every time)
+lua() { local n="$1"; shift; known="$known$n "; run "$n" "$S" run "bench/$n.lua" --out "$scratch/$n" --quiet --no-cache "$@"; }
 
 c bench_foundation --dir "$scratch"
 c bench_stamp
@@ -100,7 +101,7 @@ lua bench_scatter
 lua bench_export
 lua manifold_stages
 if wanted reduce_inputs || wanted bench_reduce; then
-  run reduce_inputs "$S" run bench/reduce_inputs.lua --out "$scratch/reduce_inputs" --quiet
+  run reduce_inputs "$S" run bench/reduce_inputs.lua --out "$scratch/reduce_inputs" --quiet --no-cache
 fi
 known="${known}reduce_inputs "
 if [ -f "$scratch/reduce_inputs/reduce_845k.ply" ]; then
@@ -112,8 +113,11 @@ lua canyon_scene
 # with S.carve in the build the default is the regional carve: time today's whole-terrain path beside it
 if "$S" help S.carve > /dev/null 2>&1; then
   known="${known}canyon_scene_whole "
-  run canyon_scene_whole "$S" run bench/canyon_scene.lua --out "$scratch/canyon_scene_whole" --quiet -p carve=whole
+  run canyon_scene_whole "$S" run bench/canyon_scene.lua --out "$scratch/canyon_scene_whole" --quiet --no-cache -p carve=whole
 fi
+# the stage cache: the canyon cold, warm, and warm with a vegetation parameter changed
+known="${known}bench_cache "
+run bench_cache bash bench/bench_cache.sh "$build"
 # benches added later: every other executable of bench/*.c and bench/bench_*.lua
 for src in bench/*.c; do
   n="$(basename "$src" .c)"
@@ -123,7 +127,7 @@ done
 for src in bench/bench_*.lua; do
   n="$(basename "$src" .lua)"
   case "$known" in *" $n "*) continue ;; esac
-  run "$n" "$S" run "$src" --out "$scratch/$n" --quiet
+  run "$n" "$S" run "$src" --out "$scratch/$n" --quiet --no-cache
 done
 if [ "${WITH_SLOW:-0}" = 1 ]; then
   run run_canyon bash bench/run_canyon.sh "$build"
