@@ -298,15 +298,18 @@ end
 -- ---------------------------------------------------------------------------
 -- entries
 -- ---------------------------------------------------------------------------
-local function deps_text(rec)
+-- why.reason is set when a file the stage read cannot be hashed now (it went
+-- away, say): such a stage is not stored, never stored with a dependency missing
+local function deps_text(rec, why)
   local lines = {}
   for path, lit in pairs(rec.params) do lines[#lines + 1] = "p\t" .. path .. "\t" .. lit end
   local seen = {}
   for _, path in ipairs(rec.reads) do
     if not seen[path] then
       seen[path] = true
-      local h = core._file_hash(path)
-      if h then lines[#lines + 1] = "f\t" .. path .. "\t" .. h end
+      local h, err = core._file_hash(path)
+      if h then lines[#lines + 1] = "f\t" .. path .. "\t" .. h
+      else why.reason = "a file that cannot be hashed (" .. tostring(err) .. ")" end
     end
   end
   table.sort(lines)
@@ -459,11 +462,11 @@ function M.stage(name, inputs, fn, replay, param_value, log)
     log("stage %s: not cached (its function or inputs hold %s)", name, why.reason)
     return results, seconds
   end
-  local deps = deps_text(rec)
+  local deps = deps_text(rec, why)
   local entry = encode_entry(deps, results, rec, why)
   local id = core._hash(pre_text .. "\0" .. deps)
   if why.reason then
-    log("stage %s: not cached (its results hold %s)", name, why.reason)
+    log("stage %s: not cached (it read or returned %s)", name, why.reason)
   else
     local stored, err = core._cache_write(dir .. "/" .. id, entry)
     if not stored then log("stage %s: not cached: %s", name, tostring(err)) end

@@ -96,4 +96,12 @@ mkdir -p "$tmp/notcache"; touch "$tmp/notcache/keep"
 expect_fail "cache clear refuses a folder that is not a cache" "not a strata stage cache" -- "$bin" cache clear --cache "$tmp/notcache"
 check "and leaves it alone" test -f "$tmp/notcache/keep"
 expect_fail "bad --cache-size" "--cache-size" -- "$bin" run "$recipe" --cache-size -2
+# a file the stage read that cannot be hashed afterwards: not stored, never stored without it
+mkdir -p "$tmp/gone"; cp "$tmp/team/rock.obj" "$tmp/gone/rock.obj"
+cat > "$tmp/gone/gone.lua" <<EOF2
+local S = require "strata"
+S.stage("gone", function() local m = S.load "rock.obj"; os.remove("$tmp/gone/rock.obj"); return m end)
+EOF2
+check "a stage whose input vanished" "$bin" run "$tmp/gone/gone.lua" --out "$tmp/gone/out" > "$tmp/gone.log" 2>&1
+check "is not cached, and says why" grep -q "not cached (it read or returned a file that cannot be hashed" "$tmp/gone.log"
 finish
