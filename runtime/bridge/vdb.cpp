@@ -745,6 +745,8 @@ strata_status strata_volume_from_mesh(strata_context *ctx, const strata_geo *mes
         strata_edge_report report = {};
         if (p.fill == STRATA_FILL_CLOSED) {
             s = strata_geo_edge_report(ctx, mesh, &report);
+            /* a stop during the check is this operation's */
+            if (s == STRATA_ERR_INTERRUPTED) return strata_check_stop(ctx, what);
             if (s != STRATA_OK) return s;
         }
         if (report.open_edges > 0)

@@ -345,44 +345,74 @@ int strata_geo_has_nonfinite(const strata_geo *g, int all_attrs) {
     return 0;
 }
 
-typedef struct edge { uint32_t a, b; int dir; } edge;
-
-static int edge_cmp(const void *x, const void *y) {
-    const edge *p = x, *q = y;
-    if (p->a != q->a) return p->a < q->a ? -1 : 1;
-    if (p->b != q->b) return p->b < q->b ? -1 : 1;
-    return p->dir - q->dir;
+static int cmp_u64(const void *x, const void *y) {
+    uint64_t p = *(const uint64_t *)x, q = *(const uint64_t *)y;
+    return p < q ? -1 : p > q;
 }
 
+#define EDGE_POLL 65536u /* faces or points between two stop polls */
+
+/* The edges bucketed by their smaller point (a counting sort), each bucket
+ * sorted by the other point: the order a sort of (a, b) gives, in linear
+ * time and with a stop poll every EDGE_POLL faces or points. It used to be
+ * one qsort of every corner, seconds without a poll on a 6 M-quad mesh
+ * (volume.from_mesh checks that a mesh is closed with this). */
 strata_status strata_geo_edge_report(strata_context *ctx, const strata_geo *g, strata_edge_report *out) {
     memset(out, 0, sizeof *out);
     const uint32_t *fs = strata_geo_face_start(g), *cp = strata_geo_corners(g);
-    edge *e = strata_malloc((g->ncorners ? g->ncorners : 1) * sizeof *e);
-    if (!e) return strata_fail(ctx, STRATA_ERR_NOMEM, "out of memory for %zu edges", g->ncorners);
-    size_t n = 0;
-    for (size_t f = 0; f < g->nfaces; f++)
-        for (uint32_t k = fs[f]; k < fs[f + 1]; k++) {
-            uint32_t p = cp[k], q = cp[k + 1 < fs[f + 1] ? k + 1 : fs[f]];
-            e[n].a = p < q ? p : q;
-            e[n].b = p < q ? q : p;
-            e[n].dir = p < q ? 0 : 1;
-            n++;
-        }
-    qsort(e, n, sizeof *e, edge_cmp);
-    for (size_t i = 0; i < n;) {
-        size_t j = i, fwd = 0;
-        while (j < n && e[j].a == e[i].a && e[j].b == e[i].b) { fwd += e[j].dir == 0; j++; }
-        size_t uses = j - i;
-        out->edges++;
-        if (uses == 1) {
-            if (!out->open_edges) { out->first_open[0] = e[i].a; out->first_open[1] = e[i].b; }
-            out->open_edges++;
-        } else if (uses > 2) out->nonmanifold_edges++;
-        else if (fwd != 1) out->misoriented_edges++;
-        i = j;
+    size_t np = g->npoints, n = g->ncorners;
+    uint32_t *start = strata_calloc(np + 2, sizeof *start);
+    uint64_t *e = strata_malloc((n ? n : 1) * sizeof *e); /* the other point << 1 | direction */
+    if (!start || !e) {
+        strata_free(start);
+        strata_free(e);
+        return strata_fail(ctx, STRATA_ERR_NOMEM, "out of memory for %zu edges", n);
     }
+    strata_status s = STRATA_OK;
+    for (int pass = 0; pass < 2 && !s; pass++) {
+        for (size_t f = 0; f < g->nfaces; f++) {
+            if (f % EDGE_POLL == 0 && (s = strata_check_stop(ctx, "mesh edges"))) break;
+            for (uint32_t k = fs[f]; k < fs[f + 1]; k++) {
+                uint32_t p = cp[k], q = cp[k + 1 < fs[f + 1] ? k + 1 : fs[f]];
+                uint32_t a = p < q ? p : q, b = p < q ? q : p;
+                if (pass == 0) start[a + 2]++;
+                else e[start[a + 1]++] = (uint64_t)b << 1 | (p < q ? 0u : 1u);
+            }
+        }
+        /* after the prefix sum, start[a + 1] is where bucket a begins; filling
+         * moves it to the bucket's end, so start[a] .. start[a + 1] is bucket a */
+        if (pass == 0)
+            for (size_t a = 0; a < np; a++) start[a + 2] += start[a + 1];
+    }
+    for (size_t a = 0; a < np && !s; a++) {
+        if (a % EDGE_POLL == 0 && (s = strata_check_stop(ctx, "mesh edges"))) break;
+        uint64_t *b = e + start[a];
+        size_t m = start[a + 1] - start[a];
+        if (m > 16) qsort(b, m, sizeof *b, cmp_u64);
+        else
+            for (size_t i = 1; i < m; i++) { /* a point has a handful of edges */
+                uint64_t v = b[i];
+                size_t j = i;
+                for (; j > 0 && b[j - 1] > v; j--) b[j] = b[j - 1];
+                b[j] = v;
+            }
+        for (size_t i = 0; i < m;) {
+            size_t j = i, fwd = 0;
+            while (j < m && b[j] >> 1 == b[i] >> 1) { fwd += (b[j] & 1u) == 0; j++; }
+            size_t uses = j - i;
+            out->edges++;
+            if (uses == 1) {
+                if (!out->open_edges) { out->first_open[0] = (uint32_t)a; out->first_open[1] = (uint32_t)(b[i] >> 1); }
+                out->open_edges++;
+            } else if (uses > 2) out->nonmanifold_edges++;
+            else if (fwd != 1) out->misoriented_edges++;
+            i = j;
+        }
+    }
+    strata_free(start);
     strata_free(e);
-    return STRATA_OK;
+    if (s) memset(out, 0, sizeof *out);
+    return s;
 }
 
 double strata_geo_signed_volume(const strata_geo *g) {
