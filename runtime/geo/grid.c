@@ -26,7 +26,10 @@ strata_status strata_grid(strata_context *ctx, const strata_grid_opts *o, strata
         strata_geo_release(g);
         return strata_fail(ctx, STRATA_ERR_NOMEM, "grid: out of memory");
     }
-    for (int j = 0; j <= nz; j++)
+    /* a stop poll every 64 rows: a big grid takes seconds */
+    strata_status s = STRATA_OK;
+    for (int j = 0; j <= nz && !s; j++) {
+        if (j % 64 == 0) s = strata_check_stop(ctx, "grid");
         for (int i = 0; i <= nx; i++) {
             size_t k = (size_t)j * (nx + 1) + i;
             float u = (float)i / nx, v = (float)j / nz;
@@ -37,16 +40,19 @@ strata_status strata_grid(strata_context *ctx, const strata_grid_opts *o, strata
             uv[2 * k + 1] = v;
             N[3 * k + 1] = 1;
         }
+    }
     /* Counter-clockwise seen from +Y (right-handed, +Y up): normals point up. */
     size_t t = 0;
-    for (int j = 0; j < nz; j++)
+    for (int j = 0; j < nz && !s; j++) {
+        if (j % 64 == 0) s = strata_check_stop(ctx, "grid");
         for (int i = 0; i < nx; i++) {
             uint32_t a = (uint32_t)(j * (nx + 1) + i), b = a + 1, c = a + (uint32_t)(nx + 1), d = c + 1;
             uint32_t *q = tri + 6 * t++;
             q[0] = a; q[1] = c; q[2] = b;
             q[3] = b; q[4] = c; q[5] = d;
         }
-    strata_status s = strata_geo_set_faces(ctx, g, nt, NULL, tri, nt * 3);
+    }
+    if (!s) s = strata_geo_set_faces(ctx, g, nt, NULL, tri, nt * 3);
     strata_free(tri);
     if (s) { strata_geo_release(g); return s; }
     *out = g;

@@ -85,6 +85,7 @@ static strata_status lattice_build(strata_context *ctx, const char *what, const 
         return strata_fail(ctx, STRATA_ERR_NOMEM, "%s: out of memory for %zu faces", what, nf);
     }
     float *P = strata_geo_P_write(g);
+    strata_status s = STRATA_OK;
     for (size_t k = 0; k <= n[2]; k++)
         for (size_t j = 0; j <= n[1]; j++)
             for (size_t i = 0; i <= n[0]; i++) {
@@ -102,7 +103,9 @@ static strata_status lattice_build(strata_context *ctx, const char *what, const 
     for (int d = 0; d < 3; d++)
         for (int side = 0; side < 2; side++) {
             int a = side ? (d + 1) % 3 : (d + 2) % 3, b = side ? (d + 2) % 3 : (d + 1) % 3;
-            for (size_t q = 0; q < n[b]; q++)
+            for (size_t q = 0; q < n[b] && !s; q++) {
+                /* a stop poll every 64 rows of a side: a fine sphere has millions of quads */
+                if (q % 64 == 0) s = strata_check_stop(ctx, what);
                 for (size_t p = 0; p < n[a]; p++) {
                     static const int dp[4] = {0, 1, 1, 0}, dq[4] = {0, 0, 1, 1};
                     for (int c = 0; c < 4; c++) {
@@ -116,8 +119,9 @@ static strata_status lattice_build(strata_context *ctx, const char *what, const 
                     }
                     f++;
                 }
+            }
         }
-    strata_status s = set_quads(ctx, g, nf, corners, uv);
+    if (!s) s = set_quads(ctx, g, nf, corners, uv);
     strata_free(corners);
     strata_free(uv);
     if (s) { strata_geo_release(g); return s; }
