@@ -58,7 +58,30 @@ local function did_you_mean(word, names)
   return hint and (" (did you mean '" .. hint .. "'?)") or ""
 end
 
-local function parse_value(default, text, key, origin)
+-- how a typed value (from a .lua or .json params file) reads in a message
+local function shown(v)
+  return type(v) == "string" and string.format("the string %q", v) or string.format("the %s %s", type(v), tostring(v))
+end
+
+-- A value from a .lua or .json file has its own type: it must be the
+-- default's (a string "3" for a number is a mistake to point out, not to guess).
+local function typed_value(default, v, key, origin)
+  local kind = type(default)
+  if kind == "table" or kind == "function" or kind == "userdata" or kind == "thread" then
+    usage_error(string.format("parameter '%s' (%s) cannot be set from a parameters file (its default is a %s)", key, origin, kind))
+  end
+  if type(v) ~= kind then
+    usage_error(string.format("parameter '%s' (%s): expected a %s, got %s", key, origin, kind, shown(v)))
+  end
+  if kind == "number" then
+    if math.type(default) == "integer" and math.tointeger(v) then return math.tointeger(v) end
+    return v + 0.0
+  end
+  return v
+end
+
+local function parse_value(default, text, key, origin, typed)
+  if typed then return typed_value(default, text, key, origin) end
   local kind = type(default)
   if kind == "number" then
     -- any number, whatever the default's literal: `voxel = 1` still takes
@@ -114,6 +137,7 @@ function S.params(defaults)
   if declared then core.error("S.params was already called; declare every parameter in one table") end
   local values = copy(defaults)
   local overrides = run.overrides or {}
+  local origins = {} -- key -> where its value came from, for `strata params`
   for _, key in ipairs(sorted_keys(overrides)) do
     local ov = overrides[key]
     local node, parts = values, {}
@@ -129,10 +153,12 @@ function S.params(defaults)
       usage_error(string.format("unknown parameter '%s' (from %s)%s; known parameters: %s", key, ov.origin,
         did_you_mean(key, known), table.concat(known, ", ")))
     end
-    node[parts[#parts]] = parse_value(leaf, ov.value, key, ov.origin)
+    node[parts[#parts]] = parse_value(leaf, ov.value, key, ov.origin, ov.typed)
+    -- "-p seed=3" is shown as -p: the value is in its own column
+    origins[table.concat(parts, ".")] = ov.origin:match("^%-p ") and "-p" or ov.origin
   end
   declared = values
-  if run.params_only then S._list_params(defaults, values) end
+  if run.params_only then S._list_params(defaults, values, origins) end
   return freeze(values, "")
 end
 
@@ -167,7 +193,8 @@ local function param_comments(file, first_line)
   return comments
 end
 
-function S._list_params(defaults, values)
+function S._list_params(defaults, values, origins)
+  origins = origins or {}
   local where = core.where()
   local file, line = where:match("^(.*):(%d+)$")
   local comments = param_comments(file, tonumber(line) or 1)
@@ -180,16 +207,29 @@ function S._list_params(defaults, values)
       v, d = v[k], d[k]
     end
     local parent = name:match("^(.*)%.[^.]+$")
-    rows[#rows + 1] = { name, type(d), R_literal(d), v ~= d and R_literal(v) or "",
+    local from = origins[name] or ""
+    -- a value set to what the default is still shows, with where it was set
+    rows[#rows + 1] = { name, type(d), R_literal(d), (v ~= d or from ~= "") and R_literal(v) or "", from,
       comments[name] or (parent and comments[parent]) or "" }
   end
   local out = { string.format("%s declares %d parameters (set them with -p NAME=VALUE or --params FILE):",
     run.recipe or "recipe", #rows) }
-  local w = { 4, 4, 7, 0 }
-  for _, r in ipairs(rows) do for k = 1, 3 do w[k] = math.max(w[k], #r[k]) end; w[4] = math.max(w[4], #r[4]) end
-  local fmt = "  %-" .. w[1] .. "s  %-" .. w[2] .. "s  %-" .. w[3] .. "s" .. (w[4] > 0 and ("  %-" .. math.max(w[4], 5) .. "s") or "%s") .. "  %s"
-  out[#out + 1] = string.format(fmt, "NAME", "TYPE", "DEFAULT", w[4] > 0 and "VALUE" or "", "COMMENT")
-  for _, r in ipairs(rows) do out[#out + 1] = (string.format(fmt, r[1], r[2], r[3], r[4], r[5]):gsub("%s+$", "")) end
+  -- columns as wide as their widest cell; VALUE and FROM only when something is set
+  local heads = { "NAME", "TYPE", "DEFAULT", "VALUE", "FROM" }
+  local w = { 4, 4, 7, 0, 0 }
+  for _, r in ipairs(rows) do for k = 1, 5 do w[k] = math.max(w[k], #r[k]) end end
+  local cols = {}
+  for k = 1, 5 do
+    if w[k] > 0 then cols[#cols + 1] = k; w[k] = math.max(w[k], #heads[k]) end
+  end
+  local function line(r)
+    local cells = {}
+    for _, k in ipairs(cols) do cells[#cells + 1] = string.format("%-" .. w[k] .. "s", r[k]) end
+    cells[#cells + 1] = r[6]
+    return (("  " .. table.concat(cells, "  ")):gsub("%s+$", ""))
+  end
+  out[#out + 1] = line { heads[1], heads[2], heads[3], heads[4], heads[5], "COMMENT" }
+  for _, r in ipairs(rows) do out[#out + 1] = line(r) end
   io.stdout:write(table.concat(out, "\n"), "\n")
   error(run.params_sentinel, 0) -- the host's sentinel: stop here, successfully
 end

@@ -20,7 +20,9 @@ static void usage(FILE *f) {
             "options:\n"
             "  --out DIR            output folder (default out/<recipe name>)\n"
             "  -p key.path=value    override a parameter declared with S.params (repeatable)\n"
-            "  --params FILE        read key.path=value lines from FILE (then -p wins)\n"
+            "  --params FILE        read parameters from FILE: key.path=value lines, FILE.lua (a chunk\n"
+            "                       returning a table) or FILE.json (an object); repeatable, and with\n"
+            "                       -p applied in command-line order, a later one winning\n"
             "  --threads N          threads for every stage, 1 to 256 (default: all cores)\n"
             "  --preview            also write preview.png beside the outputs\n"
             "  --memory-cap GIB     the most memory the whole run may hold, Lua included; steps\n"
@@ -74,7 +76,11 @@ int main(int argc, char **argv) {
     restart_with_huge_pages(argv);
     strata_host_opts o = {0};
     o.recipe = "recipes/canyon.lua";
-    const char **params = calloc((size_t)argc + 1, sizeof *params);
+    /* -p values and --params files in one list, in command-line order (a later
+     * one wins); the flags marking the files share its block, so every
+     * free(params) below frees both */
+    const char **params = calloc((size_t)argc + 1, sizeof *params + 1);
+    char *params_is_file = params ? (char *)(params + argc + 1) : NULL;
     const char **allow = calloc((size_t)argc + 1, sizeof *allow);
     int i = 1;
     if (argc >= 2 && (!strcmp(argv[1], "help") || !strcmp(argv[1], "stubs") || !strcmp(argv[1], "doc"))) {
@@ -92,7 +98,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(a, "--out") && more) o.out_dir = argv[++i];
         else if (!strcmp(a, "-p") && more) params[o.nparams++] = argv[++i];
         else if (!strncmp(a, "-p", 2) && a[2]) params[o.nparams++] = a + 2;
-        else if (!strcmp(a, "--params") && more) o.params_file = argv[++i];
+        else if (!strcmp(a, "--params") && more) { params_is_file[o.nparams] = 1; params[o.nparams++] = argv[++i]; }
         else if (!strcmp(a, "--threads") && more) {
             char *end;
             long n = strtol(argv[++i], &end, 10);
@@ -142,6 +148,7 @@ int main(int argc, char **argv) {
         else { fprintf(stderr, "strata: only one recipe per run (got '%s' and '%s')\n", o.recipe, a); free(params); free(allow); return 2; }
     }
     o.params = params;
+    o.params_is_file = params_is_file;
     o.allow_read = allow;
     int rc = strata_host_run(&o);
     free(params); free(allow);

@@ -23,10 +23,12 @@
 #include "lua/lstrata.h"
 #include "bridge/vdb.h"
 #include "io/io.h"
+#include "io/json.h"
 #include "io/staging.h"
 #include <lualib.h>
 #include <errno.h>
 #include <limits.h>
+#include <math.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
@@ -410,11 +412,42 @@ static char *recipe_name(const char *recipe) {
     return r;
 }
 
+/* ---- --params files. Every source (-p, a file) adds entries to the
+ * overrides table that S.params reads (lua/strata/init.lua): key "a.b.2" ->
+ * {value = text or typed value, origin = "FILE:LINE" / "FILE" / "-p a.b=x",
+ * typed = true when the value has its own type (a .lua or .json file)}. The
+ * sources are read in command-line order, so a later one replaces an earlier
+ * one's entry: the last wins. ---- */
+
+/* Pops a key and a value (key below) into the overrides table at index ov.
+ * seen (0: none) is the table of keys this file set already: one file giving
+ * a key twice is a mistake the order within the file would hide. Returns -1
+ * on such a duplicate, with the key left on the stack for the message. */
+static int add_override(lua_State *L, int ov, int seen, const char *origin, int typed) {
+    if (seen) {
+        lua_pushvalue(L, -2);
+        if (lua_rawget(L, seen) != LUA_TNIL) { lua_pop(L, 2); return -1; }
+        lua_pop(L, 1);
+        lua_pushvalue(L, -2);
+        lua_pushboolean(L, 1);
+        lua_rawset(L, seen);
+    }
+    lua_createtable(L, 0, 3);
+    lua_insert(L, -2);
+    lua_setfield(L, -2, "value");
+    lua_pushstring(L, origin);
+    lua_setfield(L, -2, "origin");
+    if (typed) { lua_pushboolean(L, 1); lua_setfield(L, -2, "typed"); }
+    lua_rawset(L, ov);
+    return 0;
+}
+
 /* Reads key.path=value lines (# comments, blank lines) into the overrides table
  * at the top of the stack, with the file and line kept for messages. */
 static int read_params_file(lua_State *L, const char *path) {
     FILE *f = fopen(path, "r");
     if (!f) { fprintf(stderr, "strata: %s: cannot open params file: %s\n", path, strerror(errno)); return -1; }
+    int ov = lua_gettop(L);
     char line[4096];
     int n = 0;
     while (fgets(line, sizeof line, f)) {
@@ -431,17 +464,271 @@ static int read_params_file(lua_State *L, const char *path) {
         size_t kl = strlen(k);
         while (kl && (k[kl - 1] == ' ' || k[kl - 1] == '\t')) k[--kl] = 0;
         while (*v == ' ' || *v == '\t') v++;
-        lua_createtable(L, 0, 2);
+        char origin[PATH_MAX + 16];
+        snprintf(origin, sizeof origin, "%s:%d", path, n);
+        lua_pushstring(L, k);
         lua_pushstring(L, v);
-        lua_setfield(L, -2, "value");
-        lua_pushfstring(L, "%s:%d", path, n);
-        lua_setfield(L, -2, "origin");
-        lua_setfield(L, -2, k);
+        add_override(L, ov, 0, origin, 0);
     }
     fclose(f);
     return 0;
 }
 
+static int ends_with(const char *s, const char *tail) {
+    size_t n = strlen(s), t = strlen(tail);
+    return n >= t && strcmp(s + n - t, tail) == 0;
+}
+
+/* A .lua params file runs with an empty _ENV and no string metatable, so it
+ * can build a table and nothing else: no library, no file, no os. An
+ * instruction budget ends an endless loop (the stop signals are not set up
+ * yet while the file runs); the return hook keeps the line of the main
+ * chunk's return, for a message about what it returned. */
+#define PARAMS_LUA_HOOK_EVERY 100000 /* instructions between two budget checks */
+#define PARAMS_LUA_BUDGET 1000       /* checks: 1e8 instructions, a fraction of a second */
+static int params_hook_count, params_return_line;
+
+static void params_hook(lua_State *L, lua_Debug *ar) {
+    if (ar->event == LUA_HOOKCOUNT) {
+        if (++params_hook_count > PARAMS_LUA_BUDGET) {
+            /* in a hook, the running function is ar itself (level 0) */
+            lua_getinfo(L, "Sl", ar);
+            luaL_error(L, "%s:%d: the file runs too long for a table of parameters (an endless loop?)", ar->short_src,
+                       ar->currentline);
+        }
+        return;
+    }
+    if (ar->event == LUA_HOOKRET && lua_getinfo(L, "Sl", ar) && strcmp(ar->what, "main") == 0)
+        params_return_line = ar->currentline;
+}
+
+static const char *lua_kind(lua_State *L, int idx) {
+    int t = lua_type(L, idx);
+    return t == LUA_TNIL ? "nil" : lua_typename(L, t);
+}
+
+/* Adds the leaves of the table at index t under prefix ("" at the top):
+ * string keys as they are, list items as their number (list.2). */
+static int flatten_lua(lua_State *L, int t, const char *prefix, const char *path, int ov, int seen, int depth) {
+    if (depth > 32) {
+        fprintf(stderr, "strata: %s: '%.60s...' nests tables more than 32 deep (a table inside itself?)\n", path, prefix);
+        return -1;
+    }
+    if (!lua_checkstack(L, 8)) { /* each level holds a key, a value and two names */
+        fprintf(stderr, "strata: %s: tables nested too deep\n", path);
+        return -1;
+    }
+    lua_pushnil(L);
+    while (lua_next(L, t)) {
+        /* the key's text, without converting the key in place (lua_next needs it) */
+        const char *k;
+        if (lua_type(L, -2) == LUA_TSTRING && lua_rawlen(L, -2) > 0) k = lua_pushfstring(L, "%s%s", prefix, lua_tostring(L, -2));
+        else if (lua_isinteger(L, -2) && lua_tointeger(L, -2) >= 1)
+            k = lua_pushfstring(L, "%s%I", prefix, (LUAI_UACINT)lua_tointeger(L, -2));
+        else {
+            fprintf(stderr, "strata: %s: a %s key in %s%.*s%s: parameter names are strings, list items whole numbers from 1\n",
+                    path, lua_kind(L, -2), *prefix ? "'" : "the table", *prefix ? (int)strlen(prefix) - 1 : 0, prefix,
+                    *prefix ? "'" : "");
+            return -1;
+        }
+        int vt = lua_type(L, -2);
+        if (vt == LUA_TTABLE) {
+            lua_pushfstring(L, "%s.", k);
+            int r = flatten_lua(L, lua_gettop(L) - 2, lua_tostring(L, -1), path, ov, seen, depth + 1);
+            if (r) return r;
+            lua_pop(L, 3); /* the prefix, the key, the value */
+            continue;
+        }
+        if (vt == LUA_TNUMBER && !lua_isinteger(L, -2)) {
+            double d = lua_tonumber(L, -2);
+            if (d != d || d == HUGE_VAL || d == -HUGE_VAL) {
+                fprintf(stderr, "strata: %s: '%s' is %s: a parameter is a finite number\n", path, k, d != d ? "NaN" : "infinite");
+                return -1;
+            }
+        }
+        if (vt != LUA_TNUMBER && vt != LUA_TBOOLEAN && vt != LUA_TSTRING) {
+            fprintf(stderr, "strata: %s: '%s' is a %s: a parameter is a number, a boolean or a string\n", path, k, lua_kind(L, -2));
+            return -1;
+        }
+        lua_pushvalue(L, -2);
+        if (add_override(L, ov, seen, path, 1)) {
+            fprintf(stderr, "strata: %s: '%s' is given twice\n", path, lua_tostring(L, -1));
+            return -1;
+        }
+        lua_pop(L, 1); /* the value; the key stays for lua_next */
+    }
+    return 0;
+}
+
+static int read_params_lua(lua_State *L, const char *path) {
+    int ov = lua_gettop(L);
+    /* text only: a params file is never bytecode */
+    if (luaL_loadfilex(L, path, "t") != LUA_OK) {
+        fprintf(stderr, "strata: %s\n", lua_tostring(L, -1));
+        lua_settop(L, ov);
+        return -1;
+    }
+    lua_newtable(L); /* _ENV: no globals at all */
+    lua_setupvalue(L, -2, 1);
+    /* ("").rep and the other string methods: out of reach while it runs */
+    lua_pushliteral(L, "");
+    if (!lua_getmetatable(L, -1)) lua_pushnil(L);
+    lua_remove(L, -2);
+    lua_insert(L, ov + 1); /* below the chunk: the metatable to put back (or nil) */
+    lua_pushliteral(L, "");
+    lua_pushnil(L);
+    lua_setmetatable(L, -2);
+    lua_pop(L, 1);
+    params_hook_count = 0;
+    params_return_line = 0;
+    lua_sethook(L, params_hook, LUA_MASKCOUNT | LUA_MASKRET, PARAMS_LUA_HOOK_EVERY);
+    int rc = lua_pcall(L, 0, 1, 0);
+    lua_sethook(L, NULL, 0, 0);
+    lua_pushliteral(L, "");
+    lua_pushvalue(L, ov + 1);
+    lua_setmetatable(L, -2);
+    lua_pop(L, 1);
+    if (rc != LUA_OK) {
+        fprintf(stderr, "strata: %s\n", lua_type(L, -1) == LUA_TSTRING ? lua_tostring(L, -1) : "error in the parameters file");
+        lua_settop(L, ov);
+        return -1;
+    }
+    if (!lua_istable(L, -1)) {
+        char line[32] = "";
+        if (params_return_line > 0) snprintf(line, sizeof line, ":%d", params_return_line);
+        fprintf(stderr, "strata: %s%s: the file must return a table of parameters (return { seed = 3 }), got %s%s\n",
+                path, line, lua_isnil(L, -1) ? "" : "a ", lua_isnil(L, -1) ? "nothing (nil)" : lua_kind(L, -1));
+        lua_settop(L, ov);
+        return -1;
+    }
+    lua_newtable(L); /* the keys this file set */
+    int r = flatten_lua(L, lua_gettop(L) - 1, "", path, ov, lua_gettop(L), 0);
+    lua_settop(L, ov);
+    return r;
+}
+
+/* Line and column (both from 1, the column in characters) of byte `at` of text. */
+static void line_col(const char *text, size_t len, size_t at, int *line, int *col) {
+    *line = 1;
+    *col = 1;
+    for (size_t i = 0; i < at && i < len; i++) {
+        if (text[i] == '\n') { (*line)++; *col = 1; }
+        else if (((unsigned char)text[i] & 0xC0) != 0x80) (*col)++; /* not a UTF-8 continuation byte */
+    }
+}
+
+typedef struct json_src { const char *path, *text; size_t len; int ov, seen; } json_src;
+
+static const char *json_kind(const strata_json *v) {
+    switch (v->type) {
+    case STRATA_JSON_NULL: return "null";
+    case STRATA_JSON_BOOL: return "a boolean";
+    case STRATA_JSON_NUMBER: return "a number";
+    case STRATA_JSON_STRING: return "a string";
+    case STRATA_JSON_ARRAY: return "an array";
+    default: return "an object";
+    }
+}
+
+/* Adds the leaves of v under the key at the top of the stack (popped). */
+static int flatten_json(lua_State *L, const json_src *j, const strata_json *v) {
+    int line, col;
+    line_col(j->text, j->len, v->offset, &line, &col);
+    const char *key = lua_tostring(L, -1);
+    if (v->type == STRATA_JSON_OBJECT || v->type == STRATA_JSON_ARRAY) {
+        for (size_t i = 0; i < v->length; i++) {
+            if (v->type == STRATA_JSON_OBJECT) {
+                if (!v->keys[i][0]) {
+                    line_col(j->text, j->len, v->items[i].offset, &line, &col);
+                    fprintf(stderr, "strata: %s:%d:%d: an empty name%s%s: parameter names are not empty\n", j->path, line, col,
+                            *key ? " in " : "", key);
+                    return -1;
+                }
+                lua_pushfstring(L, "%s%s%s", key, *key ? "." : "", v->keys[i]);
+            } else {
+                lua_pushfstring(L, "%s.%I", key, (LUAI_UACINT)(i + 1));
+            }
+            if (flatten_json(L, j, &v->items[i])) return -1;
+        }
+        lua_pop(L, 1);
+        return 0;
+    }
+    if (v->type == STRATA_JSON_NULL) {
+        fprintf(stderr, "strata: %s:%d:%d: '%s' is null: give a number, a boolean or a string (or leave it out for the default)\n",
+                j->path, line, col, key);
+        return -1;
+    }
+    if (v->type == STRATA_JSON_BOOL) lua_pushboolean(L, v->boolean);
+    else if (v->type == STRATA_JSON_NUMBER) {
+        /* a whole number stays one (seed 3 is shown as 3, not 3.0) */
+        if (v->number == floor(v->number) && fabs(v->number) < 9007199254740992.0) lua_pushinteger(L, (lua_Integer)v->number);
+        else lua_pushnumber(L, v->number);
+    }
+    else lua_pushlstring(L, v->string, v->length);
+    char origin[PATH_MAX + 16];
+    snprintf(origin, sizeof origin, "%s:%d", j->path, line);
+    if (add_override(L, j->ov, j->seen, origin, 1)) {
+        fprintf(stderr, "strata: %s:%d:%d: '%s' is given twice\n", j->path, line, col, lua_tostring(L, -1));
+        return -1;
+    }
+    return 0;
+}
+
+#define PARAMS_JSON_MAX_BYTES ((size_t)64 << 20)
+
+static int read_params_json(lua_State *L, strata_context *ctx, const char *path) {
+    unsigned char *text = NULL;
+    size_t len = 0;
+    if (strata_read_file(ctx, path, PARAMS_JSON_MAX_BYTES, &text, &len) != STRATA_OK) {
+        fprintf(stderr, "strata: %s (--params)\n", strata_last_error(ctx));
+        return -1;
+    }
+    strata_json *root = NULL;
+    if (strata_json_parse(ctx, path, (const char *)text, len, 0, &root) != STRATA_OK) {
+        /* json.h's messages are "<what>: offset N: <message>": the offset as a line and column */
+        const char *msg = strata_last_error(ctx);
+        size_t pl = strlen(path);
+        unsigned long long at;
+        int used = 0;
+        if (!strncmp(msg, path, pl) && sscanf(msg + pl, ": offset %llu: %n", &at, &used) == 1 && used > 0) {
+            int line, col;
+            line_col((const char *)text, len, (size_t)at, &line, &col);
+            fprintf(stderr, "strata: %s:%d:%d: %s\n", path, line, col, msg + pl + used);
+        } else {
+            fprintf(stderr, "strata: %s\n", msg);
+        }
+        strata_free(text);
+        return -1;
+    }
+    int r = 0;
+    if (root->type != STRATA_JSON_OBJECT) {
+        int line, col;
+        line_col((const char *)text, len, root->offset, &line, &col);
+        fprintf(stderr, "strata: %s:%d:%d: expected an object of parameters ({\"seed\": 3}), got %s\n", path, line, col,
+                json_kind(root));
+        r = -1;
+    } else {
+        json_src j = {path, (const char *)text, len, lua_gettop(L), 0};
+        lua_newtable(L);
+        j.seen = lua_gettop(L);
+        lua_pushliteral(L, "");
+        r = flatten_json(L, &j, root);
+        lua_settop(L, j.ov);
+    }
+    strata_json_free(root);
+    strata_free(text);
+    return r;
+}
+
+/* A --params file by its name: FILE.lua, FILE.json, else key=value lines. */
+static int read_params_source(lua_State *L, strata_context *ctx, const char *path) {
+    FILE *f = fopen(path, "r"); /* one message for a missing file, whatever its kind */
+    if (!f) { fprintf(stderr, "strata: %s: cannot open params file: %s\n", path, strerror(errno)); return -1; }
+    fclose(f);
+    if (ends_with(path, ".lua")) return read_params_lua(L, path);
+    if (ends_with(path, ".json")) return read_params_json(L, ctx, path);
+    return read_params_file(L, path);
+}
 
 /* The realpath of a path given on the command line, kept for the sandbox. */
 static void add_read_root(char ***roots, int *n, const char *path) {
@@ -499,8 +786,12 @@ static int setup_state(lua_State *L) {
         lua_setfield(L, -2, "params_sentinel");
     }
     lua_newtable(L);
-    if (o->params_file && read_params_file(L, o->params_file)) a->status = 2;
+    if (o->params_file && read_params_source(L, a->ctx, o->params_file)) a->status = 2;
     for (int i = 0; a->status == 0 && i < o->nparams; i++) {
+        if (o->params_is_file && o->params_is_file[i]) { /* in command-line order: a later source wins */
+            if (read_params_source(L, a->ctx, o->params[i])) a->status = 2;
+            continue;
+        }
         const char *kv = o->params[i], *eq = strchr(kv, '=');
         if (!eq || eq == kv) {
             fprintf(stderr, "strata: -p %s: expected key.path=value\n", kv);
@@ -629,6 +920,7 @@ int strata_host_run(const strata_host_opts *o) {
     for (int i = 0; i < o->nallow_read; i++) add_read_root(&roots, &nroots, o->allow_read[i]);
     add_read_root(&roots, &nroots, o->params_file);
     for (int i = 0; i < o->nparams; i++) { /* a -p value that names an existing file may be read */
+        if (o->params_is_file && o->params_is_file[i]) { add_read_root(&roots, &nroots, o->params[i]); continue; }
         const char *eq = strchr(o->params[i], '=');
         struct stat ps;
         if (eq && eq[1] && stat(eq + 1, &ps) == 0 && S_ISREG(ps.st_mode)) add_read_root(&roots, &nroots, eq + 1);

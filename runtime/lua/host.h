@@ -8,8 +8,10 @@ typedef struct strata_host_opts {
     int threads;              /* < 1: all cores */
     int preview;              /* write preview.png */
     int nparams;
-    const char **params;      /* "key.path=value" */
-    const char *params_file;  /* NULL or a file of key.path=value lines */
+    const char **params;      /* "key.path=value" (-p), or a --params FILE where params_is_file[i] */
+    const char *params_is_file; /* NULL (every entry is -p) or 1 for each params[i] that is a --params
+                                   file: the sources apply in this order, a later one wins */
+    const char *params_file;  /* NULL or one more --params file, read before params */
     int quiet;
     unsigned long long memory_cap_bytes; /* 0: 3/4 of the machine's memory */
     int sandbox;              /* --sandbox: allow-listed Lua, reads and writes checked */
