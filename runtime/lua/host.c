@@ -31,9 +31,12 @@
 #include <math.h>
 #include <pthread.h>
 #include <signal.h>
+#include <stdatomic.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <sys/time.h>
 #include <unistd.h>
@@ -53,6 +56,11 @@ static pthread_t main_thread;
 static void hook_main_now(void);
 static void arm_hook(lua_State *L);
 static double timeout_seconds;
+
+/* The progress display (below): 1 while an operation it shows runs in C.
+ * Lua allocating again means the operation returned to the recipe. */
+static atomic_int progress_active;
+static void progress_lua_ran(void);
 
 /* ---- Lua's heap, counted against the memory cap ---- */
 typedef struct lua_heap {
@@ -109,6 +117,7 @@ static void *lua_alloc(void *ud, void *ptr, size_t osize, size_t nsize) {
         return p;
     }
     size_t grow = nsize - old;
+    if (atomic_load_explicit(&progress_active, memory_order_relaxed)) progress_lua_ran();
     if (h->cap) {
         h->since_check += grow;
         if (h->used + grow > h->cap) {
@@ -371,6 +380,237 @@ static int msghandler(lua_State *L) {
     if (!msg) msg = lua_pushfstring(L, "(error object is a %s value)", luaL_typename(L, 1));
     luaL_traceback(L, L, msg, 1);
     return 1;
+}
+
+/* ---- the progress display. Operations report through strata_progress(ctx,
+ * what, fraction) (runtime/core/context.c); this shows them on stderr.
+ *
+ * On a terminal: one bar line for the operation running now, redrawn by a
+ * ticker thread ten times a second (name, bar, percentage, elapsed), shown
+ * once an operation has run for PROGRESS_SHOW_AFTER (so quick ones do not
+ * flicker), erased when it reports 1, when another begins and when the
+ * recipe's Lua code runs again (its next allocation: many operations report
+ * only their start). Every other write to the terminal goes through stderr
+ * and stdout, which are replaced for the run by streams that erase the bar
+ * first (fopencookie): S.log, warnings, notes, print() and the errors all
+ * pass there, so the bar never mixes into a line. A line left unfinished
+ * (no newline yet) holds the bar back until it ends.
+ *
+ * Not on a terminal: plain lines, only for operations that run longer than
+ * PROGRESS_PLAIN_AFTER: a line when one passes 25, 50 or 75 % and one with
+ * its time when it ends, so a log file gets at most four lines an operation.
+ * Nothing with --quiet. ---- */
+#define PROGRESS_SHOW_AFTER 0.3   /* s: a terminal bar for operations longer than this */
+#define PROGRESS_PLAIN_AFTER 2.0  /* s: plain lines for operations longer than this */
+#define PROGRESS_TICK_NS 100000000L /* the bar's redraw period: 10 per second */
+
+enum { PROGRESS_OFF, PROGRESS_TERMINAL, PROGRESS_PLAIN };
+
+static struct progress_display {
+    int mode;
+    pthread_mutex_t lock;
+    pthread_cond_t wake;
+    pthread_t ticker;
+    int ticker_running, quit;
+    char what[80];   /* the operation reported last ("" none) */
+    double start;    /* when it began */
+    double fraction; /* its last report, in [0, 1] */
+    int known;       /* it reported a fraction above 0: a percentage can be shown */
+    int quarters;    /* plain lines: quarters already printed */
+    int shown;       /* terminal: the bar is on the screen now */
+    int midline;     /* terminal: other output left a line unfinished */
+    FILE *saved_err, *saved_out, *err, *out;
+} prog = {.lock = PTHREAD_MUTEX_INITIALIZER, .wake = PTHREAD_COND_INITIALIZER};
+
+static void write_fd(int fd, const char *buf, size_t n) {
+    while (n) {
+        ssize_t w = write(fd, buf, n);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) return;
+        buf += w;
+        n -= (size_t)w;
+    }
+}
+
+/* Under prog.lock. */
+static void progress_erase(void) {
+    if (!prog.shown) return;
+    write_fd(2, "\r\033[K", 4);
+    prog.shown = 0;
+}
+
+/* Under prog.lock: the bar of the current operation, cut to the terminal's width. */
+static void progress_draw(double now) {
+    struct winsize ws;
+    int cols = ioctl(2, TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0 ? ws.ws_col : 80;
+    char bar[32], tail[48], line[256];
+    int bw = cols >= 70 ? 24 : cols >= 50 ? 12 : 0;
+    double t = now - prog.start;
+    if (prog.known) {
+        int filled = (int)(prog.fraction * bw + 0.5);
+        for (int i = 0; i < bw; i++) bar[i] = i < filled ? '#' : '-';
+        snprintf(tail, sizeof tail, " %3d%%  %.1f s", (int)(prog.fraction * 100.0), t);
+    } else { /* only its start reported: a block moving back and forth */
+        int span = bw > 3 ? bw - 3 : 1, step = (int)(t * 10.0) % (2 * span);
+        int at = step < span ? step : 2 * span - step;
+        for (int i = 0; i < bw; i++) bar[i] = i >= at && i < at + 3 ? '=' : ' ';
+        snprintf(tail, sizeof tail, "  %.1f s", t);
+    }
+    bar[bw] = 0;
+    int n = bw ? snprintf(line, sizeof line, "\r%s [%s]%s", prog.what, bar, tail)
+               : snprintf(line, sizeof line, "\r%s%s", prog.what, tail);
+    if (n < 0) return;
+    if (n > cols) n = cols; /* never wrap: \r must bring the cursor back to this line's start */
+    if (n >= (int)sizeof line) n = (int)sizeof line - 1;
+    write_fd(2, line, (size_t)n);
+    write_fd(2, "\033[K", 3);
+    prog.shown = 1;
+}
+
+/* Under prog.lock: the current operation is over (reported 1, replaced, or
+ * Lua ran again). */
+static void progress_end(double now) {
+    if (!prog.what[0]) return;
+    double t = now - prog.start;
+    if (prog.mode == PROGRESS_TERMINAL) progress_erase();
+    else if (t >= PROGRESS_PLAIN_AFTER && !strata_stop_requested())
+        fprintf(stderr, "strata: %s: %.1f s\n", prog.what, t);
+    prog.what[0] = 0;
+    atomic_store(&progress_active, 0);
+}
+
+static int on_progress(void *user, const char *what, double fraction) {
+    (void)user;
+    if (!what) what = "working";
+    if (!(fraction >= 0)) fraction = 0; /* NaN too */
+    if (fraction > 1) fraction = 1;
+    pthread_mutex_lock(&prog.lock);
+    double now = strata_now();
+    /* the same operation going on, or a new one (a call of the same one after
+     * the recipe ran again is new: the name was cleared then) */
+    int same = prog.what[0] && !strncmp(prog.what, what, sizeof prog.what - 1);
+    if (!same) {
+        progress_end(now);
+        snprintf(prog.what, sizeof prog.what, "%s", what);
+        prog.start = now;
+        prog.known = 0;
+        prog.quarters = 0;
+    }
+    prog.fraction = fraction;
+    if (fraction > 0) prog.known = 1;
+    atomic_store(&progress_active, 1);
+    if (fraction >= 1) {
+        progress_end(now);
+    } else if (prog.mode == PROGRESS_PLAIN && now - prog.start >= PROGRESS_PLAIN_AFTER) {
+        int q = (int)(fraction * 4.0);
+        if (q > prog.quarters) {
+            prog.quarters = q;
+            fprintf(stderr, "strata: %s: %d%% after %.1f s\n", prog.what, q * 25, now - prog.start);
+        }
+    }
+    pthread_mutex_unlock(&prog.lock);
+    return 0;
+}
+
+/* From lua_alloc, on the thread running Lua: the operation has returned. */
+static void progress_lua_ran(void) {
+    pthread_mutex_lock(&prog.lock);
+    progress_end(strata_now());
+    pthread_mutex_unlock(&prog.lock);
+}
+
+static void *progress_ticker(void *arg) {
+    (void)arg;
+    pthread_mutex_lock(&prog.lock);
+    while (!prog.quit) {
+        struct timespec until;
+        clock_gettime(CLOCK_REALTIME, &until);
+        until.tv_nsec += PROGRESS_TICK_NS;
+        if (until.tv_nsec >= 1000000000L) { until.tv_sec++; until.tv_nsec -= 1000000000L; }
+        pthread_cond_timedwait(&prog.wake, &prog.lock, &until);
+        double now = strata_now();
+        if (!prog.quit && prog.what[0] && !prog.midline && now - prog.start >= PROGRESS_SHOW_AFTER) progress_draw(now);
+    }
+    pthread_mutex_unlock(&prog.lock);
+    return NULL;
+}
+
+/* The streams that stand in for stderr and stdout on a terminal: the bar is
+ * erased before anything else is written. */
+static ssize_t term_write(void *cookie, const char *buf, size_t n) {
+    pthread_mutex_lock(&prog.lock);
+    progress_erase();
+    write_fd((int)(intptr_t)cookie, buf, n);
+    if (n) prog.midline = buf[n - 1] != '\n';
+    pthread_mutex_unlock(&prog.lock);
+    return (ssize_t)n;
+}
+
+static FILE *term_stream(int fd, int buffering) {
+    cookie_io_functions_t io = {NULL, term_write, NULL, NULL};
+    FILE *f = fopencookie((void *)(intptr_t)fd, "w", io);
+    if (f) setvbuf(f, NULL, buffering, buffering == _IONBF ? 0 : BUFSIZ);
+    return f;
+}
+
+/* Before the Lua state exists (its io library keeps the stream pointers). */
+static void progress_start(strata_context *ctx, int quiet) {
+    prog.mode = quiet ? PROGRESS_OFF : isatty(2) ? PROGRESS_TERMINAL : PROGRESS_PLAIN;
+    prog.what[0] = 0;
+    prog.shown = prog.midline = prog.quit = prog.ticker_running = 0;
+    prog.err = prog.out = NULL;
+    atomic_store(&progress_active, 0);
+    if (prog.mode == PROGRESS_OFF) return;
+    if (prog.mode == PROGRESS_TERMINAL) {
+        fflush(stderr);
+        fflush(stdout);
+        prog.err = term_stream(2, _IONBF);
+        if (!prog.err) { prog.mode = PROGRESS_PLAIN; goto plain; }
+        prog.saved_err = stderr;
+        stderr = prog.err; /* glibc's stdio globals are plain variables, made to be set */
+        if (isatty(1) && (prog.out = term_stream(1, _IOLBF))) {
+            prog.saved_out = stdout;
+            stdout = prog.out;
+        }
+        /* the ticker takes no signals: the stops go to the threads that run */
+        sigset_t all, old;
+        sigfillset(&all);
+        pthread_sigmask(SIG_SETMASK, &all, &old);
+        prog.ticker_running = pthread_create(&prog.ticker, NULL, progress_ticker, NULL) == 0;
+        pthread_sigmask(SIG_SETMASK, &old, NULL);
+    }
+plain:
+    strata_context_set_progress(ctx, on_progress, NULL);
+}
+
+/* After the Lua state is closed: the bar erased, the streams put back. */
+static void progress_stop(strata_context *ctx) {
+    strata_context_set_progress(ctx, NULL, NULL);
+    if (prog.ticker_running) {
+        pthread_mutex_lock(&prog.lock);
+        prog.quit = 1;
+        pthread_cond_signal(&prog.wake);
+        pthread_mutex_unlock(&prog.lock);
+        pthread_join(prog.ticker, NULL);
+        prog.ticker_running = 0;
+    }
+    pthread_mutex_lock(&prog.lock);
+    progress_end(strata_now());
+    progress_erase();
+    pthread_mutex_unlock(&prog.lock);
+    if (prog.out) {
+        fflush(prog.out);
+        stdout = prog.saved_out;
+        fclose(prog.out);
+        prog.out = NULL;
+    }
+    if (prog.err) {
+        fflush(prog.err);
+        stderr = prog.saved_err;
+        fclose(prog.err);
+        prog.err = NULL;
+    }
+    prog.mode = PROGRESS_OFF;
 }
 
 /* Prints a message with the staging folder replaced by the output folder, so
@@ -930,6 +1170,7 @@ int strata_host_run(const strata_host_opts *o) {
     run_args args = {o, ctx, name, shown, staging, &sb, 0, 0};
 
     int status = 0;
+    progress_start(ctx, o->quiet || o->params_only);
     lua_State *L = lua_newstate(lua_alloc, &heap);
     if (!L) { fprintf(stderr, "strata: cannot create a Lua state (out of memory)\n"); status = 1; }
     if (L) {
@@ -997,6 +1238,7 @@ int strata_host_run(const strata_host_opts *o) {
         }
     }
     if (L) lua_close(L); /* finalizers run: every object is released before files move */
+    progress_stop(ctx);
     for (int i = 0; i < nroots; i++) free(roots[i]);
     free(roots);
     int committed = 0;
