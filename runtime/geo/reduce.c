@@ -896,6 +896,8 @@ strata_status strata_mesh_reduce(strata_context *ctx, const strata_geo *mesh_in,
         strata_warn(ctx, "mesh:reduce: stopped at %zu triangles, above the target %zu: no legal collapse is left "
                     "(kept borders, corners and groups; try keep_boundary = false)", r.nt, target);
 done:
+    /* a stop inside a parallel loop says "parallel work": name the operation */
+    if (s == STRATA_ERR_INTERRUPTED && strata_stop_requested()) s = strata_check_stop(ctx, "mesh:reduce");
     strata_free(r.tri);
     strata_free(r.tri_face);
     strata_free(r.face_class);
