@@ -23,15 +23,20 @@
 #include "lua/lstrata.h"
 #include "bridge/vdb.h"
 #include "io/io.h"
+#include "io/json.h"
 #include "io/staging.h"
 #include <lualib.h>
 #include <errno.h>
 #include <limits.h>
+#include <math.h>
 #include <pthread.h>
 #include <signal.h>
+#include <stdatomic.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <sys/time.h>
 #include <unistd.h>
@@ -51,6 +56,11 @@ static pthread_t main_thread;
 static void hook_main_now(void);
 static void arm_hook(lua_State *L);
 static double timeout_seconds;
+
+/* The progress display (below): 1 while an operation it shows runs in C.
+ * Lua allocating again means the operation returned to the recipe. */
+static atomic_int progress_active;
+static void progress_lua_ran(void);
 
 /* ---- Lua's heap, counted against the memory cap ---- */
 typedef struct lua_heap {
@@ -107,6 +117,7 @@ static void *lua_alloc(void *ud, void *ptr, size_t osize, size_t nsize) {
         return p;
     }
     size_t grow = nsize - old;
+    if (atomic_load_explicit(&progress_active, memory_order_relaxed)) progress_lua_ran();
     if (h->cap) {
         h->since_check += grow;
         if (h->used + grow > h->cap) {
@@ -371,6 +382,237 @@ static int msghandler(lua_State *L) {
     return 1;
 }
 
+/* ---- the progress display. Operations report through strata_progress(ctx,
+ * what, fraction) (runtime/core/context.c); this shows them on stderr.
+ *
+ * On a terminal: one bar line for the operation running now, redrawn by a
+ * ticker thread ten times a second (name, bar, percentage, elapsed), shown
+ * once an operation has run for PROGRESS_SHOW_AFTER (so quick ones do not
+ * flicker), erased when it reports 1, when another begins and when the
+ * recipe's Lua code runs again (its next allocation: many operations report
+ * only their start). Every other write to the terminal goes through stderr
+ * and stdout, which are replaced for the run by streams that erase the bar
+ * first (fopencookie): S.log, warnings, notes, print() and the errors all
+ * pass there, so the bar never mixes into a line. A line left unfinished
+ * (no newline yet) holds the bar back until it ends.
+ *
+ * Not on a terminal: plain lines, only for operations that run longer than
+ * PROGRESS_PLAIN_AFTER: a line when one passes 25, 50 or 75 % and one with
+ * its time when it ends, so a log file gets at most four lines an operation.
+ * Nothing with --quiet. ---- */
+#define PROGRESS_SHOW_AFTER 0.3   /* s: a terminal bar for operations longer than this */
+#define PROGRESS_PLAIN_AFTER 2.0  /* s: plain lines for operations longer than this */
+#define PROGRESS_TICK_NS 100000000L /* the bar's redraw period: 10 per second */
+
+enum { PROGRESS_OFF, PROGRESS_TERMINAL, PROGRESS_PLAIN };
+
+static struct progress_display {
+    int mode;
+    pthread_mutex_t lock;
+    pthread_cond_t wake;
+    pthread_t ticker;
+    int ticker_running, quit;
+    char what[80];   /* the operation reported last ("" none) */
+    double start;    /* when it began */
+    double fraction; /* its last report, in [0, 1] */
+    int known;       /* it reported a fraction above 0: a percentage can be shown */
+    int quarters;    /* plain lines: quarters already printed */
+    int shown;       /* terminal: the bar is on the screen now */
+    int midline;     /* terminal: other output left a line unfinished */
+    FILE *saved_err, *saved_out, *err, *out;
+} prog = {.lock = PTHREAD_MUTEX_INITIALIZER, .wake = PTHREAD_COND_INITIALIZER};
+
+static void write_fd(int fd, const char *buf, size_t n) {
+    while (n) {
+        ssize_t w = write(fd, buf, n);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) return;
+        buf += w;
+        n -= (size_t)w;
+    }
+}
+
+/* Under prog.lock. */
+static void progress_erase(void) {
+    if (!prog.shown) return;
+    write_fd(2, "\r\033[K", 4);
+    prog.shown = 0;
+}
+
+/* Under prog.lock: the bar of the current operation, cut to the terminal's width. */
+static void progress_draw(double now) {
+    struct winsize ws;
+    int cols = ioctl(2, TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0 ? ws.ws_col : 80;
+    char bar[32], tail[48], line[256];
+    int bw = cols >= 70 ? 24 : cols >= 50 ? 12 : 0;
+    double t = now - prog.start;
+    if (prog.known) {
+        int filled = (int)(prog.fraction * bw + 0.5);
+        for (int i = 0; i < bw; i++) bar[i] = i < filled ? '#' : '-';
+        snprintf(tail, sizeof tail, " %3d%%  %.1f s", (int)(prog.fraction * 100.0), t);
+    } else { /* only its start reported: a block moving back and forth */
+        int span = bw > 3 ? bw - 3 : 1, step = (int)(t * 10.0) % (2 * span);
+        int at = step < span ? step : 2 * span - step;
+        for (int i = 0; i < bw; i++) bar[i] = i >= at && i < at + 3 ? '=' : ' ';
+        snprintf(tail, sizeof tail, "  %.1f s", t);
+    }
+    bar[bw] = 0;
+    int n = bw ? snprintf(line, sizeof line, "\r%s [%s]%s", prog.what, bar, tail)
+               : snprintf(line, sizeof line, "\r%s%s", prog.what, tail);
+    if (n < 0) return;
+    if (n > cols) n = cols; /* never wrap: \r must bring the cursor back to this line's start */
+    if (n >= (int)sizeof line) n = (int)sizeof line - 1;
+    write_fd(2, line, (size_t)n);
+    write_fd(2, "\033[K", 3);
+    prog.shown = 1;
+}
+
+/* Under prog.lock: the current operation is over (reported 1, replaced, or
+ * Lua ran again). */
+static void progress_end(double now) {
+    if (!prog.what[0]) return;
+    double t = now - prog.start;
+    if (prog.mode == PROGRESS_TERMINAL) progress_erase();
+    else if (t >= PROGRESS_PLAIN_AFTER && !strata_stop_requested())
+        fprintf(stderr, "strata: %s: %.1f s\n", prog.what, t);
+    prog.what[0] = 0;
+    atomic_store(&progress_active, 0);
+}
+
+static int on_progress(void *user, const char *what, double fraction) {
+    (void)user;
+    if (!what) what = "working";
+    if (!(fraction >= 0)) fraction = 0; /* NaN too */
+    if (fraction > 1) fraction = 1;
+    pthread_mutex_lock(&prog.lock);
+    double now = strata_now();
+    /* the same operation going on, or a new one (a call of the same one after
+     * the recipe ran again is new: the name was cleared then) */
+    int same = prog.what[0] && !strncmp(prog.what, what, sizeof prog.what - 1);
+    if (!same) {
+        progress_end(now);
+        snprintf(prog.what, sizeof prog.what, "%s", what);
+        prog.start = now;
+        prog.known = 0;
+        prog.quarters = 0;
+    }
+    prog.fraction = fraction;
+    if (fraction > 0) prog.known = 1;
+    atomic_store(&progress_active, 1);
+    if (fraction >= 1) {
+        progress_end(now);
+    } else if (prog.mode == PROGRESS_PLAIN && now - prog.start >= PROGRESS_PLAIN_AFTER) {
+        int q = (int)(fraction * 4.0);
+        if (q > prog.quarters) {
+            prog.quarters = q;
+            fprintf(stderr, "strata: %s: %d%% after %.1f s\n", prog.what, q * 25, now - prog.start);
+        }
+    }
+    pthread_mutex_unlock(&prog.lock);
+    return 0;
+}
+
+/* From lua_alloc, on the thread running Lua: the operation has returned. */
+static void progress_lua_ran(void) {
+    pthread_mutex_lock(&prog.lock);
+    progress_end(strata_now());
+    pthread_mutex_unlock(&prog.lock);
+}
+
+static void *progress_ticker(void *arg) {
+    (void)arg;
+    pthread_mutex_lock(&prog.lock);
+    while (!prog.quit) {
+        struct timespec until;
+        clock_gettime(CLOCK_REALTIME, &until);
+        until.tv_nsec += PROGRESS_TICK_NS;
+        if (until.tv_nsec >= 1000000000L) { until.tv_sec++; until.tv_nsec -= 1000000000L; }
+        pthread_cond_timedwait(&prog.wake, &prog.lock, &until);
+        double now = strata_now();
+        if (!prog.quit && prog.what[0] && !prog.midline && now - prog.start >= PROGRESS_SHOW_AFTER) progress_draw(now);
+    }
+    pthread_mutex_unlock(&prog.lock);
+    return NULL;
+}
+
+/* The streams that stand in for stderr and stdout on a terminal: the bar is
+ * erased before anything else is written. */
+static ssize_t term_write(void *cookie, const char *buf, size_t n) {
+    pthread_mutex_lock(&prog.lock);
+    progress_erase();
+    write_fd((int)(intptr_t)cookie, buf, n);
+    if (n) prog.midline = buf[n - 1] != '\n';
+    pthread_mutex_unlock(&prog.lock);
+    return (ssize_t)n;
+}
+
+static FILE *term_stream(int fd, int buffering) {
+    cookie_io_functions_t io = {NULL, term_write, NULL, NULL};
+    FILE *f = fopencookie((void *)(intptr_t)fd, "w", io);
+    if (f) setvbuf(f, NULL, buffering, buffering == _IONBF ? 0 : BUFSIZ);
+    return f;
+}
+
+/* Before the Lua state exists (its io library keeps the stream pointers). */
+static void progress_start(strata_context *ctx, int quiet) {
+    prog.mode = quiet ? PROGRESS_OFF : isatty(2) ? PROGRESS_TERMINAL : PROGRESS_PLAIN;
+    prog.what[0] = 0;
+    prog.shown = prog.midline = prog.quit = prog.ticker_running = 0;
+    prog.err = prog.out = NULL;
+    atomic_store(&progress_active, 0);
+    if (prog.mode == PROGRESS_OFF) return;
+    if (prog.mode == PROGRESS_TERMINAL) {
+        fflush(stderr);
+        fflush(stdout);
+        prog.err = term_stream(2, _IONBF);
+        if (!prog.err) { prog.mode = PROGRESS_PLAIN; goto plain; }
+        prog.saved_err = stderr;
+        stderr = prog.err; /* glibc's stdio globals are plain variables, made to be set */
+        if (isatty(1) && (prog.out = term_stream(1, _IOLBF))) {
+            prog.saved_out = stdout;
+            stdout = prog.out;
+        }
+        /* the ticker takes no signals: the stops go to the threads that run */
+        sigset_t all, old;
+        sigfillset(&all);
+        pthread_sigmask(SIG_SETMASK, &all, &old);
+        prog.ticker_running = pthread_create(&prog.ticker, NULL, progress_ticker, NULL) == 0;
+        pthread_sigmask(SIG_SETMASK, &old, NULL);
+    }
+plain:
+    strata_context_set_progress(ctx, on_progress, NULL);
+}
+
+/* After the Lua state is closed: the bar erased, the streams put back. */
+static void progress_stop(strata_context *ctx) {
+    strata_context_set_progress(ctx, NULL, NULL);
+    if (prog.ticker_running) {
+        pthread_mutex_lock(&prog.lock);
+        prog.quit = 1;
+        pthread_cond_signal(&prog.wake);
+        pthread_mutex_unlock(&prog.lock);
+        pthread_join(prog.ticker, NULL);
+        prog.ticker_running = 0;
+    }
+    pthread_mutex_lock(&prog.lock);
+    progress_end(strata_now());
+    progress_erase();
+    pthread_mutex_unlock(&prog.lock);
+    if (prog.out) {
+        fflush(prog.out);
+        stdout = prog.saved_out;
+        fclose(prog.out);
+        prog.out = NULL;
+    }
+    if (prog.err) {
+        fflush(prog.err);
+        stderr = prog.saved_err;
+        fclose(prog.err);
+        prog.err = NULL;
+    }
+    prog.mode = PROGRESS_OFF;
+}
+
 /* Prints a message with the staging folder replaced by the output folder, so
  * errors name the place the user will look. */
 static void print_message(const char *prefix, const char *msg, const char *staging, const char *out) {
@@ -410,11 +652,42 @@ static char *recipe_name(const char *recipe) {
     return r;
 }
 
+/* ---- --params files. Every source (-p, a file) adds entries to the
+ * overrides table that S.params reads (lua/strata/init.lua): key "a.b.2" ->
+ * {value = text or typed value, origin = "FILE:LINE" / "FILE" / "-p a.b=x",
+ * typed = true when the value has its own type (a .lua or .json file)}. The
+ * sources are read in command-line order, so a later one replaces an earlier
+ * one's entry: the last wins. ---- */
+
+/* Pops a key and a value (key below) into the overrides table at index ov.
+ * seen (0: none) is the table of keys this file set already: one file giving
+ * a key twice is a mistake the order within the file would hide. Returns -1
+ * on such a duplicate, with the key left on the stack for the message. */
+static int add_override(lua_State *L, int ov, int seen, const char *origin, int typed) {
+    if (seen) {
+        lua_pushvalue(L, -2);
+        if (lua_rawget(L, seen) != LUA_TNIL) { lua_pop(L, 2); return -1; }
+        lua_pop(L, 1);
+        lua_pushvalue(L, -2);
+        lua_pushboolean(L, 1);
+        lua_rawset(L, seen);
+    }
+    lua_createtable(L, 0, 3);
+    lua_insert(L, -2);
+    lua_setfield(L, -2, "value");
+    lua_pushstring(L, origin);
+    lua_setfield(L, -2, "origin");
+    if (typed) { lua_pushboolean(L, 1); lua_setfield(L, -2, "typed"); }
+    lua_rawset(L, ov);
+    return 0;
+}
+
 /* Reads key.path=value lines (# comments, blank lines) into the overrides table
  * at the top of the stack, with the file and line kept for messages. */
 static int read_params_file(lua_State *L, const char *path) {
     FILE *f = fopen(path, "r");
     if (!f) { fprintf(stderr, "strata: %s: cannot open params file: %s\n", path, strerror(errno)); return -1; }
+    int ov = lua_gettop(L);
     char line[4096];
     int n = 0;
     while (fgets(line, sizeof line, f)) {
@@ -431,17 +704,271 @@ static int read_params_file(lua_State *L, const char *path) {
         size_t kl = strlen(k);
         while (kl && (k[kl - 1] == ' ' || k[kl - 1] == '\t')) k[--kl] = 0;
         while (*v == ' ' || *v == '\t') v++;
-        lua_createtable(L, 0, 2);
+        char origin[PATH_MAX + 16];
+        snprintf(origin, sizeof origin, "%s:%d", path, n);
+        lua_pushstring(L, k);
         lua_pushstring(L, v);
-        lua_setfield(L, -2, "value");
-        lua_pushfstring(L, "%s:%d", path, n);
-        lua_setfield(L, -2, "origin");
-        lua_setfield(L, -2, k);
+        add_override(L, ov, 0, origin, 0);
     }
     fclose(f);
     return 0;
 }
 
+static int ends_with(const char *s, const char *tail) {
+    size_t n = strlen(s), t = strlen(tail);
+    return n >= t && strcmp(s + n - t, tail) == 0;
+}
+
+/* A .lua params file runs with an empty _ENV and no string metatable, so it
+ * can build a table and nothing else: no library, no file, no os. An
+ * instruction budget ends an endless loop (the stop signals are not set up
+ * yet while the file runs); the return hook keeps the line of the main
+ * chunk's return, for a message about what it returned. */
+#define PARAMS_LUA_HOOK_EVERY 100000 /* instructions between two budget checks */
+#define PARAMS_LUA_BUDGET 1000       /* checks: 1e8 instructions, a fraction of a second */
+static int params_hook_count, params_return_line;
+
+static void params_hook(lua_State *L, lua_Debug *ar) {
+    if (ar->event == LUA_HOOKCOUNT) {
+        if (++params_hook_count > PARAMS_LUA_BUDGET) {
+            /* in a hook, the running function is ar itself (level 0) */
+            lua_getinfo(L, "Sl", ar);
+            luaL_error(L, "%s:%d: the file runs too long for a table of parameters (an endless loop?)", ar->short_src,
+                       ar->currentline);
+        }
+        return;
+    }
+    if (ar->event == LUA_HOOKRET && lua_getinfo(L, "Sl", ar) && strcmp(ar->what, "main") == 0)
+        params_return_line = ar->currentline;
+}
+
+static const char *lua_kind(lua_State *L, int idx) {
+    int t = lua_type(L, idx);
+    return t == LUA_TNIL ? "nil" : lua_typename(L, t);
+}
+
+/* Adds the leaves of the table at index t under prefix ("" at the top):
+ * string keys as they are, list items as their number (list.2). */
+static int flatten_lua(lua_State *L, int t, const char *prefix, const char *path, int ov, int seen, int depth) {
+    if (depth > 32) {
+        fprintf(stderr, "strata: %s: '%.60s...' nests tables more than 32 deep (a table inside itself?)\n", path, prefix);
+        return -1;
+    }
+    if (!lua_checkstack(L, 8)) { /* each level holds a key, a value and two names */
+        fprintf(stderr, "strata: %s: tables nested too deep\n", path);
+        return -1;
+    }
+    lua_pushnil(L);
+    while (lua_next(L, t)) {
+        /* the key's text, without converting the key in place (lua_next needs it) */
+        const char *k;
+        if (lua_type(L, -2) == LUA_TSTRING && lua_rawlen(L, -2) > 0) k = lua_pushfstring(L, "%s%s", prefix, lua_tostring(L, -2));
+        else if (lua_isinteger(L, -2) && lua_tointeger(L, -2) >= 1)
+            k = lua_pushfstring(L, "%s%I", prefix, (LUAI_UACINT)lua_tointeger(L, -2));
+        else {
+            fprintf(stderr, "strata: %s: a %s key in %s%.*s%s: parameter names are strings, list items whole numbers from 1\n",
+                    path, lua_kind(L, -2), *prefix ? "'" : "the table", *prefix ? (int)strlen(prefix) - 1 : 0, prefix,
+                    *prefix ? "'" : "");
+            return -1;
+        }
+        int vt = lua_type(L, -2);
+        if (vt == LUA_TTABLE) {
+            lua_pushfstring(L, "%s.", k);
+            int r = flatten_lua(L, lua_gettop(L) - 2, lua_tostring(L, -1), path, ov, seen, depth + 1);
+            if (r) return r;
+            lua_pop(L, 3); /* the prefix, the key, the value */
+            continue;
+        }
+        if (vt == LUA_TNUMBER && !lua_isinteger(L, -2)) {
+            double d = lua_tonumber(L, -2);
+            if (d != d || d == HUGE_VAL || d == -HUGE_VAL) {
+                fprintf(stderr, "strata: %s: '%s' is %s: a parameter is a finite number\n", path, k, d != d ? "NaN" : "infinite");
+                return -1;
+            }
+        }
+        if (vt != LUA_TNUMBER && vt != LUA_TBOOLEAN && vt != LUA_TSTRING) {
+            fprintf(stderr, "strata: %s: '%s' is a %s: a parameter is a number, a boolean or a string\n", path, k, lua_kind(L, -2));
+            return -1;
+        }
+        lua_pushvalue(L, -2);
+        if (add_override(L, ov, seen, path, 1)) {
+            fprintf(stderr, "strata: %s: '%s' is given twice\n", path, lua_tostring(L, -1));
+            return -1;
+        }
+        lua_pop(L, 1); /* the value; the key stays for lua_next */
+    }
+    return 0;
+}
+
+static int read_params_lua(lua_State *L, const char *path) {
+    int ov = lua_gettop(L);
+    /* text only: a params file is never bytecode */
+    if (luaL_loadfilex(L, path, "t") != LUA_OK) {
+        fprintf(stderr, "strata: %s\n", lua_tostring(L, -1));
+        lua_settop(L, ov);
+        return -1;
+    }
+    lua_newtable(L); /* _ENV: no globals at all */
+    lua_setupvalue(L, -2, 1);
+    /* ("").rep and the other string methods: out of reach while it runs */
+    lua_pushliteral(L, "");
+    if (!lua_getmetatable(L, -1)) lua_pushnil(L);
+    lua_remove(L, -2);
+    lua_insert(L, ov + 1); /* below the chunk: the metatable to put back (or nil) */
+    lua_pushliteral(L, "");
+    lua_pushnil(L);
+    lua_setmetatable(L, -2);
+    lua_pop(L, 1);
+    params_hook_count = 0;
+    params_return_line = 0;
+    lua_sethook(L, params_hook, LUA_MASKCOUNT | LUA_MASKRET, PARAMS_LUA_HOOK_EVERY);
+    int rc = lua_pcall(L, 0, 1, 0);
+    lua_sethook(L, NULL, 0, 0);
+    lua_pushliteral(L, "");
+    lua_pushvalue(L, ov + 1);
+    lua_setmetatable(L, -2);
+    lua_pop(L, 1);
+    if (rc != LUA_OK) {
+        fprintf(stderr, "strata: %s\n", lua_type(L, -1) == LUA_TSTRING ? lua_tostring(L, -1) : "error in the parameters file");
+        lua_settop(L, ov);
+        return -1;
+    }
+    if (!lua_istable(L, -1)) {
+        char line[32] = "";
+        if (params_return_line > 0) snprintf(line, sizeof line, ":%d", params_return_line);
+        fprintf(stderr, "strata: %s%s: the file must return a table of parameters (return { seed = 3 }), got %s%s\n",
+                path, line, lua_isnil(L, -1) ? "" : "a ", lua_isnil(L, -1) ? "nothing (nil)" : lua_kind(L, -1));
+        lua_settop(L, ov);
+        return -1;
+    }
+    lua_newtable(L); /* the keys this file set */
+    int r = flatten_lua(L, lua_gettop(L) - 1, "", path, ov, lua_gettop(L), 0);
+    lua_settop(L, ov);
+    return r;
+}
+
+/* Line and column (both from 1, the column in characters) of byte `at` of text. */
+static void line_col(const char *text, size_t len, size_t at, int *line, int *col) {
+    *line = 1;
+    *col = 1;
+    for (size_t i = 0; i < at && i < len; i++) {
+        if (text[i] == '\n') { (*line)++; *col = 1; }
+        else if (((unsigned char)text[i] & 0xC0) != 0x80) (*col)++; /* not a UTF-8 continuation byte */
+    }
+}
+
+typedef struct json_src { const char *path, *text; size_t len; int ov, seen; } json_src;
+
+static const char *json_kind(const strata_json *v) {
+    switch (v->type) {
+    case STRATA_JSON_NULL: return "null";
+    case STRATA_JSON_BOOL: return "a boolean";
+    case STRATA_JSON_NUMBER: return "a number";
+    case STRATA_JSON_STRING: return "a string";
+    case STRATA_JSON_ARRAY: return "an array";
+    default: return "an object";
+    }
+}
+
+/* Adds the leaves of v under the key at the top of the stack (popped). */
+static int flatten_json(lua_State *L, const json_src *j, const strata_json *v) {
+    int line, col;
+    line_col(j->text, j->len, v->offset, &line, &col);
+    const char *key = lua_tostring(L, -1);
+    if (v->type == STRATA_JSON_OBJECT || v->type == STRATA_JSON_ARRAY) {
+        for (size_t i = 0; i < v->length; i++) {
+            if (v->type == STRATA_JSON_OBJECT) {
+                if (!v->keys[i][0]) {
+                    line_col(j->text, j->len, v->items[i].offset, &line, &col);
+                    fprintf(stderr, "strata: %s:%d:%d: an empty name%s%s: parameter names are not empty\n", j->path, line, col,
+                            *key ? " in " : "", key);
+                    return -1;
+                }
+                lua_pushfstring(L, "%s%s%s", key, *key ? "." : "", v->keys[i]);
+            } else {
+                lua_pushfstring(L, "%s.%I", key, (LUAI_UACINT)(i + 1));
+            }
+            if (flatten_json(L, j, &v->items[i])) return -1;
+        }
+        lua_pop(L, 1);
+        return 0;
+    }
+    if (v->type == STRATA_JSON_NULL) {
+        fprintf(stderr, "strata: %s:%d:%d: '%s' is null: give a number, a boolean or a string (or leave it out for the default)\n",
+                j->path, line, col, key);
+        return -1;
+    }
+    if (v->type == STRATA_JSON_BOOL) lua_pushboolean(L, v->boolean);
+    else if (v->type == STRATA_JSON_NUMBER) {
+        /* a whole number stays one (seed 3 is shown as 3, not 3.0) */
+        if (v->number == floor(v->number) && fabs(v->number) < 9007199254740992.0) lua_pushinteger(L, (lua_Integer)v->number);
+        else lua_pushnumber(L, v->number);
+    }
+    else lua_pushlstring(L, v->string, v->length);
+    char origin[PATH_MAX + 16];
+    snprintf(origin, sizeof origin, "%s:%d", j->path, line);
+    if (add_override(L, j->ov, j->seen, origin, 1)) {
+        fprintf(stderr, "strata: %s:%d:%d: '%s' is given twice\n", j->path, line, col, lua_tostring(L, -1));
+        return -1;
+    }
+    return 0;
+}
+
+#define PARAMS_JSON_MAX_BYTES ((size_t)64 << 20)
+
+static int read_params_json(lua_State *L, strata_context *ctx, const char *path) {
+    unsigned char *text = NULL;
+    size_t len = 0;
+    if (strata_read_file(ctx, path, PARAMS_JSON_MAX_BYTES, &text, &len) != STRATA_OK) {
+        fprintf(stderr, "strata: %s (--params)\n", strata_last_error(ctx));
+        return -1;
+    }
+    strata_json *root = NULL;
+    if (strata_json_parse(ctx, path, (const char *)text, len, 0, &root) != STRATA_OK) {
+        /* json.h's messages are "<what>: offset N: <message>": the offset as a line and column */
+        const char *msg = strata_last_error(ctx);
+        size_t pl = strlen(path);
+        unsigned long long at;
+        int used = 0;
+        if (!strncmp(msg, path, pl) && sscanf(msg + pl, ": offset %llu: %n", &at, &used) == 1 && used > 0) {
+            int line, col;
+            line_col((const char *)text, len, (size_t)at, &line, &col);
+            fprintf(stderr, "strata: %s:%d:%d: %s\n", path, line, col, msg + pl + used);
+        } else {
+            fprintf(stderr, "strata: %s\n", msg);
+        }
+        strata_free(text);
+        return -1;
+    }
+    int r = 0;
+    if (root->type != STRATA_JSON_OBJECT) {
+        int line, col;
+        line_col((const char *)text, len, root->offset, &line, &col);
+        fprintf(stderr, "strata: %s:%d:%d: expected an object of parameters ({\"seed\": 3}), got %s\n", path, line, col,
+                json_kind(root));
+        r = -1;
+    } else {
+        json_src j = {path, (const char *)text, len, lua_gettop(L), 0};
+        lua_newtable(L);
+        j.seen = lua_gettop(L);
+        lua_pushliteral(L, "");
+        r = flatten_json(L, &j, root);
+        lua_settop(L, j.ov);
+    }
+    strata_json_free(root);
+    strata_free(text);
+    return r;
+}
+
+/* A --params file by its name: FILE.lua, FILE.json, else key=value lines. */
+static int read_params_source(lua_State *L, strata_context *ctx, const char *path) {
+    FILE *f = fopen(path, "r"); /* one message for a missing file, whatever its kind */
+    if (!f) { fprintf(stderr, "strata: %s: cannot open params file: %s\n", path, strerror(errno)); return -1; }
+    fclose(f);
+    if (ends_with(path, ".lua")) return read_params_lua(L, path);
+    if (ends_with(path, ".json")) return read_params_json(L, ctx, path);
+    return read_params_file(L, path);
+}
 
 /* The realpath of a path given on the command line, kept for the sandbox. */
 static void add_read_root(char ***roots, int *n, const char *path) {
@@ -544,8 +1071,12 @@ static int setup_state(lua_State *L) {
         lua_setfield(L, -2, "params_sentinel");
     }
     lua_newtable(L);
-    if (o->params_file && read_params_file(L, o->params_file)) a->status = 2;
+    if (o->params_file && read_params_source(L, a->ctx, o->params_file)) a->status = 2;
     for (int i = 0; a->status == 0 && i < o->nparams; i++) {
+        if (o->params_is_file && o->params_is_file[i]) { /* in command-line order: a later source wins */
+            if (read_params_source(L, a->ctx, o->params[i])) a->status = 2;
+            continue;
+        }
         const char *kv = o->params[i], *eq = strchr(kv, '=');
         if (!eq || eq == kv) {
             fprintf(stderr, "strata: -p %s: expected key.path=value\n", kv);
@@ -679,6 +1210,7 @@ int strata_host_run(const strata_host_opts *o) {
     for (int i = 0; i < o->nallow_read; i++) add_read_root(&roots, &nroots, o->allow_read[i]);
     add_read_root(&roots, &nroots, o->params_file);
     for (int i = 0; i < o->nparams; i++) { /* a -p value that names an existing file may be read */
+        if (o->params_is_file && o->params_is_file[i]) { add_read_root(&roots, &nroots, o->params[i]); continue; }
         const char *eq = strchr(o->params[i], '=');
         struct stat ps;
         if (eq && eq[1] && stat(eq + 1, &ps) == 0 && S_ISREG(ps.st_mode)) add_read_root(&roots, &nroots, eq + 1);
@@ -688,6 +1220,7 @@ int strata_host_run(const strata_host_opts *o) {
     run_args args = {o, ctx, name, shown, staging, &sb, 0, 0};
 
     int status = 0;
+    progress_start(ctx, o->quiet || o->params_only);
     lua_State *L = lua_newstate(lua_alloc, &heap);
     if (!L) { fprintf(stderr, "strata: cannot create a Lua state (out of memory)\n"); status = 1; }
     if (L) {
@@ -762,6 +1295,7 @@ int strata_host_run(const strata_host_opts *o) {
         }
     }
     if (L) lua_close(L); /* finalizers run: every object is released before files move */
+    progress_stop(ctx);
     for (int i = 0; i < nroots; i++) free(roots[i]);
     free(roots);
     int committed = 0;
