@@ -23,7 +23,7 @@ print("printed on stdout")
 S.log("done")
 EOF
 
-"$bin" run prog.lua --out o --threads 1 >plain.out 2>plain.err; rc=$?
+"$bin" run prog.lua --no-cache --out o --threads 1 >plain.out 2>plain.err; rc=$?
 check "plain run exits 0, got $rc" test "$rc" -eq 0
 check "plain: the operation's time on one line" grep -qE '^strata: volume\.from_mesh: [0-9]+\.[0-9] s$' plain.err
 n=$(grep -c '^strata: volume\.from_mesh' plain.err)
@@ -33,16 +33,16 @@ check "plain: no carriage returns or escapes" test -z "$(tr -d '\n' < plain.err 
 check "plain: the log lines are whole" grep -qx '\[prog\] stage vol .* s' plain.err
 check "plain: stdout is untouched" test "$(cat plain.out)" = "printed on stdout"
 
-"$bin" run prog.lua --out o --threads 1 --quiet >quiet.out 2>quiet.err
+"$bin" run prog.lua --no-cache --out o --threads 1 --quiet >quiet.out 2>quiet.err
 check "--quiet: no progress" test -z "$(grep 'volume' quiet.err)"
 
 # a short operation gets no line at all
-"$bin" run prog.lua --out o -p voxel=1 2>short.err >/dev/null
+"$bin" run prog.lua --no-cache --out o -p voxel=1 2>short.err >/dev/null
 check "plain: nothing for a short operation" test -z "$(grep '^strata: volume' short.err)"
 
 # on a terminal
 if script -qefc true /dev/null >/dev/null 2>&1; then
-  script -qefc "'$bin' run prog.lua --out o --threads 1" /dev/null > tty.txt; rc=$?
+  script -qefc "'$bin' run prog.lua --no-cache --out o --threads 1" /dev/null > tty.txt; rc=$?
   check "terminal run exits 0, got $rc" test "$rc" -eq 0
   check "terminal: a bar was drawn in place" grep -qa $'\rvolume\.from_mesh \[' tty.txt
   check "terminal: it shows a percentage and the time" grep -qaE 'volume\.from_mesh \[[#-]+\] +[0-9]+%  [0-9]+\.[0-9] s' tty.txt
@@ -75,7 +75,7 @@ EOF
   check "terminal: the log lines keep their order" test "$(grep -a '^\[prog\]' screen.txt | cut -c1-12 | tr '\n' '|')" = "[prog] start|[prog] stage|[prog] done|"
   check "terminal: no line mixes the bar into other text" test -z "$(grep -a '\[[#= -]*\]' screen.txt)"
   check "terminal: no plain progress lines" test -z "$(grep -a '^strata: volume' screen.txt)"
-  script -qefc "'$bin' run prog.lua --out o --threads 1 --quiet" /dev/null > ttyq.txt
+  script -qefc "'$bin' run prog.lua --no-cache --out o --threads 1 --quiet" /dev/null > ttyq.txt
   check "terminal --quiet: no bar" test -z "$(grep -a 'volume\.from_mesh' ttyq.txt)"
 else
   echo "no pty (script -c failed): the terminal display is not checked"
