@@ -244,26 +244,105 @@ S.previewing = run.preview and true or false
 -- fails on every run, not only with --preview) and keep what they will render
 -- only when the run previews. They keep the geometry itself (a copy-on-write
 -- clone), so closing or dropping the recipe's object does not break the image.
+-- the sun's elevation and a false-colour range, which one option's min/max cannot say
+local function check_preview(o)
+  if o.sun and (o.sun[2] < 0 or o.sun[2] > 90) then
+    return string.format("option 'sun'[2] (the elevation) must be from 0 to 90 degrees, got %s", R.literal(o.sun[2]))
+  end
+  if o.range and not (o.range[1] < o.range[2]) then
+    return string.format("option 'range' must be {low, high} with low < high, got {%s, %s}", R.literal(o.range[1]), R.literal(o.range[2]))
+  end
+end
+
 local preview_op = R.op {
   kind = "S", name = "preview", raw = true,
   summary = "Chooses the meshes --preview renders into preview.png (without it, every mesh the recipe saved).",
   doc = [[Call it once with the meshes and, last, an optional table of options.
-The camera frames the union of the meshes' bounds automatically. Instances
-(a `strata.Points` from `S.scatter` or `curve:place`) are drawn as their
-default proxies (`p:proxies{}`); pass `p:proxies{styles = ...}` for shapes
-and sizes per asset. Without `--preview` the call only checks its arguments.]],
-  signature = "S.preview(mesh, ... [, {width = 1280, height = 720, azimuth = 35, elevation = 35, colour = true}])",
+Instances (a `strata.Points` from `S.scatter` or `curve:place`) are drawn as
+their default proxies (`p:proxies{}`); pass `p:proxies{styles = ...}` for
+shapes and sizes per asset. Without `--preview` the call only checks its
+arguments.
+
+Shading: the vertex colour `Cd` (when `colour`), lit by a sun with ray-traced
+shadows and by the sky (a hemisphere light: sky blue from above, a darker
+ground bounce from below) darkened by the mesh's ambient occlusion attribute
+(`ao`), then `exposure` and a filmic tone curve (Narkowicz's ACES fit); 4
+fixed samples per pixel, no blur or denoising, and the same bytes for any
+`--threads`. Meshes without the AO attribute get `sky_rays` short occlusion
+rays per sample instead (noisy up close: that is the honest estimate).
+
+Angles: `azimuth` is measured around +Y from +Z toward +X (azimuth 0 looks
+from +Z toward -Z with +X to the right; 90 looks from +X), `elevation` above
+the horizon. The sun's `{azimuth, elevation}` use the same convention and say
+where the light comes from: `sun = {0, 45}` lights faces turned to +Z.
+
+Framing: the camera's position is the nearest from which the projection of
+every triangle fits the image (96 % of its width or height, whichever is
+tighter), so the level fills the frame. `target` and `distance` override it.
+`view = "map"` is an orthographic view straight down, +X to the right and -Z
+up, framing the level's X and Z extent (centred on `target`'s x and z when
+given; the angles, `distance` and `fov` do not apply).
+
+False colour: `false_colour = "NAME"` shows a float point, vertex or face
+attribute (the first component; at least one mesh must have it) through the
+viridis ramp, dark purple at `range[1]` through blue, teal and green to yellow
+at `range[2]`, clamped beyond; the range defaults to the attribute's min and
+max over the drawn triangles and is written to the log. `"slope"` is built in:
+the angle between the normal and +Y in degrees (0 flat, 90 a wall, more an
+overhang; range 0 to 90 unless given). The colours are unlit except for a
+relief factor (0.7 to 1 with the sun, no shadows), so a face turned to the sun
+shows the ramp's colour exactly; meshes without the attribute are dark grey,
+NaN or infinite values magenta.]],
+  signature = "S.preview(mesh, ... [, {width = 1280, height = 720, azimuth = 35, elevation = 35, ...}])",
   stub = { { "...", "strata.Mesh|strata.Points|strata.Mesh[]|strata.preview.opts", "meshes or instances (or lists of them), then the options" } },
   options = {
     { "width", "integer", 1280, min = 1, max = 8192, unit = "pixels", doc = "image width" },
     { "height", "integer", 720, min = 1, max = 8192, unit = "pixels", doc = "image height" },
-    { "azimuth", "number", 35, unit = "degrees", doc = "camera direction around +Y (0 is a direction like any other, not the default)" },
+    { "view", "string", "perspective", choices = { "perspective", "map" },
+      doc = "`perspective`: a camera around the level; `map`: orthographic from straight above, +X right and -Z up" },
+    { "azimuth", "number", 35, unit = "degrees",
+      doc = "camera direction around +Y, from +Z toward +X: the side the camera looks from (0 is a direction like any other, not the default)" },
     { "elevation", "number", 35, min = -89, max = 89, unit = "degrees", doc = "camera height above the horizon" },
+    { "fov", "number", 40, gt = 1, lt = 170, unit = "degrees", doc = "vertical field of view of the perspective camera" },
+    { "target", "vec3", nil, no_scalar = true, unit = "m", default_doc = "framed",
+      doc = "the point the camera looks at `{x, y, z}`; absent, the camera frames the level" },
+    { "distance", "number", nil, gt = 0, unit = "m", default_doc = "framed",
+      doc = "camera to target; absent, the nearest distance from which the whole level fits" },
+    { "sun", "vec2", nil, no_scalar = true, unit = "degrees", default_doc = "beside the camera",
+      doc = "where the sunlight comes from, `{azimuth, elevation}`: azimuth from +Z toward +X as the camera's, elevation 0 to 90; absent, 70 degrees left of the camera's azimuth and 35 up (map view: 225 and 45, from the image's upper left)" },
+    { "exposure", "number", 0, min = -10, max = 10, unit = "stops", doc = "brightness: light times 2^exposure before tone mapping (+1 is twice as bright)" },
+    { "ao", "string", "ao", doc = "the ambient occlusion attribute (float, point, vertex or face; 1 open, 0 closed) that darkens the sky light; `\"\"` uses none" },
+    { "sky_rays", "integer", 2, min = 0, max = 64,
+      doc = "occlusion rays per sample (4 samples a pixel) toward the sky on meshes without the `ao` attribute, 3 % of the level's diagonal long; 0 for none" },
+    { "false_colour", "string", nil, default_doc = "shaded",
+      doc = "show this float point, vertex or face attribute (or `\"slope\"`, degrees from the normals) through the viridis ramp instead of shading" },
+    { "range", "vec2", nil, no_scalar = true, default_doc = "the attribute's min and max (slope: 0 to 90)",
+      doc = "`{low, high}` of the false-colour ramp: low is dark purple, high yellow, values beyond are clamped" },
     { "colour", "boolean", true, doc = "shade by the vertex or point colour `Cd` when present" },
   },
+  check = check_preview,
   returns = {},
-  example = "S.preview(level, { azimuth = 120, elevation = 25 })",
+  example = 'S.preview(level, trees, { azimuth = 120, elevation = 25, sun = { 200, 30 }, exposure = 0.5 })',
 }
+
+-- false_colour must name "slope" or a float point, vertex or face attribute of
+-- one of the meshes: a typo fails when S.preview or S.view is called
+local function check_false_colour(first, meshes, name)
+  if name == nil or name == "slope" then return end
+  local names, seen = {}, {}
+  for _, m in ipairs(meshes) do
+    for _, a in ipairs(m:attributes()) do
+      if a.type == "float" and (a.class == "point" or a.class == "vertex" or a.class == "face") then
+        if a.name == name then return end
+        if not seen[a.name] and a.name ~= "P" then seen[a.name] = true; names[#names + 1] = a.name end
+      end
+    end
+  end
+  table.sort(names)
+  local hint = R.suggest(name, names)
+  core.error(string.format("%s: option 'false_colour' must name \"slope\" or a float point, vertex or face attribute of the meshes, got %q%s (they have: %s)",
+    first, name, hint and (" (did you mean '" .. hint .. "'?)") or "", #names > 0 and table.concat(names, ", ") or "none"))
+end
 
 local function preview_args(op, first, ...)
   local meshes, opts = {}, nil
@@ -287,7 +366,11 @@ local function preview_args(op, first, ...)
         core.typeof(v) and ("a strata." .. core.typeof(v)) or type(v)))
     end
   end
-  return meshes, R.parse(op, opts)
+  local parsed = R.parse(op, opts)
+  local drawn = {} -- instances are drawn as proxies, which do not carry their attributes
+  for _, m in ipairs(meshes) do if core.typeof(m) == "Mesh" then drawn[#drawn + 1] = m end end
+  check_false_colour(first, drawn, parsed.false_colour)
+  return meshes, parsed
 end
 
 -- instances (strata.Points from S.scatter) become their default proxies
@@ -318,6 +401,7 @@ needs in `if S.previewing then ... end`.]],
   stub = { { "name", "string", "the image's name" },
            { "...", "strata.Mesh|strata.Points|strata.Mesh[]|strata.preview.opts", "meshes or instances (or lists of them), then the options" } },
   options = preview_op.options,
+  check = check_preview,
   returns = {},
   example = 'S.view("arch", level:crop { min = { -20, -20 }, max = { 20, 20 } }, { elevation = 10 })',
 }
@@ -341,18 +425,27 @@ function S._finish()
       run.recipe, key), 0)
   end
   if run.preview then
+    -- what the camera chose (to pin it with target and distance) and the false-colour range
+    local function chosen(r, o)
+      local t = r.target
+      local text = o.view == "map" and string.format("map centre {%.1f, %.1f}", t[1], t[3])
+        or string.format("target {%.1f, %.1f, %.1f}, distance %.1f m", t[1], t[2], t[3], r.distance)
+      if r.range then text = text .. string.format("; false colour '%s' %.4g .. %.4g", o.false_colour, r.range[1], r.range[2]) end
+      return text
+    end
     local meshes = #preview_meshes > 0 and preview_meshes or core.saved()
     if #meshes == 0 then
       core.warn("--preview: the recipe saved no mesh and called no S.preview; no preview.png")
     else
       local t0 = core.now()
-      core.preview(run.staging .. "/preview.png", meshes, preview_opts or R.parse(preview_op, nil))
-      S.log("preview    %.3f s", core.now() - t0)
+      local o = preview_opts or R.parse(preview_op, nil)
+      local r = core.preview(run.staging .. "/preview.png", meshes, o)
+      S.log("preview    %.3f s (%s)", core.now() - t0, chosen(r, o))
     end
     for _, v in ipairs(views) do
       local t0 = core.now()
-      core.preview(run.staging .. "/" .. v.name .. ".png", v.meshes, v.opts)
-      S.log("view %-6s %.3f s", v.name, core.now() - t0)
+      local r = core.preview(run.staging .. "/" .. v.name .. ".png", v.meshes, v.opts)
+      S.log("view %-6s %.3f s (%s)", v.name, core.now() - t0, chosen(r, v.opts))
     end
   end
 end

@@ -304,8 +304,11 @@ static int l_peak_memory(lua_State *L) {
     return 1;
 }
 
-/* preview(path, meshes, opts): opts is the registry's checked table of
- * S.preview's options (lua/strata/init.lua); angles are used as given, 0 too. */
+/* preview(path, meshes, opts) -> {target = {x, y, z}, distance = d[, range = {lo, hi}]}:
+ * opts is the registry's checked table of S.preview's options
+ * (lua/strata/init.lua); angles are used as given, 0 too; the optional ones
+ * (target, distance, sun, false_colour, range) are nil when absent. The result
+ * is what the renderer chose, for the log. */
 static int l_preview(lua_State *L) {
     const char *path = luaL_checkstring(L, 1);
     luaL_checktype(L, 2, LUA_TTABLE);
@@ -322,14 +325,58 @@ static int l_preview(lua_State *L) {
         lua_pop(L, 1); /* still referenced by the table */
     }
     strata_preview_opts o = {0};
+    strata_preview_info info;
+    memset(&info, 0, sizeof info);
     o.width = (int)strata_lua_get_integer(L, 3, "width");
     o.height = (int)strata_lua_get_integer(L, 3, "height");
     o.azimuth_deg = (float)strata_lua_get_number(L, 3, "azimuth");
     o.elevation_deg = (float)strata_lua_get_number(L, 3, "elevation");
     o.use_colour = strata_lua_get_bool(L, 3, "colour");
     o.angles_given = 1;
+    const char *view = strata_lua_get_string(L, 3, "view");
+    o.view = view && strcmp(view, "map") == 0 ? STRATA_PREVIEW_MAP : STRATA_PREVIEW_PERSPECTIVE;
+    o.fov_deg = (float)strata_lua_get_number(L, 3, "fov");
+    if (strata_lua_has(L, 3, "target")) {
+        o.target_given = 1;
+        strata_lua_get_vecf(L, 3, "target", o.target, 3);
+    }
+    if (strata_lua_has(L, 3, "distance")) o.distance = (float)strata_lua_get_number(L, 3, "distance");
+    if (strata_lua_has(L, 3, "sun")) {
+        float sun[2];
+        strata_lua_get_vecf(L, 3, "sun", sun, 2);
+        o.sun_given = 1;
+        o.sun_azimuth_deg = sun[0];
+        o.sun_elevation_deg = sun[1];
+    }
+    o.exposure = (float)strata_lua_get_number(L, 3, "exposure");
+    o.ao = strata_lua_get_string(L, 3, "ao");
+    if (!o.ao) o.ao = "";
+    o.sky_rays = (int)strata_lua_get_integer(L, 3, "sky_rays");
+    o.false_colour = strata_lua_get_string(L, 3, "false_colour");
+    if (strata_lua_has(L, 3, "range")) {
+        o.range_given = 1;
+        strata_lua_get_vecf(L, 3, "range", o.range, 2);
+    }
+    o.info = &info;
     if (strata_preview_png(strata_lua_ctx(L), meshes, (size_t)n, &o, path)) return strata_lua_raise(L);
-    return 0;
+    lua_createtable(L, 0, 3);
+    lua_createtable(L, 3, 0);
+    for (int k = 0; k < 3; k++) {
+        lua_pushnumber(L, info.target[k]);
+        lua_rawseti(L, -2, k + 1);
+    }
+    lua_setfield(L, -2, "target");
+    lua_pushnumber(L, info.distance);
+    lua_setfield(L, -2, "distance");
+    if (o.false_colour) {
+        lua_createtable(L, 2, 0);
+        lua_pushnumber(L, info.range[0]);
+        lua_rawseti(L, -2, 1);
+        lua_pushnumber(L, info.range[1]);
+        lua_rawseti(L, -2, 2);
+        lua_setfield(L, -2, "range");
+    }
+    return 1;
 }
 
 /* run() -> the host's settings for this run (recipe, out, staging, overrides, ...) */
