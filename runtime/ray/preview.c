@@ -99,7 +99,7 @@
  * crevices and feet, not the occlusion of the whole valley. */
 #define PREVIEW_SKY_RAY_REACH 0.03f
 #define PREVIEW_MAX_SKY_RAYS 64
-#define PREVIEW_SAMPLES 4
+#define PREVIEW_SAMPLES 4 /* one Embree packet of 4 a pixel (trace4) */
 /* Rows per parallel chunk: small enough to balance, large enough to be cheap. */
 #define PREVIEW_ROWS_PER_CHUNK 4
 /* Rough Embree memory per triangle (BVH nodes + leaf data, high quality with
@@ -311,47 +311,6 @@ static vec3 base_colour(const render_job *job, const preview_mesh *m, unsigned t
     return clay;
 }
 
-/* 1 when a ray from origin along dir, up to tfar, hits nothing. */
-static int unoccluded(RTCScene scene, vec3 origin, vec3 dir, float tfar) {
-    struct RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    struct RTCRay ray;
-    memset(&ray, 0, sizeof ray);
-    ray.org_x = origin.x;
-    ray.org_y = origin.y;
-    ray.org_z = origin.z;
-    ray.dir_x = dir.x;
-    ray.dir_y = dir.y;
-    ray.dir_z = dir.z;
-    ray.tnear = 0.0f;
-    ray.tfar = tfar;
-    ray.mask = 0xFFFFFFFFu;
-    rtcOccluded1(scene, &context, &ray);
-    /* Embree sets tfar to -inf when the ray is blocked. */
-    return ray.tfar >= 0.0f;
-}
-
-/* Fraction of sky_rays cosine-distributed rays around n that escape within
- * sky_reach. Directions: Philox keyed by (pixel, sample, ray), mapped to the
- * hemisphere by Malley's method (uniform disc, projected up), in the basis of
- * Duff et al. 2017, "Building an Orthonormal Basis, Revisited" (JCGT 6(1)). */
-static float sky_visibility(const render_job *job, vec3 origin, vec3 n, uint64_t sample_key) {
-    float sign = copysignf(1.0f, n.z);
-    float a = -1.0f / (sign + n.z), b = n.x * n.y * a;
-    vec3 t1 = v3(1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x);
-    vec3 t2 = v3(b, sign + n.y * n.y * a, -n.y);
-    int open = 0;
-    for (int r = 0; r < job->sky_rays; r++) {
-        strata_rng_out q = strata_philox(sample_key, 0x736b79u /* "sky" */, (uint64_t)r);
-        float u1 = (float)(q.v[0] >> 8) * (1.0f / 16777216.0f), u2 = (float)(q.v[1] >> 8) * (1.0f / 16777216.0f);
-        float radius = sqrtf(u1), phi = 2.0f * pi_f * u2;
-        float x = radius * cosf(phi), y = radius * sinf(phi), z = sqrtf(fmaxf(0.0f, 1.0f - u1));
-        vec3 dir = v3_add(v3_add(v3_scale(t1, x), v3_scale(t2, y)), v3_scale(n, z));
-        open += unoccluded(job->scene, origin, dir, job->sky_reach);
-    }
-    return (float)open / (float)job->sky_rays;
-}
-
 /* Angle between the mesh's own normal (as stored, or from the winding:
  * counter-clockwise is the front) and +Y, in degrees: 0 flat ground, 90 a
  * vertical wall, more an overhang. Not the normal turned toward the viewer. */
@@ -369,78 +328,163 @@ static float slope_degrees(const preview_mesh *m, unsigned triangle, float u, fl
     return acosf(fmaxf(-1.0f, fminf(1.0f, n.y))) * (180.0f / pi_f);
 }
 
-/* Colour of one camera ray (linear light, already tone mapped). */
-static vec3 trace(const render_job *job, vec3 org, vec3 dir, float sky_t, uint64_t sample_key) {
-    if (!job->scene) return sky_colour(sky_t);
+/* Occlusion test of up to 4 rays at once (lanes with active[i] set): open[i]
+ * becomes 1 for a ray that reaches tfar unblocked. */
+static void occluded4(RTCScene scene, const int active[4], const vec3 org[4], const vec3 dir[4], float tfar,
+                      int open[4]) {
+    _Alignas(16) int valid[4];
+    struct RTCRay4 ray;
+    memset(&ray, 0, sizeof ray);
+    int any = 0;
+    for (int i = 0; i < 4; i++) {
+        valid[i] = active[i] ? -1 : 0;
+        any |= active[i];
+        ray.org_x[i] = org[i].x;
+        ray.org_y[i] = org[i].y;
+        ray.org_z[i] = org[i].z;
+        ray.dir_x[i] = dir[i].x;
+        ray.dir_y[i] = dir[i].y;
+        ray.dir_z[i] = dir[i].z;
+        ray.tnear[i] = 0.0f;
+        ray.tfar[i] = tfar;
+        ray.mask[i] = 0xFFFFFFFFu;
+    }
+    if (!any) return;
     struct RTCIntersectContext context;
     rtcInitIntersectContext(&context);
-    struct RTCRayHit rh;
+    rtcOccluded4(valid, scene, &context, &ray);
+    /* Embree sets tfar to -inf when the ray is blocked. */
+    for (int i = 0; i < 4; i++)
+        if (active[i]) open[i] = ray.tfar[i] >= 0.0f;
+}
+
+/* A cosine-distributed direction around n for sky ray r of a sample: Philox
+ * keyed by (pixel, sample, ray), mapped to the hemisphere by Malley's method
+ * (uniform disc, projected up), in the basis of Duff et al. 2017, "Building
+ * an Orthonormal Basis, Revisited" (JCGT 6(1)). */
+static vec3 sky_direction(vec3 n, uint64_t sample_key, int r) {
+    float sign = copysignf(1.0f, n.z);
+    float a = -1.0f / (sign + n.z), b = n.x * n.y * a;
+    vec3 t1 = v3(1.0f + sign * n.x * n.x * a, sign * b, -sign * n.x);
+    vec3 t2 = v3(b, sign + n.y * n.y * a, -n.y);
+    strata_rng_out q = strata_philox(sample_key, 0x736b79u /* "sky" */, (uint64_t)r);
+    float u1 = (float)(q.v[0] >> 8) * (1.0f / 16777216.0f), u2 = (float)(q.v[1] >> 8) * (1.0f / 16777216.0f);
+    float radius = sqrtf(u1), phi = 2.0f * pi_f * u2;
+    float x = radius * cosf(phi), y = radius * sinf(phi), z = sqrtf(fmaxf(0.0f, 1.0f - u1));
+    return v3_add(v3_add(v3_scale(t1, x), v3_scale(t2, y)), v3_scale(n, z));
+}
+
+/* Colours of the 4 camera rays of one pixel (linear light, already tone
+ * mapped), traced as one Embree packet: the rays are coherent, and each
+ * lane's result depends only on its own ray, as with single rays. */
+static void trace4(const render_job *job, const vec3 org[4], const vec3 dir[4], const float sky_t[4],
+                   uint64_t pixel_key, vec3 out[4]) {
+    if (!job->scene) {
+        for (int i = 0; i < 4; i++) out[i] = sky_colour(sky_t[i]);
+        return;
+    }
+    _Alignas(16) int valid[4] = {-1, -1, -1, -1};
+    struct RTCRayHit4 rh;
     memset(&rh, 0, sizeof rh);
-    rh.ray.org_x = org.x;
-    rh.ray.org_y = org.y;
-    rh.ray.org_z = org.z;
-    rh.ray.dir_x = dir.x;
-    rh.ray.dir_y = dir.y;
-    rh.ray.dir_z = dir.z;
-    rh.ray.tnear = 0.0f;
-    rh.ray.tfar = INFINITY;
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(job->scene, &context, &rh);
-    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return sky_colour(sky_t);
-
-    const preview_mesh *m = &job->meshes[rh.hit.geomID];
-    unsigned triangle = rh.hit.primID;
-    float u = rh.hit.u, v = rh.hit.v;
-    vec3 to_eye = v3_scale(dir, -1.0f);
-    /* Geometric normal turned toward the viewer: faces are double-sided. */
-    vec3 geometric = v3_normalize_or(v3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z), to_eye);
-    if (v3_dot(geometric, to_eye) < 0.0f) geometric = v3_scale(geometric, -1.0f);
-    vec3 normal = geometric;
-    if (m->normals) {
-        normal = v3_normalize_or(interpolate3(m->normals, 3, m->normals_per_corner, m->corners, triangle, u, v),
-                                 geometric);
-        /* Flip with the face, not with the view: near silhouettes a smooth
-         * normal may face slightly away from the eye and must stay as it is. */
-        if (v3_dot(normal, geometric) < 0.0f) normal = v3_scale(normal, -1.0f);
+    for (int i = 0; i < 4; i++) {
+        rh.ray.org_x[i] = org[i].x;
+        rh.ray.org_y[i] = org[i].y;
+        rh.ray.org_z[i] = org[i].z;
+        rh.ray.dir_x[i] = dir[i].x;
+        rh.ray.dir_y[i] = dir[i].y;
+        rh.ray.dir_z[i] = dir[i].z;
+        rh.ray.tnear[i] = 0.0f;
+        rh.ray.tfar[i] = INFINITY;
+        rh.ray.mask[i] = 0xFFFFFFFFu;
+        rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
     }
-    float lambert = v3_dot(normal, job->sun_direction);
+    struct RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    rtcIntersect4(valid, job->scene, &context, &rh);
 
-    if (job->false_colour != FC_NONE) {
-        float relief = 0.7f + 0.3f * fmaxf(0.0f, lambert);
-        vec3 c;
-        if (job->false_colour == FC_SLOPE || m->value.data) {
-            float value = job->false_colour == FC_SLOPE ? slope_degrees(m, triangle, u, v)
-                                                        : sample_attr(&m->value, m->corners, triangle, u, v);
-            if (!isfinite(value)) return bad_value_magenta;
-            c = ramp_colour(job->hi > job->lo ? (value - job->lo) / (job->hi - job->lo) : 0.5f);
-        } else {
-            c = no_value_grey;
+    /* per lane: what the sun and the sky need */
+    int lit[4] = {0}, wants_sky[4] = {0}, open_sun[4] = {0};
+    float lambert[4] = {0}, occlusion[4] = {1, 1, 1, 1};
+    vec3 normal[4], albedo[4], origin[4];
+    for (int i = 0; i < 4; i++) {
+        if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {
+            out[i] = sky_colour(sky_t[i]);
+            continue;
         }
-        return v3_scale(c, relief);
+        const preview_mesh *m = &job->meshes[rh.hit.geomID[i]];
+        unsigned triangle = rh.hit.primID[i];
+        float u = rh.hit.u[i], v = rh.hit.v[i];
+        vec3 to_eye = v3_scale(dir[i], -1.0f);
+        /* Geometric normal turned toward the viewer: faces are double-sided. */
+        vec3 geometric = v3_normalize_or(v3(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]), to_eye);
+        if (v3_dot(geometric, to_eye) < 0.0f) geometric = v3_scale(geometric, -1.0f);
+        vec3 n = geometric;
+        if (m->normals) {
+            n = v3_normalize_or(interpolate3(m->normals, 3, m->normals_per_corner, m->corners, triangle, u, v),
+                                geometric);
+            /* Flip with the face, not with the view: near silhouettes a smooth
+             * normal may face slightly away from the eye and must stay as it is. */
+            if (v3_dot(n, geometric) < 0.0f) n = v3_scale(n, -1.0f);
+        }
+        normal[i] = n;
+        lambert[i] = v3_dot(n, job->sun_direction);
+
+        if (job->false_colour != FC_NONE) {
+            float relief = 0.7f + 0.3f * fmaxf(0.0f, lambert[i]);
+            vec3 c;
+            if (job->false_colour == FC_SLOPE || m->value.data) {
+                float value = job->false_colour == FC_SLOPE ? slope_degrees(m, triangle, u, v)
+                                                            : sample_attr(&m->value, m->corners, triangle, u, v);
+                c = !isfinite(value) ? bad_value_magenta
+                    : ramp_colour(job->hi > job->lo ? (value - job->lo) / (job->hi - job->lo) : 0.5f);
+                if (!isfinite(value)) relief = 1.0f;
+            } else {
+                c = no_value_grey;
+            }
+            out[i] = v3_scale(c, relief);
+            continue;
+        }
+
+        albedo[i] = base_colour(job, m, triangle, u, v);
+        vec3 hit = v3_add(org[i], v3_scale(dir[i], rh.ray.tfar[i]));
+        /* Rays leave the surface pushed off along the geometric normal, so the
+         * triangle does not shadow itself. */
+        origin[i] = v3_add(hit, v3_scale(geometric, job->shadow_offset));
+        lit[i] = lambert[i] > 0.0f && v3_dot(geometric, job->sun_direction) > 0.0f;
+        if (m->ao.data) {
+            float a = sample_attr(&m->ao, m->corners, triangle, u, v);
+            occlusion[i] = isfinite(a) ? clamp01(a) : 1.0f;
+        } else if (job->sky_rays > 0) {
+            wants_sky[i] = 1;
+        }
+        out[i] = v3(-1.0f, 0.0f, 0.0f); /* shaded below */
     }
 
-    vec3 albedo = base_colour(job, m, triangle, u, v);
-    vec3 hit = v3_add(org, v3_scale(dir, rh.ray.tfar));
-    /* Rays leave the surface pushed off along the geometric normal, so the
-     * triangle does not shadow itself. */
-    vec3 origin = v3_add(hit, v3_scale(geometric, job->shadow_offset));
-    float sun = 0.0f;
-    if (lambert > 0.0f && v3_dot(geometric, job->sun_direction) > 0.0f &&
-        unoccluded(job->scene, origin, job->sun_direction, INFINITY))
-        sun = lambert;
-    float occlusion = 1.0f;
-    if (m->ao.data) {
-        float a = sample_attr(&m->ao, m->corners, triangle, u, v);
-        occlusion = isfinite(a) ? clamp01(a) : 1.0f;
-    } else if (job->sky_rays > 0) {
-        occlusion = sky_visibility(job, origin, normal, sample_key);
+    vec3 sun_dirs[4] = {job->sun_direction, job->sun_direction, job->sun_direction, job->sun_direction};
+    occluded4(job->scene, lit, origin, sun_dirs, INFINITY, open_sun);
+    if (wants_sky[0] | wants_sky[1] | wants_sky[2] | wants_sky[3]) {
+        int open_count[4] = {0};
+        for (int r = 0; r < job->sky_rays; r++) {
+            vec3 dirs[4];
+            int open[4] = {0};
+            for (int i = 0; i < 4; i++)
+                dirs[i] = wants_sky[i] ? sky_direction(normal[i], pixel_key * 4 + (uint64_t)i, r) : v3(0, 1, 0);
+            occluded4(job->scene, wants_sky, origin, dirs, job->sky_reach, open);
+            for (int i = 0; i < 4; i++) open_count[i] += open[i];
+        }
+        for (int i = 0; i < 4; i++)
+            if (wants_sky[i]) occlusion[i] = (float)open_count[i] / (float)job->sky_rays;
     }
-    vec3 sky = v3_scale(v3_mix(ground_light, sky_light, 0.5f + 0.5f * normal.y), occlusion);
-    vec3 light = v3_add(v3_scale(sun_colour, sun), sky);
-    vec3 c = v3_scale(v3_mul(albedo, light), job->exposure_scale);
-    return v3(tone_map(c.x), tone_map(c.y), tone_map(c.z));
+    for (int i = 0; i < 4; i++) {
+        if (!(out[i].x < 0.0f)) continue; /* sky or false colour */
+        float sun = lit[i] && open_sun[i] ? lambert[i] : 0.0f;
+        vec3 sky = v3_scale(v3_mix(ground_light, sky_light, 0.5f + 0.5f * normal[i].y), occlusion[i]);
+        vec3 light = v3_add(v3_scale(sun_colour, sun), sky);
+        vec3 c = v3_scale(v3_mul(albedo[i], light), job->exposure_scale);
+        out[i] = v3(tone_map(c.x), tone_map(c.y), tone_map(c.z));
+    }
 }
 
 static strata_status render_rows(void *user, size_t begin, size_t end) {
@@ -456,23 +500,26 @@ static strata_status render_rows(void *user, size_t begin, size_t end) {
         if (strata_stop_requested()) return STRATA_ERR_INTERRUPTED;
         unsigned char *row = job->rgb + y * (size_t)job->width * 3;
         for (int x = 0; x < job->width; x++) {
-            vec3 sum = v3(0, 0, 0);
-            uint64_t pixel = (uint64_t)y * (uint64_t)job->width + (uint64_t)x;
+            vec3 org[PREVIEW_SAMPLES], dir[PREVIEW_SAMPLES], colour[PREVIEW_SAMPLES];
+            float sky_t[PREVIEW_SAMPLES];
             for (int s = 0; s < PREVIEW_SAMPLES; s++) {
                 float px = ((float)x + offsets[s][0]) * inv_w, py = ((float)y + offsets[s][1]) * inv_h;
                 /* NDC: x -1 left .. 1 right; y 1 top .. -1 bottom (rows run down). */
                 float ndc_x = 2.0f * px - 1.0f, ndc_y = 1.0f - 2.0f * py;
-                vec3 org = cam->origin, dir = cam->forward;
+                org[s] = cam->origin;
+                dir[s] = cam->forward;
                 if (cam->ortho) {
-                    org = v3_add(org, v3_add(v3_scale(cam->right, ndc_x * cam->half_width),
-                                             v3_scale(cam->up, ndc_y * cam->half_height)));
+                    org[s] = v3_add(org[s], v3_add(v3_scale(cam->right, ndc_x * cam->half_width),
+                                                   v3_scale(cam->up, ndc_y * cam->half_height)));
                 } else {
-                    dir = v3_add(cam->forward, v3_add(v3_scale(cam->right, ndc_x * cam->tan_half_horizontal),
-                                                      v3_scale(cam->up, ndc_y * cam->tan_half_vertical)));
-                    dir = v3_normalize_or(dir, cam->forward);
+                    vec3 d = v3_add(cam->forward, v3_add(v3_scale(cam->right, ndc_x * cam->tan_half_horizontal),
+                                                         v3_scale(cam->up, ndc_y * cam->tan_half_vertical)));
+                    dir[s] = v3_normalize_or(d, cam->forward);
                 }
-                sum = v3_add(sum, trace(job, org, dir, py, pixel * PREVIEW_SAMPLES + (uint64_t)s));
+                sky_t[s] = py;
             }
+            trace4(job, org, dir, sky_t, (uint64_t)y * (uint64_t)job->width + (uint64_t)x, colour);
+            vec3 sum = v3_add(v3_add(colour[0], colour[1]), v3_add(colour[2], colour[3]));
             float k = 1.0f / (float)PREVIEW_SAMPLES;
             row[3 * x + 0] = encode_srgb(sum.x * k);
             row[3 * x + 1] = encode_srgb(sum.y * k);
