@@ -10,8 +10,8 @@
  *      d(az, el) = (sin(az) cos(el), sin(el), cos(az) cos(el)),
  *    azimuth measured from +Z toward +X (azimuth 90 is +X; positive azimuth
  *    turns counter-clockwise seen from above, the right-hand rule about +Y),
- *    elevation above the horizon. The camera
- *    sits at target + distance * d(azimuth, elevation) looking back at the
+ *    elevation above the horizon. The camera sits at
+ *    target + distance * d(azimuth, elevation) looking back at the
  *    target: azimuth 0 puts it on +Z looking toward -Z with +X to the right of
  *    the image; azimuth 90 puts it on +X looking toward -X with -Z to the
  *    right (right = forward x up). The sun shines from d(sun azimuth, sun
@@ -52,9 +52,9 @@
  *  - Default sun: perspective, 70 degrees to the left of the camera's azimuth
  *    and 35 degrees up (a key light from the viewer's left side: side light
  *    models relief, where light from behind the camera flattens it; tied to
- *    the camera so relief reads the same from every azimuth); map view, from the upper left of the
- *    image (azimuth 225, elevation 45: the cartographic hillshade convention,
- *    light from the north-west at 45 degrees).
+ *    the camera so relief reads the same from every azimuth); map view, from
+ *    the upper left of the image (azimuth 225, elevation 45: the cartographic
+ *    hillshade convention, light from the north-west at 45 degrees).
  *  - False colour: the value t = (v - lo) / (hi - lo), clamped to 0..1, through
  *    the viridis ramp (van der Walt and Smith, matplotlib 1.5, 2015; the nine
  *    sRGB stops of viridisLite's viridis(9), interpolated linearly in sRGB):
@@ -63,7 +63,10 @@
  *    the sun shows the ramp's colour exactly; no exposure or tone mapping.
  *    Meshes without the attribute are a neutral grey with the same relief;
  *    NaN or infinite values are magenta. "slope" is the angle between the
- *    shading normal and +Y in degrees (range 0..90 unless given).
+ *    mesh's normal ("N", or the winding's) and +Y in degrees, 0 flat, 90 a
+ *    wall, more an overhang (range 0..90 unless given).
+ *  - Packets: a pixel's 4 samples are one Embree ray packet (rtcIntersect4),
+ *    and their shadow and sky rays packets of 4 too (rtcOccluded4).
  *  - Output: 4 samples per pixel on a fixed rotated grid, averaged in linear
  *    light, then the sRGB transfer function (IEC 61966-2-1:1999) to 8 bits.
  *
@@ -100,6 +103,7 @@
 #define PREVIEW_SKY_RAY_REACH 0.03f
 #define PREVIEW_MAX_SKY_RAYS 64
 #define PREVIEW_SAMPLES 4 /* one Embree packet of 4 a pixel (trace4) */
+_Static_assert(PREVIEW_SAMPLES == 4, "trace4 traces a pixel's samples as one packet of 4");
 /* Rows per parallel chunk: small enough to balance, large enough to be cheap. */
 #define PREVIEW_ROWS_PER_CHUNK 4
 /* Rough Embree memory per triangle (BVH nodes + leaf data, high quality with
