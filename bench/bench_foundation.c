@@ -173,7 +173,7 @@ int main(int argc, char **argv) {
         if (strata_glb_read(ctx, glb_path, &back) != STRATA_OK) return fail(ctx, "glb_read");
         st[GLBREAD].seconds[r] = strata_now() - t0;
 
-        strata_preview_opts po = {1280, 720, 35, 35, 1, 1};
+        strata_preview_opts po = {.width = 1280, .height = 720, .azimuth_deg = 35, .elevation_deg = 35, .use_colour = 1, .angles_given = 1};
         const strata_geo *list[1] = {m};
         t0 = strata_now();
         if (strata_preview_png(ctx, list, 1, &po, png_path) != STRATA_OK) return fail(ctx, "preview");

@@ -101,7 +101,7 @@ static void test_box(strata_context *ctx) {
     float lo[3] = {-1, -0.5f, -0.8f}, hi[3] = {1, 0.7f, 0.6f};
     strata_geo *box = make_box(ctx, lo, hi);
     const strata_geo *list[1] = {box};
-    strata_preview_opts o = {160, 90, 0, 0, 0};
+    strata_preview_opts o = {.width = 160, .height = 90, .azimuth_deg = 0, .elevation_deg = 0, .use_colour = 0};
     unsigned char *img = NULL, *sky = NULL;
     int w = 0, h = 0, sw = 0, sh = 0;
     CHECK_OK(ctx, strata_render_preview(ctx, list, 1, &o, &img, &w, &h));
@@ -143,7 +143,7 @@ static void test_threads_identical(strata_context *ctx) {
     strata_geo *sphere = make_sphere(ctx, 0, 0.3f, 0, 1.0f, 96, 48);
     strata_geo *ground = make_terrain(ctx, 120, 6.0f, -0.9f);
     const strata_geo *list[2] = {sphere, ground};
-    strata_preview_opts o = {320, 200, 0, 0, 0};
+    strata_preview_opts o = {.width = 320, .height = 200, .azimuth_deg = 0, .elevation_deg = 0, .use_colour = 0};
     unsigned char *a = NULL, *b = NULL, *c = NULL;
     int w, h;
     strata_context_set_threads(ctx, 1);
@@ -166,7 +166,7 @@ static void test_colour(strata_context *ctx) {
     strata_geo *sphere = make_sphere(ctx, 0, 0, 0, 1.0f, 48, 24);
     paint(ctx, sphere, 0.9f, 0.05f, 0.05f);
     const strata_geo *list[1] = {sphere};
-    strata_preview_opts o = {128, 96, 0, 0, 1};
+    strata_preview_opts o = {.width = 128, .height = 96, .azimuth_deg = 0, .elevation_deg = 0, .use_colour = 1};
     unsigned char *img = NULL;
     int w, h;
     CHECK_OK(ctx, strata_render_preview(ctx, list, 1, &o, &img, &w, &h));
@@ -236,7 +236,7 @@ static void test_orientation(strata_context *ctx) {
     const strata_geo *list[3] = {red, green, grey};
     float views[2][2] = {{360.0f, 10.0f}, {0.0f, 0.0f}}; /* front, and the default 35/35 */
     for (int v = 0; v < 2; v++) {
-        strata_preview_opts o = {200, 150, views[v][0], views[v][1], 1};
+        strata_preview_opts o = {.width = 200, .height = 150, .azimuth_deg = views[v][0], .elevation_deg = views[v][1], .use_colour = 1};
         unsigned char *img = NULL;
         int w, h;
         CHECK_OK(ctx, strata_render_preview(ctx, list, 3, &o, &img, &w, &h));
@@ -281,10 +281,10 @@ static void test_errors(strata_context *ctx) {
     const strata_geo *list[1] = {box};
     unsigned char *img = (unsigned char *)1;
     int w = 5, h = 5;
-    strata_preview_opts big = {9000, 100, 0, 0, 0};
+    strata_preview_opts big = {.width = 9000, .height = 100, .azimuth_deg = 0, .elevation_deg = 0, .use_colour = 0};
     CHECK(strata_render_preview(ctx, list, 1, &big, &img, &w, &h) == STRATA_ERR_INVALID);
     CHECK(img == NULL && w == 0 && h == 0);
-    strata_preview_opts negative = {-1, 100, 0, 0, 0};
+    strata_preview_opts negative = {.width = -1, .height = 100, .azimuth_deg = 0, .elevation_deg = 0, .use_colour = 0};
     CHECK(strata_render_preview(ctx, list, 1, &negative, &img, &w, &h) == STRATA_ERR_INVALID);
     const strata_geo *nulls[1] = {NULL};
     CHECK(strata_render_preview(ctx, nulls, 1, NULL, &img, &w, &h) == STRATA_ERR_INVALID);
@@ -301,7 +301,7 @@ static void test_errors(strata_context *ctx) {
     strata_context_set_memory_cap(ctx, cap);
 
     /* Out of memory at each allocation in turn: an error, never a crash. */
-    strata_preview_opts small = {32, 18, 0, 0, 0};
+    strata_preview_opts small = {.width = 32, .height = 18, .azimuth_deg = 0, .elevation_deg = 0, .use_colour = 0};
     preview_job job = {list, &small, 0};
     strata_context_set_threads(ctx, 1); /* the failure switch is per thread */
     int ok = test_survives_oom(ctx, 99, preview_op, &job);
@@ -318,7 +318,7 @@ static void test_png_output(strata_context *ctx) {
     strata_geo *tower = make_box(ctx, lo, hi);
     paint(ctx, tower, 0.85f, 0.3f, 0.1f);
     const strata_geo *list[3] = {sphere, ground, tower};
-    strata_preview_opts o = {640, 360, 0, 0, 1};
+    strata_preview_opts o = {.width = 640, .height = 360, .azimuth_deg = 0, .elevation_deg = 0, .use_colour = 1};
     const char *path = test_path("scene.png");
     CHECK_OK(ctx, strata_preview_png(ctx, list, 3, &o, path));
     int w = 0, h = 0;
@@ -326,7 +326,7 @@ static void test_png_output(strata_context *ctx) {
     CHECK_OK(ctx, strata_png_read_grey(ctx, path, &w, &h, &grey));
     CHECK(w == 640 && h == 360);
     strata_free(grey);
-    strata_preview_opts front = {640, 360, 360.0f, 10.0f, 1};
+    strata_preview_opts front = {.width = 640, .height = 360, .azimuth_deg = 360.0f, .elevation_deg = 10.0f, .use_colour = 1};
     CHECK_OK(ctx, strata_preview_png(ctx, list, 3, &front, test_path("scene-front.png")));
     printf("preview images: %s (and scene-front.png)\n", path);
     CHECK(strata_preview_png(ctx, list, 3, &o, test_path("missing/dir/x.png")) == STRATA_ERR_IO);
