@@ -193,6 +193,7 @@ static int l_geo_unpack(lua_State *L) {
         r.p += bytes;
     }
     if (r.p != r.end) return strata_lua_error(L, "stage cache: a geometry record is damaged (trailing bytes)");
+    strata_lua_geo_ready(L, -1); /* a Points or a Curve gets its own type, as when it was made */
     return 1;
 }
 

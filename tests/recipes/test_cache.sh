@@ -49,6 +49,12 @@ sed -i 's/cells = { cells, cells }/cells = { cells, cells + 1 }/' "$tmp/team/par
 check "after editing layout.lua's function" run_log layout
 check "editing layout.lua's function recomputes everything after it" test "$(computed layout)" = "layout rock scatter export"
 
+# a stage edited on its own runs on its inputs from the cache: they come back
+# as what they were (the plants a strata.Points, the ground a strata.Mesh)
+sed -i 's/-- export version 1/-- export version 2/' "$tmp/team/level.lua"
+check "after editing the export stage alone" run_log export_only
+check "only the export runs again" test "$(computed export_only)" = "export"
+
 # an input file another tool rewrote
 printf 'v 0 0 0\nv 2 0 0\nv 0 2 0\nv 0 0 2\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n' > "$tmp/team/rock.obj"
 check "after rewriting rock.obj" run_log input
