@@ -290,6 +290,8 @@ S.stage("export", { layout, game, coloured, scattered }, function(l, gm, g, inst
     -- the arch and the plateau with their vegetation (the proxies are a mesh: cropped by their faces' centres)
     local lo, hi = { -75, -30 }, { -5, 40 }
     S.view("vegetation", g:crop { min = lo, max = hi }, proxies:crop { min = lo, max = hi }, { azimuth = 200, elevation = 30 })
+    -- the level from above, as a map
+    S.view("map", g, proxies, { view = "map", width = 1024, height = 1024 })
   end
   S.log("terrain: %s; %d instances", tostring(g), inst:point_count())
 end)

@@ -8,7 +8,7 @@ rm -rf "$tmp"; mkdir -p "$tmp"
 
 # the default recipe at its default size, as a user runs it
 check "default run" bash -c "'$bin' run recipes/canyon.lua --out '$tmp/default' --preview > '$tmp/default.log' 2>&1"
-for f in terrain.glb terrain.obj instances.ply scatter.json scatter_udk.t3d scatter_ue5.t3d level.usda tiles/tiles.json preview.png closeup_arch.png closeup_canyon.png vegetation.png; do check "default writes $f" test -s "$tmp/default/$f"; done
+for f in terrain.glb terrain.obj instances.ply scatter.json scatter_udk.t3d scatter_ue5.t3d level.usda tiles/tiles.json preview.png closeup_arch.png closeup_canyon.png vegetation.png map.png; do check "default writes $f" test -s "$tmp/default/$f"; done
 check "no staging folder left" bash -c "! ls -a '$tmp/default' | grep -q staging"
 # the stage cache (issue 15): a second run recomputes nothing and writes the
 # same bytes (previews included); one vegetation parameter recomputes only
