@@ -1,5 +1,5 @@
 /* The strata command. */
-#define _POSIX_C_SOURCE 200809L /* nanosleep */
+#define _POSIX_C_SOURCE 200809L /* setenv, execv, nanosleep */
 #define _DEFAULT_SOURCE          /* strdup, st_mtim */
 #include "lua/host.h"
 #include "core/core.h"
@@ -47,6 +47,42 @@ static void usage(FILE *f) {
             "  --cache-size GIB     the cache's size cap; least recently used entries go (default 4)\n"
             "  --quiet              print only warnings and errors\n"
             "  --version            print the version\n");
+}
+
+/* Transparent huge pages for the heap. A 1 km level's grids, ray-tracing
+ * trees and reduction arrays are hundreds of MB touched once each, and with
+ * 4 KiB pages a fifth to a third of some stages went to the kernel mapping
+ * and zeroing pages (perf: clear_page_erms and the page-fault path on top of
+ * the stamp, path and UV stages of canyon-1000). glibc (2.35 and later)
+ * backs its large allocations with transparent huge pages when the tunable
+ * glibc.malloc.hugetlb=1 is set, and it reads tunables only when a program
+ * starts: so strata starts itself once more with the tunable added. Results
+ * do not change (nothing depends on addresses); canyon-1000 went from 13.9 s
+ * to 12.3 s (docs/bench.md). Skipped when the kernel has THP off, when the
+ * tunable is already given, on the second start, and with STRATA_HUGEPAGES=0
+ * (e.g. under valgrind, where /proc/self/exe is not strata). */
+static void restart_with_huge_pages(char **argv) {
+    const char *opt = getenv("STRATA_HUGEPAGES");
+    if ((opt && !strcmp(opt, "0")) || getenv("STRATA_RESTARTED")) return;
+    const char *t = getenv("GLIBC_TUNABLES");
+    if (t && strstr(t, "glibc.malloc.hugetlb")) return;
+    FILE *f = fopen("/sys/kernel/mm/transparent_hugepage/enabled", "r");
+    if (!f) return;
+    char mode[128] = "";
+    size_t n = fread(mode, 1, sizeof mode - 1, f);
+    fclose(f);
+    mode[n] = 0;
+    if (!strstr(mode, "[always]") && !strstr(mode, "[madvise]")) return;
+    char value[4096];
+    int len = snprintf(value, sizeof value, "%s%sglibc.malloc.hugetlb=1", t ? t : "", t && *t ? ":" : "");
+    if (len < 0 || (size_t)len >= sizeof value) return;
+    if (setenv("GLIBC_TUNABLES", value, 1) || setenv("STRATA_RESTARTED", "1", 1)) return;
+    fflush(NULL);
+    execv("/proc/self/exe", argv);
+    /* could not start again: go on as we are, without leaving a false trail */
+    if (t) setenv("GLIBC_TUNABLES", t, 1);
+    else unsetenv("GLIBC_TUNABLES");
+    unsetenv("STRATA_RESTARTED");
 }
 
 /* ---- strata cache clear ---- */
@@ -167,7 +203,17 @@ static int watch(strata_host_opts *o) {
     }
 }
 
+/* The commands that do geometry (run, watch, a bare recipe) are worth the
+ * restart's 0.1 s; help, doc, stubs, params, cache and --version are not. */
+static int heavy_command(int argc, char **argv) {
+    static const char *const light[] = {"help", "stubs", "doc", "params", "cache", "--version", "--help", "-h", NULL};
+    for (int i = 0; argc >= 2 && light[i]; i++)
+        if (!strcmp(argv[1], light[i])) return 0;
+    return 1;
+}
+
 int main(int argc, char **argv) {
+    if (heavy_command(argc, argv)) restart_with_huge_pages(argv);
     strata_host_opts o = {0};
     o.recipe = "recipes/canyon.lua";
     /* -p values and --params files in one list, in command-line order (a later

@@ -129,9 +129,7 @@ strata_status strata_ray_scene_new(strata_context *ctx, const strata_geo *const 
     if (st) goto fail;
 
     char config[64];
-    /* hugepages=1: Embree advises its large BVH blocks for transparent huge
-     * pages, as strata_malloc does for its own (runtime/core/alloc.c) */
-    snprintf(config, sizeof config, "threads=%d,hugepages=1", strata_context_threads(ctx));
+    snprintf(config, sizeof config, "threads=%d", strata_context_threads(ctx));
     s->device = rtcNewDevice(config);
     if (!s->device) {
         st = strata_fail(ctx, STRATA_ERR_INTERNAL, "%s: cannot create the Embree device (error %d)", who,

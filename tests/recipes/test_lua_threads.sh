@@ -3,8 +3,8 @@
 # and 2 threads (issues 12 and 14): each Lua test prints a hash line ("ao hash
 # ...", "scatter hash ..." over a three-rule scatter on 20 000 triangles,
 # "carve hash ..." over its carved levels) for the two runs to agree on. The
-# carve runs once more without the huge-page advice (STRATA_HUGEPAGES=0, see
-# runtime/core/alloc.c): how memory is backed must not change a result.
+# carve runs once more without the huge-page restart (STRATA_HUGEPAGES=0, see
+# runtime/cli/main.c): the memory's layout must not change a result.
 set -uo pipefail
 bin=$1; tmp=$2
 . "$(dirname "$0")/lib.sh"
