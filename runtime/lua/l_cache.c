@@ -140,15 +140,23 @@ static int take(reader *r, void *out, size_t n) {
     return 1;
 }
 
-/* _geo_unpack(s [, pos, len]): the record at s[pos .. pos + len - 1] (1-based),
- * read in place: no substring copy of a large entry */
-static int l_geo_unpack(lua_State *L) {
+/* The bytes s[pos .. pos + len - 1] (1-based) of the string at idx, pos and
+ * len at idx + 1 and idx + 2 (default: all of it): a piece of an entry read in
+ * place, with no substring copy. */
+static const char *piece(lua_State *L, int idx, size_t *len, const char *what) {
     size_t slen;
-    const char *s = luaL_checklstring(L, 1, &slen);
-    lua_Integer pos = luaL_optinteger(L, 2, 1), len = luaL_optinteger(L, 3, (lua_Integer)slen - pos + 1);
-    if (pos < 1 || len < 0 || (size_t)(pos - 1 + len) > slen)
-        return strata_lua_error(L, "stage cache: a geometry record lies outside its entry");
-    s += pos - 1;
+    const char *s = luaL_checklstring(L, idx, &slen);
+    lua_Integer pos = luaL_optinteger(L, idx + 1, 1), n = luaL_optinteger(L, idx + 2, (lua_Integer)slen - pos + 1);
+    if (pos < 1 || n < 0 || (size_t)(pos - 1 + n) > slen)
+        strata_lua_error(L, "stage cache: %s lies outside its entry", what);
+    *len = (size_t)n;
+    return s + pos - 1;
+}
+
+/* _geo_unpack(s [, pos, len]): the geometry record at s[pos .. pos + len - 1] */
+static int l_geo_unpack(lua_State *L) {
+    size_t len;
+    const char *s = piece(L, 1, &len, "a geometry record");
     reader r = {(const unsigned char *)s, (const unsigned char *)s + len};
     char magic[4];
     uint32_t version, kind, closed;
@@ -380,13 +388,8 @@ static int l_staged_read(lua_State *L) {
  * as the file; folders made; written whole, then renamed */
 static int l_staged_write(lua_State *L) {
     const char *path = staged_path(L, 1, "stage cache");
-    size_t slen;
-    const char *s = luaL_checklstring(L, 2, &slen);
-    lua_Integer pos = luaL_optinteger(L, 3, 1), n = luaL_optinteger(L, 4, (lua_Integer)slen - pos + 1);
-    if (pos < 1 || n < 0 || (size_t)(pos - 1 + n) > slen)
-        return strata_lua_error(L, "stage cache: a stored output lies outside its entry");
-    s += pos - 1;
-    size_t len = (size_t)n;
+    size_t len;
+    const char *s = piece(L, 2, &len, "a stored output");
     char dir[PATH_MAX], tmp[PATH_MAX];
     snprintf(dir, sizeof dir, "%s", path);
     char *slash = strrchr(dir, '/');
