@@ -28,7 +28,10 @@
 -- table with a metatable, an Array) makes the stage run every time, with a
 -- note saying why.
 local core = require "strata.core"
-local debug, io = debug, io
+local debug = debug
+-- the primitives (runtime/lua/l_cache.c) are not in strata.core, which a
+-- sandboxed recipe can require: only the library reaches the registry
+local C = debug and debug.getregistry()["strata.cache_fns"] or {}
 
 local M = {}
 local run = core.run()
@@ -50,11 +53,19 @@ local function literal(v)
   local t = type(v)
   if t == "number" then
     return math.type(v) == "integer" and string.format("i%d", v) or string.format("f%.17g", v)
-  elseif t == "string" then return "s" .. string.format("%q", v)
+  elseif t == "string" then return "s" .. (string.format("%q", v):gsub("\\\n", "\\n")) -- one line
   else return (t == "boolean" and (v and "T" or "F")) or t end
 end
 
 function M.param_view(view, prefix) param_views[view] = prefix end
+
+-- a table's keys as one sorted text (a parameter table's shape)
+function M.key_list(t)
+  local keys = {}
+  for k in pairs(t) do keys[#keys + 1] = literal(k) end
+  table.sort(keys)
+  return table.concat(keys, ",")
+end
 
 -- a parameter's value read during a stage
 function M.param_read(path, value)
@@ -71,10 +82,15 @@ end
 -- ---------------------------------------------------------------------------
 -- keys
 -- ---------------------------------------------------------------------------
+local function recipe_dir()
+  local abs = core.abspath(run.recipe or "") or run.recipe or ""
+  return (abs:match("^(.*)/[^/]*$")) or abs
+end
+
 local build_id
 local function runtime_id()
   if not build_id then
-    build_id = core._file_hash("/proc/self/exe") or core.version
+    build_id = C._file_hash("/proc/self/exe") or core.version
   end
   return build_id
 end
@@ -94,26 +110,17 @@ local function mark_library()
     end
   end
   for name, mod in pairs(package.loaded) do
-    if type(mod) == "table" and (name == "_G" or name:match("^strata") or name == "string" or name == "table" or
+    if type(mod) == "table" and (name == "strata" or name:match("^strata%.") or name == "string" or name == "table" or
         name == "math" or name == "utf8" or name == "coroutine" or name == "os" or name == "io" or name == "debug") then
-      mark(mod, name, name == "_G" and 1 or 3)
+      mark(mod, name, 3)
     end
   end
-end
-
-local sources = {} -- file -> its lines
-local function source_text(file, first, last)
-  local lines = sources[file]
-  if not lines then
-    lines = {}
-    local f = io.open(file, "r")
-    if f then
-      for line in f:lines() do lines[#lines + 1] = line end
-      f:close()
-    end
-    sources[file] = lines
+  -- the standard globals only, never a recipe's own
+  for _, g in ipairs { "print", "pairs", "ipairs", "next", "type", "tostring", "tonumber", "select", "error", "assert",
+                       "pcall", "xpcall", "rawget", "rawset", "rawequal", "rawlen", "setmetatable", "getmetatable",
+                       "require", "load", "loadfile", "dofile", "collectgarbage" } do
+    if _G[g] ~= nil then library[_G[g]] = library[_G[g]] or ("_G." .. g) end
   end
-  return table.concat(lines, "\n", math.max(first, 1), math.min(last, #lines))
 end
 
 local function sorted_keys(t, why)
@@ -152,21 +159,22 @@ local function key_of(parts, v, seen, why)
     seen[v] = seen.n
     local info = debug.getinfo(v, "S")
     if info.what == "C" then
-      parts[#parts + 1] = "C" -- a C function not in a library table: the runtime's
-      return
-    end
-    local src = info.source
-    if src:sub(1, 12) == "@lua/strata/" then
-      parts[#parts + 1] = "E" .. src .. ":" .. info.linedefined -- embedded: the build
-    elseif src:sub(1, 1) == "@" then
-      parts[#parts + 1] = "F" .. source_text(src:sub(2), info.linedefined, info.lastlinedefined)
+      parts[#parts + 1] = "C" -- a C function not in a library table: the runtime's, keyed by what it holds
+    elseif info.source:sub(1, 12) == "@lua/strata/" then
+      parts[#parts + 1] = "E" .. info.source .. ":" .. info.linedefined -- embedded: the build
     else
-      parts[#parts + 1] = "S" .. src .. ":" .. info.linedefined
+      -- the function's own code: its stripped bytecode (constants, nested
+      -- functions; not comments or line numbers), which tells apart two
+      -- functions on one line and chunks loaded from strings
+      local ok, code = pcall(string.dump, v, true)
+      if ok then parts[#parts + 1] = "B" .. code
+      else parts[#parts + 1] = "S" .. info.source .. ":" .. info.linedefined .. ":" .. info.lastlinedefined end
     end
     for i = 1, 255 do
       local name, value = debug.getupvalue(v, i)
       if not name then break end
       parts[#parts + 1] = "u" .. name
+      if type(value) == "thread" then why.reason = "a coroutine" end
       if name ~= "_ENV" then key_of(parts, value, seen, why) end
     end
   elseif t == "table" then
@@ -180,6 +188,9 @@ local function key_of(parts, v, seen, why)
       key_of(parts, k, seen, why)
       key_of(parts, rawget(v, k), seen, why)
     end
+    -- an object's behaviour lives in its metatable (methods, __index)
+    local mt = debug.getmetatable(v)
+    if mt ~= nil then parts[#parts + 1] = "m"; key_of(parts, mt, seen, why) end
     parts[#parts + 1] = "}"
   elseif t == "userdata" then
     local ty = core.typeof(v)
@@ -211,7 +222,10 @@ local function pack_value(out, v, ids, why)
   elseif t == "number" then
     if math.type(v) == "integer" then out[#out + 1] = string.pack("<c1j", "i", v)
     else out[#out + 1] = string.pack("<c1n", "f", v) end
-  elseif t == "string" then out[#out + 1] = string.pack("<c1s4", "s", v)
+  elseif t == "string" then
+    -- a path in this run's staging folder names a folder the next run will not have
+    if run.staging and v:find(run.staging, 1, true) then why.reason = "a path in this run's staging folder (S.out)" end
+    out[#out + 1] = string.pack("<c1s4", "s", v)
   elseif t == "table" or t == "userdata" then
     local id = ids[v]
     if id then out[#out + 1] = string.pack("<c1I4", "r", id); return end
@@ -228,11 +242,11 @@ local function pack_value(out, v, ids, why)
     else
       local ty = core.typeof(v)
       if ty == "Mesh" or ty == "Points" or ty == "Curve" then
-        local bytes = core._geo_pack(v)
+        local bytes = C._geo_pack(v)
         out[#out + 1] = string.pack("<c1I8", "g", #bytes)
         out[#out + 1] = bytes
       elseif ty == "Volume" then
-        out[#out + 1] = string.pack("<c1s4", "v", core._volume_pack(v, root))
+        out[#out + 1] = string.pack("<c1s4", "v", C._volume_pack(v, root))
       else
         why.reason = "a " .. (ty and ("strata." .. ty) or "userdata")
       end
@@ -270,13 +284,13 @@ local function unpack_value(s, pos, objs)
   elseif tag == "g" then
     local n
     n, pos = string.unpack("<I8", s, pos)
-    local o = core._geo_unpack(s, pos, n) -- read in place
+    local o = C._geo_unpack(s, pos, n) -- read in place
     objs[#objs + 1] = o
     return o, pos + n
   elseif tag == "v" then
     local bytes
     bytes, pos = string.unpack("<s4", s, pos)
-    local o = core._volume_unpack(bytes, root)
+    local o = C._volume_unpack(bytes, root)
     objs[#objs + 1] = o
     return o, pos
   end
@@ -289,7 +303,7 @@ local function mark_produced(v, key, seen, path)
   if type(v) == "table" then
     if seen[v] then return end
     seen[v] = true
-    for k, x in pairs(v) do mark_produced(x, key, seen, path .. "/" .. tostring(k)) end
+    for _, k in ipairs(sorted_keys(v, {})) do mark_produced(rawget(v, k), key, seen, path .. "/" .. literal(k)) end
   elseif type(v) == "userdata" and produced[v] == nil then
     produced[v] = key .. path
   end
@@ -307,7 +321,7 @@ local function deps_text(rec, why)
   for _, path in ipairs(rec.reads) do
     if not seen[path] then
       seen[path] = true
-      local h, err = core._file_hash(path)
+      local h, err = C._file_hash(path)
       if h then lines[#lines + 1] = "f\t" .. path .. "\t" .. h
       else why.reason = "a file that cannot be hashed (" .. tostring(err) .. ")" end
     end
@@ -320,13 +334,15 @@ end
 local function deps_hold(text, param_value)
   for line in text:gmatch("[^\n]+") do
     local kind, path, want = line:match("^(%a)\t(.-)\t(.*)$")
-    if kind == "p" and path == "@previewing" then
-      if literal(run.preview and true or false) ~= want then return false end
+    if kind == "p" and path:sub(1, 1) == "@" then -- the run's own settings
+      local now = ({ ["@previewing"] = run.preview and true or false, ["@output_dir"] = run.out,
+                     ["@sandboxed"] = run.sandboxed and true or false })[path]
+      if literal(now) ~= want then return false end
     elseif kind == "p" then
       local ok, v = pcall(param_value, path)
       if not ok or literal(v) ~= want then return false end
     elseif kind == "f" then
-      if core._file_hash(path) ~= want then return false end
+      if C._file_hash(path) ~= want then return false end
     else
       return false
     end
@@ -351,7 +367,7 @@ local function encode_entry(deps, results, rec, why)
     local rel = staged_relative(path)
     if rel and not seen[rel] then
       seen[rel] = true
-      local bytes = core._staged_read(path)
+      local bytes = C._staged_read(path)
       if bytes then files[#files + 1] = { rel, bytes } end
     end
   end
@@ -364,16 +380,19 @@ local function encode_entry(deps, results, rec, why)
   -- the parts as they are: hashed and written one after another, never joined
   local hashed = { deps }
   for i = 1, #out do hashed[i + 1] = out[i] end
-  table.insert(out, 1, MAGIC .. string.pack("<I4s4", VERSION, deps) .. core._hash(hashed))
+  table.insert(out, 1, MAGIC .. string.pack("<I4s4", VERSION, deps) .. C._hash(hashed))
   return out
 end
 
 -- the entry's deps text, or nil for a file that is not an entry
+-- the entry's deps text, or nil for a file that is not an entry; with
+-- `need`, the bytes the header needs when s is only the file's head
 local function entry_deps(s)
   if #s < 12 or s:sub(1, 4) ~= MAGIC then return nil end
-  local ok, version, deps = pcall(string.unpack, "<I4s4", s, 5) -- a truncated header fails here
-  if not ok or version ~= VERSION then return nil end
-  return deps
+  local version, len = string.unpack("<I4I4", s, 5)
+  if version ~= VERSION then return nil end
+  if #s < 12 + len then return nil, 12 + len end
+  return s:sub(13, 12 + len)
 end
 
 local function decode_entry(s)
@@ -381,7 +400,7 @@ local function decode_entry(s)
   assert(version == VERSION)
   local sum = s:sub(pos, pos + 31)
   local body_at = pos + 32
-  if #sum ~= 32 or core._hash(deps, s, body_at) ~= sum then return nil, "its checksum does not match" end
+  if #sum ~= 32 or C._hash(deps, s, body_at) ~= sum then return nil, "its checksum does not match" end
   local objs = {}
   local results, effects
   results, pos = unpack_value(s, body_at, objs)
@@ -409,30 +428,37 @@ function M.stage(name, inputs, fn, replay, param_value, log)
   local t_start = core.now()
   if not library then mark_library() end
   local why = {}
-  local pre_text = table.concat({ "strata stage", runtime_id(), name, key_text(fn, why), key_text(inputs, why) }, "\0")
-  local pre = core._hash(pre_text)
+  -- the recipe's folder too: relative paths (S.load "rock.obj", parts)
+  -- resolve against it, so two recipes' stages never share an entry
+  local fn_text, inputs_text = key_text(fn, why), key_text(inputs, why)
+  local pre_text = table.concat({ "strata stage", runtime_id(), recipe_dir(), name, fn_text, inputs_text }, "\0")
+  local pre = C._hash(pre_text)
   local dir = root .. "/" .. pre
   if not why.reason then
-    for _, file in ipairs(core._cache_list(dir)) do
+    for _, file in ipairs(C._cache_list(dir)) do
       local path = dir .. "/" .. file
-      local head = core._cache_read(path, 65536)
-      local deps = head and entry_deps(head)
-      if deps and #deps + 12 > #head then head = core._cache_read(path); deps = head and entry_deps(head) end
+      local head = C._cache_read(path, 65536)
+      local deps, need
+      if head then deps, need = entry_deps(head) end
+      if not deps and need then -- a long dependency list: read the whole header
+        head = C._cache_read(path, need)
+        deps = head and entry_deps(head)
+      end
       if deps and deps_hold(deps, param_value) then
-        local s = core._cache_read(path)
+        local s = C._cache_read(path)
         local ok, e, err = pcall(decode_entry, s or "")
         if ok and e then
-          core._cache_touch(path)
+          C._cache_touch(path)
           -- the files the stage read are still this run's inputs (strata watch)
           local all = debug.getregistry()["strata.reads_all"]
           if all then for f in deps:gmatch("f\t([^\t]*)\t") do all[#all + 1] = f end end
-          for _, f in ipairs(e.files) do core._staged_write(run.staging .. "/" .. f[1], s, f[2], f[3]) end
+          for _, f in ipairs(e.files) do C._staged_write(run.staging .. "/" .. f[1], s, f[2], f[3]) end
           for _, eff in ipairs(e.effects) do replay(eff) end
           local results = e.results
           mark_produced(results, file, {}, "")
           return results, "cached", core.now() - t_start
         end
-        core._cache_remove(path)
+        C._cache_remove(path)
         log("stage %s: a damaged cache entry was removed (%s); recomputing", name, ok and err or tostring(e))
       end
     end
@@ -454,23 +480,38 @@ function M.stage(name, inputs, fn, replay, param_value, log)
       for path, lit in pairs(rec.params) do for _, outer in ipairs(active) do outer.params[path] = lit end end
       for _, eff in ipairs(rec.effects) do M.effect(eff) end
     end })
+    -- meshes saved during the stage join the default preview's list: a hit replays that too
+    local saved0 = run.preview and #core.saved() or 0
     local t0 = core.now()
     results = table.pack(fn(table.unpack(inputs, 1, inputs.n or #inputs)))
     seconds = core.now() - t0
+    if run.preview then
+      local saved = core.saved()
+      for i = saved0 + 1, #saved do rec.effects[#rec.effects + 1] = { kind = "saved", mesh = saved[i] } end
+    end
+    -- a stage that wrote files may have saved meshes a preview renders, which
+    -- only a previewing run remembers: its entries are per --preview or not
+    if #rec.writes > 0 then rec.params["@previewing"] = literal(run.preview and true or false) end
   end
   if why.reason then
     log("stage %s: not cached (its function or inputs hold %s)", name, why.reason)
     return results, seconds
   end
+  -- a stage that changed what it can see (an upvalue, an input) has an
+  -- effect a hit would not have: not stored
+  if key_text(fn, why) ~= fn_text or key_text(inputs, why) ~= inputs_text then
+    log("stage %s: not cached (it changed a value outside itself: an upvalue or an input)", name)
+    return results, seconds
+  end
   local deps = deps_text(rec, why)
   local entry = encode_entry(deps, results, rec, why)
-  local id = core._hash(pre_text .. "\0" .. deps)
+  local id = C._hash(pre_text .. "\0" .. deps)
   if why.reason then
     log("stage %s: not cached (it read or returned %s)", name, why.reason)
   else
-    local stored, err = core._cache_write(dir .. "/" .. id, entry)
+    local stored, err = C._cache_write(dir .. "/" .. id, entry)
     if not stored then log("stage %s: not cached: %s", name, tostring(err)) end
-    core._cache_evict(root, run.cache_cap)
+    C._cache_evict(root, run.cache_cap)
   end
   mark_produced(results, id, {}, "")
   return results, seconds

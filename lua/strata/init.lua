@@ -110,6 +110,20 @@ end
 
 local cache = require "strata.cache"
 
+-- Outside the sandbox a recipe may open files with io.open: a stage's reads
+-- and writes through it are tracked like strata's own (the stage cache keys
+-- on what it read and replays what it wrote)
+if io and io.open and not run.sandboxed then
+  local open, reg = io.open, debug and debug.getregistry()
+  io.open = function(path, mode, ...)
+    if reg and cache.tracking() and type(path) == "string" then
+      local list = reg[(mode and mode:find("[wa+]")) and "strata.writes" or "strata.reads"]
+      if list then list[#list + 1] = core.abspath(path) or path end
+    end
+    return open(path, mode, ...)
+  end
+end
+
 -- A read-only view that names unknown keys instead of returning nil. While a
 -- stage runs, every value read through it is told to the stage cache (the
 -- stage's key then holds the parameters it read, and only those).
@@ -137,6 +151,8 @@ local function freeze(t, prefix)
       core.error(string.format("parameter '%s%s' is read-only: change it with -p", prefix, tostring(k)))
     end,
     __pairs = function()
+      -- the table's keys are read too: a key added to the defaults re-runs the stage
+      if cache.tracking() then cache.param_read(prefix .. "#keys", cache.key_list(t)) end
       return function(_, k)
         local nk, nv = next(t, k)
         if nk ~= nil then told(nk, nv) end
@@ -144,7 +160,10 @@ local function freeze(t, prefix)
       end, t, nil
     end,
     __len = function()
-      if cache.tracking() then for i = 1, #t do told(i, t[i]) end end
+      if cache.tracking() then
+        cache.param_read(prefix .. "#len", #t)
+        for i = 1, #t do told(i, t[i]) end
+      end
       return #t
     end,
   })
@@ -259,10 +278,14 @@ end
 -- a parameter's current value by its path ("detail.rock", "list.2")
 local function param_value(path)
   local v = declared
+  local shape = path:match("#(%a+)$")
+  if shape then path = path:sub(1, -#shape - 2) end
   for part in path:gmatch("[^.]+") do
     if type(v) ~= "table" then return nil end
     v = v[math.tointeger(tonumber(part)) or part]
   end
+  if shape == "keys" then return type(v) == "table" and cache.key_list(v) or nil end
+  if shape == "len" then return type(v) == "table" and #v or nil end
   return v
 end
 
@@ -310,23 +333,23 @@ function S.out(name)
   if dir then core.mkdirs(run.staging .. "/" .. dir) end
   return run.staging .. "/" .. name
 end
-S.output_dir = run.out
 -- a relative path a recipe saves to is a file of its outputs (staged)
 R.output_path = function(path)
   if path:find("%.%.") then core.error("expected a file name inside the output folder, got " .. path) end
   return S.out(path)
 end
--- true when the recipe runs in the sandbox (--sandbox): a library can tell
--- what it may do (no io, os or debug; files only through strata)
-S.sandboxed = run.sandboxed and true or false
--- true when the run renders previews (--preview): skip work only views need.
--- Served through S's metatable, so a stage that reads it depends on it (its
--- cache entries are per --preview or not) and a stage that does not, not.
+-- S.previewing: true when the run renders previews (--preview): skip work
+-- only views need. S.sandboxed: true in the sandbox (--sandbox): a library can
+-- tell what it may do (no io, os or debug; files only through strata).
+-- S.output_dir: the output folder. Served through S's metatable, so a stage
+-- that reads one depends on it (its cache entries are per value) and a stage
+-- that does not, not.
+local run_values = { previewing = run.preview and true or false, output_dir = run.out,
+                     sandboxed = run.sandboxed and true or false }
 setmetatable(S, { __index = function(_, k)
-  if k == "previewing" then
-    if cache.tracking() then cache.param_read("@previewing", run.preview and true or false) end
-    return run.preview and true or false
-  end
+  local v = run_values[k]
+  if v ~= nil and cache.tracking() then cache.param_read("@" .. k, v) end
+  return v
 end })
 
 -- Previews: S.preview and S.view check their arguments when called (a typo
@@ -515,7 +538,9 @@ end
 
 -- a preview or view a cached stage asked for, issued again on a hit
 replay_effect = function(e)
-  if e.kind == "preview" then
+  if e.kind == "saved" then
+    core._remember(e.mesh)
+  elseif e.kind == "preview" then
     for _, m in ipairs(e.meshes) do preview_meshes[#preview_meshes + 1] = m end
     preview_opts = e.opts
   elseif e.kind == "view" then

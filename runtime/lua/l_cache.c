@@ -74,17 +74,30 @@ static int make_dirs(const char *path) {
     return mkdir(buf, 0777) != 0 && errno != EEXIST ? -1 : 0;
 }
 
-/* The root's folder and its tag, made on first use. */
-static void ensure_root(lua_State *L, const char *root) {
+/* The root's folder and its tag, made on first use; -1 when the folder
+ * cannot be made (the stage is then not stored, and the run goes on). */
+static int ensure_root(const char *root) {
     char tag[PATH_MAX];
-    if (make_dirs(root) != 0) strata_lua_error(L, "stage cache: cannot make '%s': %s", root, strerror(errno));
+    if (make_dirs(root) != 0) return -1;
     snprintf(tag, sizeof tag, "%s/%s", root, TAG_NAME);
-    if (access(tag, F_OK) == 0) return;
+    if (access(tag, F_OK) == 0) return 0;
     FILE *f = fopen(tag, "w");
     if (f) {
         fputs(TAG_TEXT, f);
         fclose(f);
     }
+    return 0;
+}
+
+/* base + tag + "-PID-COUNTER-NANOSECONDS" + suffix: unique per process and
+ * call, and across processes that share a cache folder (containers can
+ * reuse PIDs; the clock tells them apart) */
+static void unique_name(char *out, size_t n, const char *base, const char *tag, const char *suffix) {
+    static unsigned long counter;
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    snprintf(out, n, "%s%s%s-%ld-%lu-%ld%s", base, base[0] && tag[0] != '.' ? "/" : "", tag, (long)getpid(), ++counter,
+             (long)ts.tv_nsec, suffix);
 }
 
 /* ---- geometry <-> bytes ---- */
@@ -194,7 +207,11 @@ static int l_geo_unpack(lua_State *L) {
             return strata_lua_error(L, "stage cache: a geometry record is damaged (attribute %llu)",
                                     (unsigned long long)i + 1);
         void *d;
-        if (cls == STRATA_POINT && strcmp(name, "P") == 0) d = strata_geo_P_write(g);
+        const int is_P = cls == STRATA_POINT && strcmp(name, "P") == 0;
+        if ((is_P && (type != STRATA_FLOAT || comps != 3)) ||
+            (!is_P && strata_geo_find(g, (strata_attr_class)cls, name)))
+            return strata_lua_error(L, "stage cache: a geometry record is damaged (attribute '%s')", name);
+        if (is_P) d = strata_geo_P_write(g);
         else d = strata_geo_add(ctx, g, (strata_attr_class)cls, name, (strata_attr_type)type, (int)comps);
         if (!d) return strata_lua_raise(L);
         if (bytes) memcpy(d, r.p, (size_t)bytes);
@@ -296,17 +313,13 @@ static int l_cache_write(lua_State *L) {
     lua_Integer nparts = 0;
     if (lua_istable(L, 2)) nparts = (lua_Integer)lua_rawlen(L, 2);
     else s = luaL_checklstring(L, 2, &len);
-    ensure_root(L, cache_root(L));
+    if (ensure_root(cache_root(L)) != 0) goto fail;
     char dir[PATH_MAX], tmp[PATH_MAX];
     snprintf(dir, sizeof dir, "%s", path);
     char *slash = strrchr(dir, '/');
     if (slash) *slash = 0;
     if (make_dirs(dir) != 0) goto fail;
-    /* unique per process and call: concurrent runs never share a temporary */
-    static unsigned long counter;
-    struct timespec ts;
-    clock_gettime(CLOCK_REALTIME, &ts);
-    snprintf(tmp, sizeof tmp, "%s.tmp-%ld-%lu-%ld", path, (long)getpid(), ++counter, (long)ts.tv_nsec);
+    unique_name(tmp, sizeof tmp, path, ".tmp", "");
     FILE *f = fopen(tmp, "wb");
     if (!f) goto fail;
     /* no fsync: after a crash a renamed entry may hold garbage, which its
@@ -412,10 +425,9 @@ static int l_volume_pack(lua_State *L) {
     if (!v) return strata_lua_error(L, "stage cache: a released strata.Volume cannot be stored");
     const char *root = cache_root(L);
     if (!root) return strata_lua_error(L, "stage cache: no stage cache in this run");
-    ensure_root(L, root);
+    if (ensure_root(root) != 0) return strata_lua_error(L, "stage cache: cannot make '%s'", root);
     char tmp[PATH_MAX];
-    static unsigned long counter;
-    snprintf(tmp, sizeof tmp, "%s/volume-%ld-%lu.vdb", root, (long)getpid(), ++counter);
+    unique_name(tmp, sizeof tmp, root, "volume", ".vdb");
     if (strata_volume_save(strata_lua_ctx(L), v, tmp)) return strata_lua_raise(L);
     int got = read_whole(L, tmp, 0);
     remove(tmp);
@@ -428,10 +440,9 @@ static int l_volume_unpack(lua_State *L) {
     const char *s = luaL_checklstring(L, 1, &len);
     const char *root = cache_root(L);
     if (!root) return strata_lua_error(L, "stage cache: no stage cache in this run");
-    ensure_root(L, root);
+    if (ensure_root(root) != 0) return strata_lua_error(L, "stage cache: cannot make '%s'", root);
     char tmp[PATH_MAX];
-    static unsigned long counter;
-    snprintf(tmp, sizeof tmp, "%s/volume-%ld-%lu-in.vdb", root, (long)getpid(), ++counter);
+    unique_name(tmp, sizeof tmp, root, "volume-in", ".vdb");
     FILE *f = fopen(tmp, "wb");
     int ok = f && fwrite(s, 1, len, f) == len;
     if (f) ok = fclose(f) == 0 && ok;
@@ -626,5 +637,10 @@ void strata_lua_open_cache(lua_State *L) {
                                    {"_staged_read", l_staged_read}, {"_staged_write", l_staged_write},
                                    {"_volume_pack", l_volume_pack}, {"_volume_unpack", l_volume_unpack},
                                    {NULL, NULL}};
-    strata_lua_register(L, fns);
+    /* not in strata.core: a sandboxed recipe may require strata.core, and
+     * must not read, forge or evict cache entries or probe files with these.
+     * lua/strata/cache.lua takes them from the registry, which only the
+     * library (with debug) can reach. */
+    luaL_newlib(L, fns);
+    lua_setfield(L, LUA_REGISTRYINDEX, "strata.cache_fns");
 }

@@ -491,10 +491,19 @@ void strata_lua_push_saved(lua_State *L) {
     }
 }
 
+/* _remember(g): g joins the saved meshes a preview without S.preview renders
+ * (the stage cache replays a cached stage's saves with it) */
+static int l_remember(lua_State *L) {
+    const strata_geo *g = strata_lua_check_geo(L, 1);
+    if (run_previews(L)) remember(L, g);
+    return 0;
+}
+
 /* Called with the strata.core table on top: sets up the three metatables and
  * registers the methods (lua/strata/ops_geo.lua declares them). */
 void strata_lua_open_geo(lua_State *L) {
     static const luaL_Reg fns[] = {
+        {"_remember", l_remember},
         {"Geometry.point_count", l_point_count}, {"Geometry.face_count", l_face_count},
         {"Geometry.corner_count", l_corner_count}, {"Geometry.kind", l_kind}, {"Geometry.closed", l_closed},
         {"Geometry.attr", l_attr}, {"Geometry.has", l_has}, {"Geometry.point", l_point}, {"Geometry.face", l_face},

@@ -152,6 +152,7 @@ static int safe_load(lua_State *L) {
 /* Loads a file as text, with the sandbox's checks and environment. Pushes the
  * chunk, or fail and a message. */
 static int load_file_text(lua_State *L, const char *what, const char *path, int env_idx) {
+    if (path) track(L, "strata.reads", path); /* loadfile, dofile: the stage cache's inputs */
     const strata_sandbox *sb = sandbox(L);
     if (sb) {
         if (!path) strata_lua_error(L, "%s: sandbox: reading standard input is not allowed", what);
@@ -206,7 +207,7 @@ static int text_searcher(lua_State *L) {
     lua_call(L, 2, 2);
     if (lua_isnil(L, -2)) return 1; /* the "no file" message */
     const char *file = lua_tostring(L, -2);
-    append(L, "strata.reads_all", file);
+    track(L, "strata.reads", file); /* a part required inside a stage is one of its inputs */
     if (luaL_loadfilex(L, file, "t") != LUA_OK)
         return luaL_error(L, "error loading module '%s' from file '%s':\n\t%s", name, file, lua_tostring(L, -1));
     lua_pushstring(L, file);
@@ -330,7 +331,7 @@ static int sandbox_require(lua_State *L) {
     luaL_addstring(&b, ".lua");
     luaL_pushresult(&b);
     const char *file = lua_tostring(L, -1);
-    append(L, "strata.reads_all", file);
+    track(L, "strata.reads", file);
     struct stat st;
     if (stat(file, &st) != 0)
         return strata_lua_error(L, "require '%s': sandbox: no module '%s' under the recipe's folder (only the strata "

@@ -43,15 +43,16 @@ sed -i 's/seed = 5/seed = 6/' "$tmp/team/parts/vegetation.lua"
 check "after editing vegetation.lua" run_log part
 check "editing vegetation.lua recomputes only scatter and export" test "$(computed part)" = "scatter export"
 echo "-- a comment outside any function" >> "$tmp/team/parts/layout.lua"
-check "after a comment in layout.lua" run_log comment
-check "a comment outside the functions recomputes nothing" test -z "$(computed comment)"
+sed -i 's/^function M.ground(size, cells)$/function M.ground(size, cells) -- a comment inside it/' "$tmp/team/parts/layout.lua"
+check "after comments in layout.lua" run_log comment
+check "comments recompute nothing (a function is keyed by its code)" test -z "$(computed comment)"
 sed -i 's/cells = { cells, cells }/cells = { cells, cells + 1 }/' "$tmp/team/parts/layout.lua"
 check "after editing layout.lua's function" run_log layout
 check "editing layout.lua's function recomputes everything after it" test "$(computed layout)" = "layout rock scatter export"
 
 # a stage edited on its own runs on its inputs from the cache: they come back
 # as what they were (the plants a strata.Points, the ground a strata.Mesh)
-sed -i 's/-- export version 1/-- export version 2/' "$tmp/team/level.lua"
+sed -i 's/local version = 1/local version = 2/' "$tmp/team/level.lua"
 check "after editing the export stage alone" run_log export_only
 check "only the export runs again" test "$(computed export_only)" = "export"
 
@@ -110,4 +111,70 @@ S.stage("gone", function() local m = S.load "rock.obj"; os.remove("$tmp/gone/roc
 EOF2
 check "a stage whose input vanished" "$bin" run "$tmp/gone/gone.lua" --out "$tmp/gone/out" > "$tmp/gone.log" 2>&1
 check "is not cached, and says why" grep -q "not cached (it read or returned a file that cannot be hashed" "$tmp/gone.log"
+# what a stage depends on, case by case (each recipe prints its answer; the
+# second run changes one thing and must print the new answer)
+mkdir -p "$tmp/k/parts"
+answer() { "$bin" run "$tmp/k/$1.lua" --out "$tmp/k/out_$1" --quiet "${@:2}" 2>&1 | tail -1; }
+# two functions on one line: told apart by their code
+cat > "$tmp/k/oneline.lua" <<'EOF2'
+local S = require "strata"
+local P = S.params { mode = "a" }
+local op = P.mode == "a" and function(x) return x + 1 end or function(x) return x * 100 end
+print(S.stage("s", function() return op(5) end))
+EOF2
+answer oneline > /dev/null
+check "two functions on one line are told apart" test "$(answer oneline -p mode=b)" = "500"
+# an object's behaviour in its metatable
+cat > "$tmp/k/meta.lua" <<'EOF2'
+local S = require "strata"
+local P = S.params { k = 2 }
+local obj = setmetatable({}, { __index = { k = P.k } })
+print(S.stage("s", function() return obj.k * 10 end))
+EOF2
+answer meta > /dev/null
+check "an upvalue's metatable is part of the key" test "$(answer meta -p k=3)" = "30"
+# iterating a parameter table reads its keys
+cat > "$tmp/k/pairs.lua" <<'EOF2'
+local S = require "strata"
+local P = S.params { biomes = { a = 1, b = 2 } }
+print(S.stage("s", function() local n = 0; for _, v in pairs(P.biomes) do n = n + v end; return n end))
+EOF2
+answer pairs > /dev/null
+sed -i 's/b = 2 }/b = 2, c = 4 }/' "$tmp/k/pairs.lua"
+check "a key added to a parameter table re-runs a stage that iterates it" test "$(answer pairs)" = "7"
+# a part required inside the stage, and a file run with dofile
+printf 'return { v = 1 }\n' > "$tmp/k/parts/val.lua"
+cat > "$tmp/k/req.lua" <<'EOF2'
+local S = require "strata"
+print(S.stage("s", function() return require("parts.val").v end))
+EOF2
+answer req > /dev/null
+printf 'return { v = 2 }\n' > "$tmp/k/parts/val.lua"
+check "a part required inside a stage is one of its inputs" test "$(answer req)" = "2"
+# a stage that changes a value outside itself is not stored
+cat > "$tmp/k/side.lua" <<'EOF2'
+local S = require "strata"
+local registry = { count = -1 }
+S.stage("a", function() registry.count = 42 end)
+print(S.stage("b", function() return registry.count end))
+EOF2
+answer side > /dev/null
+check "a stage's effect on an upvalue survives a warm run" test "$(answer side)" = "42"
+# the run's settings: S.output_dir is per run
+cat > "$tmp/k/od.lua" <<'EOF2'
+local S = require "strata"
+print(S.stage("s", function() return (S.output_dir:match("[^/]*$")) end))
+EOF2
+"$bin" run "$tmp/k/od.lua" --out "$tmp/k/od1" --quiet > /dev/null
+check "S.output_dir is read per run" test "$("$bin" run "$tmp/k/od.lua" --out "$tmp/k/od2" --quiet | tail -1)" = "od2"
+# the sandbox cannot reach the cache's primitives
+cat > "$tmp/k/sb.lua" <<'EOF2'
+local core = require "strata.core"
+print(core._cache_write == nil and core._file_hash == nil and core._cache_evict == nil and "hidden" or "exposed")
+EOF2
+check "a sandboxed recipe cannot reach the cache's file functions" test "$(answer sb --sandbox)" = "hidden"
+# --cache with ".." in it
+mkdir -p "$tmp/k/sub"
+abs_bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
+check "a --cache path with .. works" bash -c "cd '$tmp/k/sub' && '$abs_bin' run '$tmp/k/meta.lua' --out '$tmp/k/o_dd' --cache ../dd --quiet && '$abs_bin' run '$tmp/k/meta.lua' --out '$tmp/k/o_dd' --cache ../dd 2>&1 | grep -q cached"
 finish

@@ -30,9 +30,10 @@ local plants = S.stage("scatter", { rocky }, function(r)
 end)
 
 S.stage("export", { rocky, plants }, function(r, p)
-  -- export version 1 (test_cache edits this line: the export alone re-runs, on cached inputs)
+  local version = 1 -- test_cache edits this: the export alone re-runs, on cached inputs
   assert(tostring(p):match "^strata%.Points", "the plants are a strata.Points, got " .. tostring(p))
   assert(tostring(r.surface):match "^strata%.Mesh", "the ground is a strata.Mesh")
+  assert(version > 0)
   r.surface:save(S.out "ground.ply")
   r.boulder:save(S.out "boulder.obj")
   p:save(S.out "plants.ply")
