@@ -303,23 +303,35 @@ std::optional<BlendRegion> blend_region(const strata_volume &a, const strata_vol
  * sign outside the blend's band. The band guaranteed is the narrower input's
  * (as for the exact boolean). Deterministic: every step is per voxel or an
  * OpenVDB tool already used above. */
+/* The smooth op on the two inputs cut down by `clip` (a copy of the part the
+ * blend reads) and widened to band_in there: the local and sparse paths
+ * differ only in how they cut. nullptr when stopped. */
+template <class Clip>
+FloatGrid::Ptr blend_clipped(const strata_volume &a, const strata_volume &b, strata_csg_op op, double r,
+                             double band_in, double band_out, Clip &&clip, ProgressInterrupter *interrupter) {
+    auto prepared = [&](const strata_volume &v) {
+        FloatGrid::Ptr c = clip(v);
+        return v.band < band_in ? widen_band(*c, v.band, band_in) : c;
+    };
+    FloatGrid::Ptr A = prepared(a);
+    if (interrupter->wasInterrupted() || !A) return nullptr;
+    FloatGrid::Ptr B = prepared(b);
+    if (interrupter->wasInterrupted() || !B) return nullptr;
+    FloatGrid::Ptr blend = smooth_csg(*A, *B, op, r, band_out, interrupter);
+    if (interrupter->wasInterrupted()) return nullptr;
+    return blend;
+}
+
 FloatGrid::Ptr local_smooth_csg(const strata_volume &a, const strata_volume &b, strata_csg_op op, double r,
                                 double band_in, double band_out, const BlendRegion &reg,
                                 ProgressInterrupter *interrupter) {
     namespace vt = openvdb::tools;
-    auto clipped = [&](const strata_volume &v) {
+    FloatGrid::Ptr blend = blend_clipped(a, b, op, r, band_in, band_out, [&](const strata_volume &v) {
         FloatGrid::Ptr c = v.grid->deepCopy();
         c->clip(reg.compute);
-        return v.band < band_in ? widen_band(*c, v.band, band_in) : c;
-    };
-    FloatGrid::Ptr A = clipped(a);
-    if (interrupter->wasInterrupted() || !A) return nullptr;
-    FloatGrid::Ptr B = clipped(b);
-    if (interrupter->wasInterrupted() || !B) return nullptr;
-    FloatGrid::Ptr blend = smooth_csg(*A, *B, op, r, band_out, interrupter);
-    A.reset();
-    B.reset();
-    if (interrupter->wasInterrupted() || !blend) return nullptr;
+        return c;
+    }, interrupter);
+    if (!blend) return nullptr;
     blend->clip(reg.replace);
 
     FloatGrid::Ptr base = exact_csg(*a.grid, *b.grid, op);
@@ -451,23 +463,16 @@ FloatGrid::Ptr sparse_smooth_csg(const strata_volume &a, const strata_volume &b,
     namespace vt = openvdb::tools;
     FloatGrid::Ptr base = exact_csg(*a.grid, *b.grid, op);
     if (m.empty || interrupter->wasInterrupted()) return base;
-    auto clipped = [&](const strata_volume &v) -> FloatGrid::Ptr {
+    FloatGrid::Ptr blend = blend_clipped(a, b, op, r, band_in, band_out, [&](const strata_volume &v) {
         /* a shallow copy (the tree is shared, read only) tagged as a level
          * set, so that clip keeps the inside tiles' sign */
         FloatGrid::Ptr shallow = v.grid->copy();
         shallow->setGridClass(openvdb::GRID_LEVEL_SET);
         FloatGrid::Ptr c = vt::clip(*shallow, *m.compute);
         c->setGridClass(openvdb::GRID_LEVEL_SET);
-        return v.band < band_in ? widen_band(*c, v.band, band_in) : c;
-    };
-    FloatGrid::Ptr A = clipped(a);
-    if (interrupter->wasInterrupted() || !A) return nullptr;
-    FloatGrid::Ptr B = clipped(b);
-    if (interrupter->wasInterrupted() || !B) return nullptr;
-    FloatGrid::Ptr blend = smooth_csg(*A, *B, op, r, band_out, interrupter);
-    A.reset();
-    B.reset();
-    if (interrupter->wasInterrupted() || !blend) return nullptr;
+        return c;
+    }, interrupter);
+    if (!blend) return nullptr;
     deactivate(*blend, m.replace->tree(), false);
     /* The exact boolean's voxels in the replace mask take the blend's sign,
      * not their own: where the smooth op removes a thin sliver (the lens of
