@@ -1012,11 +1012,8 @@ static void choose_cache_root(const strata_host_opts *o, const char *out_real) {
         while (n > 1 && cache_root[n - 1] == '/') cache_root[--n] = 0;
         /* resolved (".." and symlinks), so the cache's own path checks
          * compare like with like: the folder is made first for realpath */
-        char part[PATH_MAX], real[PATH_MAX];
-        snprintf(part, sizeof part, "%s", cache_root);
-        for (char *p = part + 1; *p; p++)
-            if (*p == '/') { *p = 0; mkdir(part, 0777); *p = '/'; }
-        mkdir(part, 0777);
+        char real[PATH_MAX];
+        strata_cache_make_dirs(cache_root);
         if (realpath(cache_root, real)) snprintf(cache_root, sizeof cache_root, "%s", real);
         return;
     }

@@ -41,5 +41,7 @@ int strata_host_tool(const char *tool, int argc, const char *const *argv);
  * folder holding strata's CACHEDIR.TAG); returns the entries removed, or -1
  * when root is not a stage cache. runtime/lua/l_cache.c. */
 int strata_cache_clear(const char *root, unsigned long long *bytes);
+/* mkdir -p (runtime/lua/l_cache.c): 0 when the folder exists afterwards. */
+int strata_cache_make_dirs(const char *path);
 
 #endif

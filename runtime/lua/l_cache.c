@@ -23,6 +23,7 @@
  * backup tools skip it and `strata cache clear` refuses a folder without one. */
 #define _DEFAULT_SOURCE /* realpath, fsync */
 #include "lua/lstrata.h"
+#include "lua/host.h"
 #include "geo/geo.h"
 #include "bridge/vdb.h"
 #include <dirent.h>
@@ -62,7 +63,8 @@ static const char *checked_path(lua_State *L, int idx, const char *what) {
     return path;
 }
 
-static int make_dirs(const char *path) {
+/* mkdir -p: 0 when the folder exists afterwards (host.h) */
+int strata_cache_make_dirs(const char *path) {
     char buf[PATH_MAX];
     if (snprintf(buf, sizeof buf, "%s", path) >= (int)sizeof buf) return -1;
     for (char *p = buf + 1; *p; p++) {
@@ -78,7 +80,7 @@ static int make_dirs(const char *path) {
  * cannot be made (the stage is then not stored, and the run goes on). */
 static int ensure_root(const char *root) {
     char tag[PATH_MAX];
-    if (make_dirs(root) != 0) return -1;
+    if (strata_cache_make_dirs(root) != 0) return -1;
     snprintf(tag, sizeof tag, "%s/%s", root, TAG_NAME);
     if (access(tag, F_OK) == 0) return 0;
     FILE *f = fopen(tag, "w");
@@ -318,7 +320,7 @@ static int l_cache_write(lua_State *L) {
     snprintf(dir, sizeof dir, "%s", path);
     char *slash = strrchr(dir, '/');
     if (slash) *slash = 0;
-    if (make_dirs(dir) != 0) goto fail;
+    if (strata_cache_make_dirs(dir) != 0) goto fail;
     unique_name(tmp, sizeof tmp, path, ".tmp", "");
     FILE *f = fopen(tmp, "wb");
     if (!f) goto fail;
@@ -408,7 +410,7 @@ static int l_staged_write(lua_State *L) {
     char *slash = strrchr(dir, '/');
     if (slash) *slash = 0;
     snprintf(tmp, sizeof tmp, "%s.part", path);
-    FILE *f = make_dirs(dir) == 0 ? fopen(tmp, "wb") : NULL;
+    FILE *f = strata_cache_make_dirs(dir) == 0 ? fopen(tmp, "wb") : NULL;
     int ok = f && fwrite(s, 1, len, f) == len;
     if (f) ok = fclose(f) == 0 && ok;
     if (!ok || rename(tmp, path) != 0) {
